@@ -1,0 +1,30 @@
+# Two commands on a fresh machine: `make drill` runs the main job, `make test` runs the tests.
+# Each creates .venv and installs Fireline into it on first use.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: drill test lint bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+drill: $(STAMP)
+	$(BIN)/fireline plan --map tests/data/movingai/arena2.map --start 99,49 --goal 101,46
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q -n 2 tests planners missions gcs sitl_bridge logs
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/mypy
+
+bench: $(STAMP)
+	$(BIN)/fireline bench
+
+clean:
+	rm -rf $(VENV)

@@ -1,0 +1,148 @@
+"""One call for every planner: ``plan(grid, start, goal, planner=...)``.
+
+Each planner registers a :class:`PlannerSpec` here; ``plan`` validates the common arguments,
+builds the move rule and dispatches. A planner's own module keeps its extra knobs (a genetic
+planner's population, say) on its own function; ``plan`` runs it with its documented defaults.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Literal, Protocol
+
+import numpy as np
+
+from planners._astar import astar, dijkstra
+from planners._errors import UnknownPlannerError
+from planners._grid import Cell, Grid
+from planners._moves import Metric, Moves, check_metric
+from planners._path import Path
+
+
+class PlannerFn(Protocol):
+    def __call__(
+        self,
+        grid: Grid,
+        start: Cell,
+        goal: Cell,
+        *,
+        moves: Moves,
+        metric: Metric,
+        rng: np.random.Generator,
+    ) -> Path: ...
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PlannerSpec:
+    name: str
+    summary: str
+    optimal: bool
+    run: PlannerFn
+
+
+def _deterministic(fn: Callable[..., Path]) -> PlannerFn:
+    def run(
+        grid: Grid,
+        start: Cell,
+        goal: Cell,
+        *,
+        moves: Moves,
+        metric: Metric,
+        rng: np.random.Generator,
+    ) -> Path:
+        return fn(grid, start, goal, moves=moves, metric=metric)
+
+    return run
+
+
+PLANNERS: dict[str, PlannerSpec] = {
+    spec.name: spec
+    for spec in (
+        PlannerSpec(
+            name="astar",
+            summary="A* with the octile heuristic: optimal, the reference (Hart et al. 1968)",
+            optimal=True,
+            run=_deterministic(astar),
+        ),
+        PlannerSpec(
+            name="dijkstra",
+            summary="Dijkstra's uniform-cost search: optimal, no heuristic",
+            optimal=True,
+            run=_deterministic(dijkstra),
+        ),
+    )
+}
+
+
+def planner_names() -> tuple[str, ...]:
+    return tuple(PLANNERS)
+
+
+def plan(
+    grid: Grid,
+    start: Cell,
+    goal: Cell,
+    *,
+    planner: str = "astar",
+    metric: Metric = "octile",
+    corner_cutting: bool = False,
+    connectivity: Literal[4, 8] = 8,
+    seed: int = 0,
+) -> Path:
+    """Plan a path from ``start`` to ``goal`` with the named planner.
+
+    Parameters
+    ----------
+    grid : Grid
+        The map.
+    start, goal : (x, y)
+        Canonical cells (x east, y north, ``(0, 0)`` south-west).
+    planner : str
+        A name from :data:`PLANNERS` (``fireline planners`` lists them).
+    metric : {"octile", "hops"}
+        Octile metres-per-cell cost, or the thesis's hop count.
+    corner_cutting : bool
+        Allow a diagonal between two blocked orthogonal neighbours (the thesis's rule).
+    connectivity : {4, 8}
+        The neighbourhood.
+    seed : int
+        Seeds the random generator of the stochastic planners; the same seed gives the same
+        path.
+
+    Returns
+    -------
+    Path
+        A validated path (start and goal included); never empty.
+
+    Raises
+    ------
+    UnknownPlannerError
+        When no planner has that name.
+    OutOfGridError, BlockedCellError, NoPathError, PlannerFailedError
+        From the planner.
+
+    Examples
+    --------
+    >>> grid = Grid.from_ascii('''
+    ... .#..
+    ... .#..
+    ... ....
+    ... ''')
+    >>> plan(grid, (0, 2), (3, 2)).cells
+    ((0, 2), (0, 1), (0, 0), (1, 0), (2, 0), (3, 1), (3, 2))
+    """
+    spec = PLANNERS.get(planner)
+    if spec is None:
+        raise UnknownPlannerError(name=planner, known=planner_names())
+    moves = Moves(connectivity=connectivity, corner_cutting=corner_cutting)
+    start = (int(start[0]), int(start[1]))
+    goal = (int(goal[0]), int(goal[1]))
+    return spec.run(
+        grid,
+        start,
+        goal,
+        moves=moves,
+        metric=check_metric(metric),
+        rng=np.random.default_rng(seed),
+    )

@@ -1,0 +1,1 @@
+"""The simulated world: terrain and fire, the sensor network, simulated UGVs, the SITL bridge."""
