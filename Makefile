@@ -14,10 +14,11 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 drill: $(STAMP)
-	$(BIN)/fireline plan --map tests/data/movingai/arena2.map --start 99,49 --goal 101,46
+	mkdir -p out
+	$(BIN)/fireline plan --map examples/forest.txt --start 2,2 --goal 43,20 --plot out/plan.png
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 tests planners missions gcs sitl_bridge logs
+	$(BIN)/python -m pytest -q -n 2
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -20,8 +20,9 @@ def _figure(grid: Grid) -> tuple[Any, Any]:
     import matplotlib.pyplot as plt
     from matplotlib.colors import ListedColormap
 
-    size = min(10.0, max(4.0, grid.width / 12))
-    fig, ax = plt.subplots(figsize=(size, size * grid.height / grid.width + 0.6))
+    width_in = 8.0
+    height_in = min(12.0, max(3.0, width_in * grid.height / grid.width)) + 1.2
+    fig, ax = plt.subplots(figsize=(width_in, height_in))
     ax.imshow(
         grid.blocked,
         origin="lower",
@@ -51,7 +52,7 @@ def plot_path(grid: Grid, path: Path, out: str) -> None:
     ax.plot(*path.start, "o", color=START_COLOUR, markersize=10, label="actor (start)")
     ax.plot(*path.goal, "s", color=GOAL_COLOUR, markersize=10, label="fire (goal)")
     ax.set_title(f"{path.planner}: cost {path.cost:.2f}, {path.hops} hops, {path.length_m:.0f} m")
-    ax.legend(loc="upper right", fontsize=8)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, fontsize=8, frameon=False)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
