@@ -26,4 +26,6 @@ def test_all_is_sorted_and_complete(name: str) -> None:
         for attr, value in vars(module).items()
         if not attr.startswith("_") and not isinstance(value, types.ModuleType)
     }
-    assert public == set(exported), f"{name} exposes names outside __all__: {public - set(exported)}"
+    assert public == set(exported), (
+        f"{name} exposes names outside __all__: {public - set(exported)}"
+    )

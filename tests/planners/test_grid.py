@@ -21,7 +21,8 @@ def test_ascii_puts_north_at_the_top():
     )
     assert (grid.width, grid.height) == (3, 2)
     assert grid.blocked[1, 0]  # the top-left character is the north-west cell (0, 1)
-    assert grid.is_free((0, 0)) and not grid.is_free((0, 1))
+    assert grid.is_free((0, 0))
+    assert not grid.is_free((0, 1))
 
 
 def test_grid_is_frozen_and_owns_its_arrays():
@@ -38,7 +39,8 @@ def test_grid_is_frozen_and_owns_its_arrays():
 def test_cost_inf_blocks_and_below_one_is_refused():
     cost = np.array([[1.0, np.inf], [2.5, 1.0]])
     grid = Grid.from_occupancy(np.zeros((2, 2)), cost=cost)
-    assert not grid.is_free((1, 0)) and grid.cell_cost((0, 1)) == 2.5
+    assert not grid.is_free((1, 0))
+    assert grid.cell_cost((0, 1)) == 2.5
     assert not grid.uniform
     with pytest.raises(ValueError, match=">= 1"):
         Grid.from_occupancy(np.zeros((2, 2)), cost=np.full((2, 2), 0.5))
@@ -57,7 +59,8 @@ def test_endpoint_errors_name_the_cell():
 def test_with_blocked_leaves_the_original_alone():
     grid = Grid.from_ascii("...\n")
     walled = grid.with_blocked([(1, 0), (9, 9)])
-    assert grid.is_free((1, 0)) and not walled.is_free((1, 0))
+    assert grid.is_free((1, 0))
+    assert not walled.is_free((1, 0))
 
 
 def test_georef_refuses_impossible_values():

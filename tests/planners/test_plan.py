@@ -31,19 +31,26 @@ def test_corner_cutting_is_explicit(planner):
     with pytest.raises(NoPathError):
         plan(CORNER, (0, 0), (1, 1), planner=planner)
     path = plan(CORNER, (0, 0), (1, 1), planner=planner, corner_cutting=True)
-    assert path.cells == ((0, 0), (1, 1)) and path.cost == pytest.approx(math.sqrt(2))
+    assert path.cells == ((0, 0), (1, 1))
+    assert path.cost == pytest.approx(math.sqrt(2))
 
 
 @pytest.mark.parametrize("planner", ["astar", "dijkstra"])
 def test_metrics_and_connectivity(planner):
     grid = Grid.from_occupancy(np.zeros((5, 5), dtype=bool))
     octile = plan(grid, (0, 0), (4, 2), planner=planner)
-    assert octile.cost == pytest.approx(2 + 2 * math.sqrt(2)) and octile.hops == 4
+    assert octile.cost == pytest.approx(2 + 2 * math.sqrt(2))
+    assert octile.hops == 4
     hops = plan(grid, (0, 0), (4, 2), planner=planner, metric="hops")
-    assert hops.cost == 4 and hops.metric == "hops"
+    assert hops.cost == 4
+    assert hops.metric == "hops"
     four = plan(grid, (0, 0), (4, 2), planner=planner, connectivity=4)
-    assert four.cost == 6 and four.hops == 6
-    assert all(abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1 for a, b in zip(four.cells, four.cells[1:]))
+    assert four.cost == 6
+    assert four.hops == 6
+    assert all(
+        abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1
+        for a, b in zip(four.cells, four.cells[1:], strict=False)
+    )
 
 
 def test_traversal_cost_steers_the_path():
@@ -87,13 +94,15 @@ def test_bad_endpoints(start, goal, error, text):
 
 
 def test_unknown_planner_lists_the_known_ones():
-    with pytest.raises(UnknownPlannerError, match="known planners: .*astar"):
+    with pytest.raises(UnknownPlannerError, match=r"known planners: .*astar"):
         plan(CORNER, (0, 0), (0, 0), planner="teleport")
 
 
 def test_start_equal_goal_is_a_one_cell_path():
     path = plan(Grid.from_ascii(".\n"), (0, 0), (0, 0))
-    assert path.cells == ((0, 0),) and path.cost == 0 and path.hops == 0
+    assert path.cells == ((0, 0),)
+    assert path.cost == 0
+    assert path.hops == 0
 
 
 def test_same_input_same_path():
@@ -109,14 +118,46 @@ def test_make_path_refuses_broken_paths():
     grid = Grid.from_ascii("...\n.#.\n...\n")
     moves = Moves()
     with pytest.raises(InvalidPathError, match="blocked"):
-        make_path(grid, [(0, 0), (1, 1), (2, 2)], start=(0, 0), goal=(2, 2), moves=moves,
-                  metric="octile", planner="t", expanded=0)
+        make_path(
+            grid,
+            [(0, 0), (1, 1), (2, 2)],
+            start=(0, 0),
+            goal=(2, 2),
+            moves=moves,
+            metric="octile",
+            planner="t",
+            expanded=0,
+        )
     with pytest.raises(InvalidPathError, match="not one legal move"):
-        make_path(grid, [(0, 0), (2, 0)], start=(0, 0), goal=(2, 0), moves=moves,
-                  metric="octile", planner="t", expanded=0)
+        make_path(
+            grid,
+            [(0, 0), (2, 0)],
+            start=(0, 0),
+            goal=(2, 0),
+            moves=moves,
+            metric="octile",
+            planner="t",
+            expanded=0,
+        )
     with pytest.raises(InvalidPathError, match="ends at"):
-        make_path(grid, [(0, 0), (1, 0)], start=(0, 0), goal=(2, 0), moves=moves,
-                  metric="octile", planner="t", expanded=0)
+        make_path(
+            grid,
+            [(0, 0), (1, 0)],
+            start=(0, 0),
+            goal=(2, 0),
+            moves=moves,
+            metric="octile",
+            planner="t",
+            expanded=0,
+        )
     with pytest.raises(InvalidPathError, match="empty"):
-        make_path(grid, [], start=(0, 0), goal=(2, 0), moves=moves,
-                  metric="octile", planner="t", expanded=0)
+        make_path(
+            grid,
+            [],
+            start=(0, 0),
+            goal=(2, 0),
+            moves=moves,
+            metric="octile",
+            planner="t",
+            expanded=0,
+        )
