@@ -6,7 +6,8 @@ of keys and schemas.
 """
 
 from logs._clock import SimClock
-from logs._errors import LogError, PayloadError, RecordingError
+from logs._errors import KeyFileError, LogError, PayloadError, RecordingError
+from logs._keys import KEY_BYTES, generate_key_file, read_key_file
 from logs._schemas import MAX_PAYLOAD_BYTES, PayloadSchema, catalogue, decode, encode, schema_for
 from logs._zenoh import (
     DEFAULT_ENDPOINT,
@@ -29,8 +30,10 @@ __all__ = [
     "DEFAULT_ENDPOINT",
     "DEFAULT_PORT",
     "DEFAULT_SITE",
+    "KEY_BYTES",
     "MAX_PAYLOAD_BYTES",
     "PREFIX",
+    "KeyFileError",
     "LogError",
     "PayloadError",
     "PayloadSchema",
@@ -44,10 +47,12 @@ __all__ = [
     "decode",
     "encode",
     "free_tcp_endpoint",
+    "generate_key_file",
     "key",
     "make_config",
     "open_session",
     "options_from_args",
+    "read_key_file",
     "schema_for",
     "suffix_of",
 ]

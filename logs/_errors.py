@@ -5,6 +5,7 @@ The tree::
     LogError
      +-- PayloadError        a Zenoh payload is not valid JSON or breaks its schema
      +-- RecordingError      an MCAP file cannot be written, read or recovered
+     +-- KeyFileError        a signing key file is missing, malformed or readable by others
 
 A ``PayloadError`` names the key and the reason, so the receiver can count and log it.
 """
@@ -26,3 +27,9 @@ class RecordingError(LogError):
     def __init__(self, *, path: str, reason: str) -> None:
         self.path, self.reason = path, reason
         super().__init__(f"{path}: {reason}")
+
+
+class KeyFileError(LogError):
+    def __init__(self, *, path: str, reason: str) -> None:
+        self.path, self.reason = path, reason
+        super().__init__(f"key file {path}: {reason}")
