@@ -32,6 +32,9 @@ class ZenohOptions:
     connect: tuple[str, ...] = ()
     listen: tuple[str, ...] = ()
     config_file: str | None = None
+    # None: keep trying to reach the --connect endpoints for ever (a long-lived process);
+    # a number: fail the open after that long (a one-shot command that must answer).
+    connect_timeout_s: float | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -71,9 +74,11 @@ def config_json(options: ZenohOptions) -> dict[str, Any]:
         "connect/endpoints": list(options.connect),
         "listen/endpoints": listen if options.mode != "client" else [],
     }
-    if options.mode == "client":
-        # A client retries its router for ever rather than failing at open.
+    if options.connect_timeout_s is None:
         out["connect/timeout_ms"] = -1
+    else:
+        out["connect/timeout_ms"] = max(1, round(options.connect_timeout_s * 1000))
+        out["connect/exit_on_failure"] = True
     out.update(options.extra)
     return out
 

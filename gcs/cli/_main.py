@@ -12,9 +12,9 @@ import sys
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 
-from gcs.cli import _admin, _plan
+from gcs.cli import _admin, _operator, _plan
 
-_COMMANDS = (_plan, _admin)
+_COMMANDS = (_plan, _admin, _operator)
 
 
 def _version() -> str:
