@@ -3,9 +3,15 @@
 The tree::
 
     MissionError
-     +-- MissionFileError     a mission file cannot be read (carries the line number)
+     +-- MissionFileError     a mission file cannot be read or written (carries the line number)
      +-- MissionItemError     an item cannot be encoded or decoded (bad coordinate, frame...)
      +-- GeoreferenceError    a position cannot be mapped to or from the grid
+     +-- ProfileError         a vehicle profile value is out of range (speed, pump, PWM...)
+     +-- MissionBuildError    a mission cannot be built from this path (off the grid, blocked,
+                              the fire out of the pump's reach)
+
+Every error carries the values that caused it, so a caller can act on it without parsing the
+message.
 """
 
 from __future__ import annotations
@@ -16,6 +22,8 @@ class MissionError(Exception):
 
 
 class MissionFileError(MissionError):
+    """``line`` is 1-based (the first line of the file is line 1); None for whole-file faults."""
+
     def __init__(self, *, source: str, reason: str, line: int | None = None) -> None:
         self.source, self.reason, self.line = source, reason, line
         where = f" line {line}" if line is not None else ""
@@ -30,6 +38,18 @@ class MissionItemError(MissionError):
 
 
 class GeoreferenceError(MissionError):
+    def __init__(self, *, reason: str) -> None:
+        self.reason = reason
+        super().__init__(reason)
+
+
+class ProfileError(MissionError):
+    def __init__(self, *, field: str, value: object, reason: str) -> None:
+        self.field, self.value, self.reason = field, value, reason
+        super().__init__(f"vehicle profile {field}={value!r}: {reason}")
+
+
+class MissionBuildError(MissionError):
     def __init__(self, *, reason: str) -> None:
         self.reason = reason
         super().__init__(reason)

@@ -3,6 +3,13 @@
 The grid frame is the ENU frame turned anticlockwise by ``rotation_deg``: a cell's centre
 ``((x + 0.5) s, (y + 0.5) s)`` in grid metres becomes east/north by that rotation, and pymap3d
 (a well-kept geodesy library, WGS84 ellipsoid) maps east/north/up to latitude and longitude.
+
+The grid is the ENU *plane* (up = 0), so a point far from the origin lies above the ellipsoid
+(196 m at 50 km); its latitude and longitude are those of the ground point straight below it
+along the ellipsoid normal. The inverse must undo exactly that: converting the ground point
+back with the origin's height would move it sideways by 1.5 m at 50 km, so
+:func:`latlon_to_grid_m` solves for the plane point whose normal passes through the position
+(a fixed-point iteration on the height, converged to well under a millimetre in three steps).
 """
 
 from __future__ import annotations
@@ -14,6 +21,9 @@ import pymap3d
 from missions._errors import GeoreferenceError
 from planners import Cell, Georef
 
+_TOLERANCE_M = 1e-6
+_MAX_ITERATIONS = 12
+
 
 def grid_to_enu(georef: Georef, gx_m: float, gy_m: float) -> tuple[float, float]:
     """Grid metres (x along the grid's columns, y along its rows) -> east, north metres."""
@@ -23,6 +33,7 @@ def grid_to_enu(georef: Georef, gx_m: float, gy_m: float) -> tuple[float, float]
 
 
 def enu_to_grid(georef: Georef, east_m: float, north_m: float) -> tuple[float, float]:
+    """East, north metres -> grid metres (the inverse of :func:`grid_to_enu`)."""
     r = math.radians(georef.rotation_deg)
     c, s = math.cos(r), math.sin(r)
     return (east_m * c + north_m * s, -east_m * s + north_m * c)
@@ -43,15 +54,21 @@ def latlon_to_grid_m(georef: Georef, lat_deg: float, lon_deg: float) -> tuple[fl
         raise GeoreferenceError(reason=f"position {lat_deg}, {lon_deg} is not a number")
     if not (-90.0 <= lat_deg <= 90.0 and -180.0 <= lon_deg <= 180.0):
         raise GeoreferenceError(reason=f"position {lat_deg}, {lon_deg} is not on Earth")
-    east, north, _ = pymap3d.geodetic2enu(
-        lat_deg,
-        lon_deg,
-        georef.origin_alt_m,
-        georef.origin_lat_deg,
-        georef.origin_lon_deg,
-        georef.origin_alt_m,
-    )
-    return enu_to_grid(georef, float(east), float(north))
+    lat0, lon0, h0 = georef.origin_lat_deg, georef.origin_lon_deg, georef.origin_alt_m
+    height = h0
+    east = north = 0.0
+    for _ in range(_MAX_ITERATIONS):
+        e, n, _u = pymap3d.geodetic2enu(lat_deg, lon_deg, height, lat0, lon0, h0)
+        moved = math.hypot(float(e) - east, float(n) - north)
+        east, north = float(e), float(n)
+        if moved < _TOLERANCE_M:
+            break
+        # The height at which the ENU plane point (east, north, 0) sits over the ellipsoid.
+        _lat, _lon, h = pymap3d.enu2geodetic(east, north, 0.0, lat0, lon0, h0)
+        height = float(h)
+    else:
+        raise GeoreferenceError(reason=f"position {lat_deg}, {lon_deg} is too far from the grid")
+    return enu_to_grid(georef, east, north)
 
 
 def cell_to_latlon(georef: Georef, cell: Cell) -> tuple[float, float]:
