@@ -1,6 +1,36 @@
-"""Cells to waypoints, the mission model (MAVLink mission items) and mission files."""
+"""Cells to waypoints, the mission model (MAVLink mission items) and mission files.
 
-from missions._errors import GeoreferenceError, MissionError, MissionFileError, MissionItemError
+No links: ``gcs`` sends what this package builds. Nothing here imports pymavlink.
+"""
+
+from missions._build import FireMission, change_speed, fire_response_mission, waypoint
+from missions._errors import (
+    GeoreferenceError,
+    MissionBuildError,
+    MissionError,
+    MissionFileError,
+    MissionItemError,
+    ProfileError,
+)
+from missions._fence import (
+    OBSTACLE_SHAPES,
+    ObstacleShape,
+    base_rally,
+    fence_from_items,
+    fence_items,
+    grid_fence,
+    obstacle_rectangles,
+    rally_from_items,
+    rally_items,
+)
+from missions._files import (
+    Bounds,
+    mission_bounds,
+    parse_mission,
+    read_mission,
+    route_length_m,
+    write_mission,
+)
 from missions._geo import (
     cell_to_latlon,
     enu_to_grid,
@@ -10,33 +40,105 @@ from missions._geo import (
     latlon_to_grid_m,
 )
 from missions._items import (
+    DRIVEN,
     POSITIONAL,
+    RAW_XY,
     Cmd,
     Frame,
     ItemInt,
     MissionItem,
     MissionType,
+    command_name,
     from_item_int,
+    is_known_command,
+    quantize_deg,
     to_item_int,
 )
+from missions._mission import (
+    AUTOPILOTS,
+    Autopilot,
+    Fence,
+    FenceCircle,
+    FencePolygon,
+    Home,
+    Mission,
+    RallyPoint,
+    home_item,
+    mission_from_wire,
+    wire_items,
+)
+from missions._plan import format_plan, parse_plan
+from missions._profile import Pump, RelayPump, ServoPump, VehicleProfile
+from missions._simplify import Simplified, line_of_sight, simplify, swept_cells, turning_points
+from missions._wpl import format_wpl, parse_wpl
 
 __all__ = [
+    "AUTOPILOTS",
+    "DRIVEN",
+    "OBSTACLE_SHAPES",
     "POSITIONAL",
+    "RAW_XY",
+    "Autopilot",
+    "Bounds",
     "Cmd",
+    "Fence",
+    "FenceCircle",
+    "FencePolygon",
+    "FireMission",
     "Frame",
     "GeoreferenceError",
+    "Home",
     "ItemInt",
+    "Mission",
+    "MissionBuildError",
     "MissionError",
     "MissionFileError",
     "MissionItem",
     "MissionItemError",
     "MissionType",
+    "ObstacleShape",
+    "ProfileError",
+    "Pump",
+    "RallyPoint",
+    "RelayPump",
+    "ServoPump",
+    "Simplified",
+    "VehicleProfile",
+    "base_rally",
     "cell_to_latlon",
+    "change_speed",
+    "command_name",
     "enu_to_grid",
+    "fence_from_items",
+    "fence_items",
+    "fire_response_mission",
+    "format_plan",
+    "format_wpl",
     "from_item_int",
+    "grid_fence",
     "grid_m_to_latlon",
     "grid_to_enu",
+    "home_item",
+    "is_known_command",
     "latlon_to_cell",
     "latlon_to_grid_m",
+    "line_of_sight",
+    "mission_bounds",
+    "mission_from_wire",
+    "obstacle_rectangles",
+    "parse_mission",
+    "parse_plan",
+    "parse_wpl",
+    "quantize_deg",
+    "rally_from_items",
+    "rally_items",
+    "read_mission",
+    "route_length_m",
+    "simplify",
+    "swept_cells",
     "to_item_int",
+    "turning_points",
+    "waypoint",
+    "wire_items",
+    "write_mission",
 ]
