@@ -29,8 +29,12 @@ PLAN_SUFFIXES = (".plan",)
 MAX_FILE_BYTES = 16 * 1024 * 1024
 
 
-def read_mission(path: str | os.PathLike[str]) -> Mission:
+def read_mission(path: str | os.PathLike[str], *, companions: bool = True) -> Mission:
     """Read a ``.waypoints``/``.txt`` (QGC WPL 110) or ``.plan`` file, whatever its suffix.
+
+    With ``companions``, a WPL mission also takes the fence and rally points from
+    ``name.fence.waypoints`` and ``name.rally.waypoints`` beside it when they exist (what
+    :func:`write_mission` writes), so a write and a read give back the same mission.
 
     Raises
     ------
@@ -39,6 +43,19 @@ def read_mission(path: str | os.PathLike[str]) -> Mission:
         (with its number).
     """
     p = FsPath(path)
+    mission = _read_one(p)
+    if not companions or p.suffix.lower() not in WPL_SUFFIXES:
+        return mission
+    fence, rally = mission.fence, mission.rally
+    fence_path, rally_path = _companion(p, "fence"), _companion(p, "rally")
+    if fence.empty and fence_path.is_file():
+        fence = _read_one(fence_path).fence
+    if not rally and rally_path.is_file():
+        rally = _read_one(rally_path).rally
+    return Mission(home=mission.home, items=mission.items, fence=fence, rally=rally)
+
+
+def _read_one(p: FsPath) -> Mission:
     try:
         size = p.stat().st_size
         if size > MAX_FILE_BYTES:
