@@ -253,7 +253,10 @@ def simplify(
     try:
         validate_cells(grid, cells, cells[0], cells[-1], moves, "the path")
     except InvalidPathError as exc:
-        raise MissionBuildError(reason=str(exc)) from None
+        where = f" at step {exc.index}" if exc.index is not None else ""
+        raise MissionBuildError(
+            reason=f"the path is not legal on this grid{where}: {exc.reason}"
+        ) from None
     if not shortcut:
         kept = turning_points(cells)
     else:
