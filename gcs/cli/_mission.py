@@ -55,7 +55,7 @@ def add_subcommands(msub: SubParsers) -> None:
         description="Plan from START to the FIRE cell, georeference the cells (the origin is "
         "the grid's south-west corner), simplify, and write the fire-response mission.",
         epilog="example: fireline mission build --map forest.map --start 2,3 --fire 40,31 "
-        "--origin -35.3632,149.1652 --cell-size 5 --out fire.plan --plot fire.png",
+        "--origin=-35.3632,149.1652 --cell-size 5 --out fire.plan --plot fire.png",
     )
     b.add_argument("--map", required=True, help="a Moving AI .map, ASCII .txt or .npy file")
     b.add_argument("--start", required=True, type=cell, metavar="X,Y", help="the vehicle's cell")
@@ -69,7 +69,8 @@ def add_subcommands(msub: SubParsers) -> None:
         type=floats(2, "LAT,LON"),
         default=DEFAULT_ORIGIN,
         metavar="LAT,LON",
-        help="the grid's south-west corner (default: ArduPilot SITL's %(default)s)",
+        help="the grid's south-west corner; write --origin=-35.36,149.16 when the latitude "
+        "is negative (default: ArduPilot SITL's home, %(default)s)",
     )
     b.add_argument("--origin-alt", type=float, default=0.0, metavar="M", help="its altitude AMSL")
     b.add_argument("--cell-size", type=float, default=1.0, metavar="M", help="cell size in metres")
