@@ -64,12 +64,11 @@ from missions._mission import (
     Mission,
     RallyPoint,
     home_item,
-    mission_from_wire,
-    wire_items,
 )
 from missions._plan import format_plan, parse_plan
 from missions._profile import Pump, RelayPump, ServoPump, VehicleProfile
 from missions._simplify import Simplified, line_of_sight, simplify, swept_cells, turning_points
+from missions._wire import mission_from_wire, wire_items
 from missions._wpl import format_wpl, parse_wpl
 
 __all__ = [
