@@ -25,10 +25,11 @@ from dataclasses import dataclass
 from missions._errors import MissionBuildError
 from missions._fence import ObstacleShape, base_rally, grid_fence
 from missions._geo import cell_to_latlon
-from missions._items import Cmd, Frame, MissionItem, quantize_deg
+from missions._items import Cmd, Frame, MissionItem, MissionType, quantize_deg
 from missions._mission import Fence, FenceCircle, FencePolygon, Home, Mission, RallyPoint
 from missions._profile import VehicleProfile
 from missions._simplify import Simplified, simplify
+from missions._wire import wire_items
 from planners import Cell, Grid, Moves, Path
 
 SPEED_TYPE_GROUND = 1.0  # MAVLink SPEED_TYPE_GROUNDSPEED
@@ -37,11 +38,16 @@ THROTTLE_UNCHANGED = -1.0
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class FireMission:
-    """The mission, and how the path was simplified into it."""
+    """The mission, how the path was simplified into it, and the profile it was built for."""
 
     mission: Mission
     simplified: Simplified
     fire: Cell
+    profile: VehicleProfile
+
+    def upload_items(self, mission_type: MissionType = MissionType.MISSION) -> list[MissionItem]:
+        """The list to upload for ``mission_type``, numbered for the profile's autopilot."""
+        return wire_items(self.mission, mission_type, autopilot=self.profile.autopilot)
 
 
 def _q(lat: float, lon: float) -> tuple[float, float]:
@@ -197,4 +203,5 @@ def fire_response_mission(
         mission=Mission(home=home, items=tuple(items), fence=mission_fence, rally=rally_points),
         simplified=simplified,
         fire=fire,
+        profile=profile,
     )

@@ -62,7 +62,7 @@ def _read_one(p: FsPath) -> Mission:
             raise MissionFileError(
                 source=str(p), reason=f"{size} bytes is more than a mission file holds"
             )
-        text = p.read_text(encoding="utf-8")
+        text = p.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise MissionFileError(source=str(p), reason="no such file") from None
     except (OSError, UnicodeDecodeError) as exc:

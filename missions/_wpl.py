@@ -139,6 +139,9 @@ def _parse_line(fields: list[str], source: str, line: int) -> tuple[int, Mission
     lon = _float(fields[9], "longitude", source, line)
     alt = _float(fields[10], "altitude", source, line)
     autocontinue = _int(fields[11], "autocontinue", source, line)
+    if seq == 0 and command == 0:
+        # Mission Planner writes home as command 0; pymavlink's loader reads it as a waypoint.
+        command = int(Cmd.NAV_WAYPOINT)
     if command not in Cmd._value2member_map_:
         raise MissionFileError(source=source, line=line, reason=f"unknown command {command}")
     if frame not in Frame._value2member_map_:

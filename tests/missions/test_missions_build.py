@@ -123,6 +123,9 @@ def test_ardupilot_gets_home_at_seq_0_and_px4_does_not() -> None:
     assert ap[1:] == px4 == list(mission.items)
     assert mission_from_wire(ap, autopilot="ardupilot") == mission
     assert mission_from_wire(px4, autopilot="px4", home=mission.home) == mission
+    built = fire_response_mission(GRID, path, fire=(7, 3), profile=VehicleProfile(autopilot="px4"))
+    assert built.upload_items() == px4
+    assert fire_response_mission(GRID, path, fire=(7, 3)).upload_items() == ap
 
 
 def test_do_jump_targets_move_down_one_for_px4() -> None:

@@ -231,6 +231,14 @@ def test_bad_files_are_refused_with_line_and_reason(
     assert str(path) in str(err.value)
 
 
+def test_mission_planners_command_0_home_and_a_byte_order_mark_are_read(tmp_path: Path) -> None:
+    path = tmp_path / "mp.waypoints"
+    path.write_bytes(("\ufeff" + HEADER + HOME.replace("\t16\t", "\t0\t") + WP).encode())
+    mission = read_mission(path)
+    assert mission.home == Home(lat_deg=-35.3632621, lon_deg=149.1652374, alt_m=584.0)
+    assert len(mission.items) == 1
+
+
 def test_a_failed_write_leaves_the_old_file_whole(tmp_path: Path) -> None:
     path = tmp_path / "keep.waypoints"
     good = Mission(home=Home(lat_deg=1.0, lon_deg=2.0))
