@@ -102,6 +102,9 @@ def write_mission(
 ) -> list[FsPath]:
     """Write a mission in the format its suffix names; return every file written.
 
+    For a WPL mission, ``name.fence<suffix>`` and ``name.rally<suffix>`` hold its fence and rally
+    points; a companion the mission no longer has is removed.
+
     Raises
     ------
     MissionFileError
@@ -138,6 +141,12 @@ def write_mission(
             raise MissionFileError(source=str(target), reason="the directory does not exist")
     for target, text in outputs:
         _atomic_write(target, text)
+    if suffix in WPL_SUFFIXES:
+        # A companion left from an earlier write would be read back as this mission's fence.
+        for kind in ("fence", "rally"):
+            stale = _companion(p, kind)
+            if stale not in {t for t, _ in outputs} and stale.is_file():
+                stale.unlink()
     return [target for target, _ in outputs]
 
 

@@ -130,6 +130,9 @@ def test_fence_and_rally_go_to_companion_files_and_come_back(tmp_path: Path) -> 
     alone = read_mission(tmp_path / "fire.waypoints", companions=False)
     assert alone.fence.empty
     assert alone.rally == ()
+    write_mission(tmp_path / "fire.waypoints", alone)  # no fence now: no stale fence file
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fire.waypoints"]
+    assert read_mission(tmp_path / "fire.waypoints") == alone
 
 
 @pytest.fixture
