@@ -12,9 +12,14 @@ import sys
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 
-from gcs.cli import _admin, _operator, _plan
+from gcs.cli import _admin, _mission, _operator, _plan
 
-_COMMANDS = (_plan, _admin, _operator)
+_COMMANDS = (
+    _plan,
+    _admin,
+    _operator,
+    _mission,
+)
 
 
 def _version() -> str:
