@@ -1,0 +1,199 @@
+"""Reading any MCAP file, complete or cut short.
+
+Every file is read record by record with ``mcap.stream_reader.StreamReader``, in file order,
+so a file without a summary -- a recorder that was killed -- reads exactly like a complete one
+up to its first damaged record, and is reported as truncated (``fireline log recover``
+rewrites it with an index). The recorder writes in arrival order, so file order is log-time
+order for its files; :func:`sorted_messages` sorts for the others. Files Fireline did not
+write read the same way: nothing here depends on Fireline's channels.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import struct
+import zlib
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from logs._errors import RecordingError
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ChannelInfo:
+    id: int
+    topic: str
+    message_encoding: str
+    schema_name: str
+    schema_encoding: str
+    metadata: dict[str, str] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RecordedMessage:
+    """One message as read back: its channel, times (integer ns) and bytes."""
+
+    channel: ChannelInfo
+    log_time_ns: int
+    publish_time_ns: int
+    sequence: int
+    data: bytes
+
+    @property
+    def topic(self) -> str:
+        return self.channel.topic
+
+
+def topic_matches(topic: str, globs: Sequence[str]) -> bool:
+    """Shell-style globs over the whole topic; no globs matches everything.
+
+    >>> topic_matches("fireline/drill/wsan/alerts/3/4", ["*/wsan/alerts/*"])
+    True
+    """
+    return not globs or any(fnmatch.fnmatchcase(topic, g) for g in globs)
+
+
+# What a truncated or corrupt tail raises inside the mcap stream reader.
+_TAIL_ERRORS: tuple[type[BaseException], ...] = (struct.error, ValueError, EOFError, zlib.error)
+
+
+def _tail_errors() -> tuple[type[BaseException], ...]:
+    from mcap.exceptions import McapError
+
+    try:
+        import zstandard
+
+        extra: tuple[type[BaseException], ...] = (zstandard.ZstdError,)
+    except ImportError:  # pragma: no cover - zstandard is a dependency
+        extra = ()
+    return (*_TAIL_ERRORS, McapError, RuntimeError, *extra)
+
+
+@dataclass(slots=True, kw_only=True)
+class Scan:
+    """Everything found reading a file front to back."""
+
+    profile: str = ""
+    library: str = ""
+    channels: dict[int, ChannelInfo] = field(default_factory=dict)
+    schemas: dict[int, Any] = field(default_factory=dict)
+    metadata: list[tuple[str, dict[str, str]]] = field(default_factory=list)
+    attachments: list[Any] = field(default_factory=list)
+    truncated: bool = False
+    complete: bool = False
+    error: str = ""
+
+
+def _open(path: Path) -> Any:
+    try:
+        return open(path, "rb")  # closed by the callers' with
+    except OSError as exc:
+        raise RecordingError(path=str(path), reason=exc.strerror or str(exc)) from None
+
+
+def stream_records(path: str | Path, scan: Scan) -> Iterator[Any]:
+    """Every record of the file in file order (chunks opened), filling ``scan`` as it goes.
+
+    Stops quietly at a damaged tail and sets ``scan.truncated``.
+
+    Raises
+    ------
+    RecordingError
+        When the file is not an MCAP file at all.
+    """
+    from mcap.exceptions import InvalidMagic
+    from mcap.records import Channel, DataEnd, Footer, Header, Metadata, Schema
+    from mcap.stream_reader import StreamReader
+
+    path = Path(path)
+    with _open(path) as stream:
+        reader = StreamReader(stream, skip_magic=False)
+        it = iter(reader.records)
+        while True:
+            try:
+                record = next(it)
+            except StopIteration:
+                break
+            except InvalidMagic:
+                raise RecordingError(path=str(path), reason="not an MCAP file") from None
+            except _tail_errors() as exc:
+                scan.truncated, scan.error = True, f"{type(exc).__name__}: {exc}"
+                break
+            if isinstance(record, Header):
+                scan.profile, scan.library = record.profile, record.library
+            elif isinstance(record, Schema):
+                scan.schemas[record.id] = record
+            elif isinstance(record, Channel):
+                schema = scan.schemas.get(record.schema_id)
+                scan.channels[record.id] = ChannelInfo(
+                    id=record.id,
+                    topic=record.topic,
+                    message_encoding=record.message_encoding,
+                    schema_name=schema.name if schema else "",
+                    schema_encoding=schema.encoding if schema else "",
+                    metadata=dict(record.metadata),
+                )
+            elif isinstance(record, Metadata):
+                scan.metadata.append((record.name, dict(record.metadata)))
+            elif isinstance(record, DataEnd):
+                scan.complete = True
+            elif isinstance(record, Footer):
+                break
+            yield record
+    if not scan.complete:
+        scan.truncated = True
+
+
+def read_messages(
+    path: str | Path,
+    *,
+    topics: Sequence[str] = (),
+    start_ns: int | None = None,
+    end_ns: int | None = None,
+    scan: Scan | None = None,
+) -> Iterator[RecordedMessage]:
+    """The messages of a file, filtered by topic globs and absolute log time ``[start, end)``.
+
+    Messages come in file order; ``scan`` (if given) is filled with the channels, metadata and
+    whether the file was cut short.
+    """
+    from mcap.records import Message
+
+    scan = Scan() if scan is None else scan
+    for record in stream_records(path, scan):
+        if not isinstance(record, Message):
+            continue
+        if start_ns is not None and record.log_time < start_ns:
+            continue
+        if end_ns is not None and record.log_time >= end_ns:
+            continue
+        channel = scan.channels.get(record.channel_id)
+        if channel is None:
+            channel = ChannelInfo(
+                id=record.channel_id,
+                topic=f"(unknown channel {record.channel_id})",
+                message_encoding="",
+                schema_name="",
+                schema_encoding="",
+            )
+        if not topic_matches(channel.topic, topics):
+            continue
+        yield RecordedMessage(
+            channel=channel,
+            log_time_ns=record.log_time,
+            publish_time_ns=record.publish_time,
+            sequence=record.sequence,
+            data=bytes(record.data),
+        )
+
+
+def sorted_messages(
+    path: str | Path, *, topics: Sequence[str] = (), scan: Scan | None = None
+) -> list[RecordedMessage]:
+    """All matching messages sorted by log time (file position breaks ties)."""
+    out = list(read_messages(path, topics=topics, scan=scan))
+    # sort() is stable, so equal log times keep file order.
+    out.sort(key=lambda m: m.log_time_ns)
+    return out
