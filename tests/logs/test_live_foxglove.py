@@ -1,0 +1,88 @@
+"""The live view: a plain WebSocket client speaking the Foxglove protocol receives a fix."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import struct
+import tempfile
+import time
+from pathlib import Path
+
+from logs._live import FoxgloveLive
+from logs._record_process import Capture
+from logs._recorder import Recorder
+from logs._wellknown import LOCATION_FIX
+
+SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]
+MESSAGE_DATA = 0x01  # binary opcode: subscription id u32, log time u64, payload
+
+
+def _vehicle(stamp_ns: int) -> bytes:
+    return json.dumps(
+        {
+            "version": 1,
+            "sysid": 1,
+            "stamp_ns": stamp_ns,
+            "sim_s": 1.0,
+            "lat_deg": 45.5,
+            "lon_deg": 7.25,
+            "x_m": 1.0,
+            "y_m": 2.0,
+            "heading_deg": 90.0,
+            "speed_m_s": 1.0,
+            "pump_on": False,
+        }
+    ).encode()
+
+
+async def _receive_fix(port: int, capture: Capture) -> tuple[dict[str, object], bytes]:
+    import websockets
+
+    async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=SUBPROTOCOLS) as ws:
+        # Publish until the fix channel is advertised (channels appear on first message).
+        channel = None
+        async with asyncio.timeout(10):
+            while channel is None:
+                now = time.time_ns()
+                capture.handle("fireline/drill/sim/vehicles/1", _vehicle(now), now)
+                try:
+                    raw = await asyncio.wait_for(ws.recv(), 0.2)
+                except TimeoutError:
+                    continue
+                if isinstance(raw, str):
+                    msg = json.loads(raw)
+                    if msg.get("op") == "advertise":
+                        for ch in msg["channels"]:
+                            if ch["topic"] == "/fix/sim/1":
+                                channel = ch
+            await ws.send(
+                json.dumps({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": channel["id"]}]})
+            )
+            while True:
+                now = time.time_ns()
+                capture.handle("fireline/drill/sim/vehicles/1", _vehicle(now), now)
+                try:
+                    raw = await asyncio.wait_for(ws.recv(), 0.2)
+                except TimeoutError:
+                    continue
+                if isinstance(raw, bytes) and raw[0] == MESSAGE_DATA:
+                    (sub_id,) = struct.unpack_from("<I", raw, 1)
+                    assert sub_id == 7
+                    return channel, raw[1 + 4 + 8 :]
+
+
+def test_websocket_client_receives_location_fix() -> None:
+    import jsonschema
+
+    with tempfile.TemporaryDirectory() as tmp:
+        with FoxgloveLive(port=0) as live, Recorder(Path(tmp) / "live.mcap") as rec:
+            assert live.port > 0
+            capture = Capture(recorder=rec, site="drill", live=live)
+            channel, payload = asyncio.run(_receive_fix(live.port, capture))
+    assert channel["schemaName"] == "foxglove.LocationFix"
+    assert channel["encoding"] == "json"
+    assert json.loads(channel["schema"]) == LOCATION_FIX
+    fix = json.loads(payload)
+    jsonschema.validate(fix, LOCATION_FIX)
+    assert (fix["latitude"], fix["longitude"]) == (45.5, 7.25)
