@@ -7,6 +7,14 @@ of keys and schemas.
 
 from logs._clock import SimClock
 from logs._errors import LogError, PayloadError, RecordingError
+from logs._inspect import LogInfo, TimelineEvent, cat, export_tlog, info
+from logs._live import FoxgloveLive
+from logs._mavlink_decode import DecodedFrame, MavlinkStream
+from logs._read import ChannelInfo, RecordedMessage, ordered_messages, read_messages
+from logs._record_process import Capture, RecordingReport, record, recording_metadata
+from logs._recorder import ChannelSpec, Recorder
+from logs._recover import RecoverResult, recover
+from logs._replay import ReplayReport, replay
 from logs._schemas import MAX_PAYLOAD_BYTES, PayloadSchema, catalogue, decode, encode, schema_for
 from logs._zenoh import (
     DEFAULT_ENDPOINT,
@@ -31,23 +39,45 @@ __all__ = [
     "DEFAULT_SITE",
     "MAX_PAYLOAD_BYTES",
     "PREFIX",
+    "Capture",
+    "ChannelInfo",
+    "ChannelSpec",
+    "DecodedFrame",
+    "FoxgloveLive",
     "LogError",
+    "LogInfo",
+    "MavlinkStream",
     "PayloadError",
     "PayloadSchema",
+    "RecordedMessage",
+    "Recorder",
     "RecordingError",
+    "RecordingReport",
+    "RecoverResult",
+    "ReplayReport",
     "SimClock",
+    "TimelineEvent",
     "ZenohOptions",
     "add_zenoh_arguments",
+    "cat",
     "catalogue",
     "check_site",
     "config_json",
     "decode",
     "encode",
+    "export_tlog",
     "free_tcp_endpoint",
+    "info",
     "key",
     "make_config",
     "open_session",
     "options_from_args",
+    "ordered_messages",
+    "read_messages",
+    "record",
+    "recording_metadata",
+    "recover",
+    "replay",
     "schema_for",
     "suffix_of",
 ]

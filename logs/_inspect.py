@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from logs._errors import RecordingError
-from logs._read import RecordedMessage, Scan, read_messages
+from logs._read import RecordedMessage, Scan, ordered_messages, read_messages
 
 EVENT_OF_STATE = {
     "new": "incident",
@@ -292,13 +292,14 @@ def cat(
     start_s: float | None = None,
     end_s: float | None = None,
 ) -> Iterator[dict[str, Any]]:
-    """The messages as JSON-able dicts, filtered by topic globs and seconds from the start."""
+    """The messages as JSON-able dicts in log-time order, filtered by topic globs and by
+    seconds from the first message ``[start_s, end_s)``."""
     base = start_time_ns(path)
     if base is None:
         return
     start_ns = None if start_s is None else base + round(start_s * 1e9)
     end_ns = None if end_s is None else base + round(end_s * 1e9)
-    for msg in read_messages(path, topics=topics, start_ns=start_ns, end_ns=end_ns):
+    for msg in ordered_messages(path, topics=topics, start_ns=start_ns, end_ns=end_ns):
         yield message_json(msg, start_ns=base)
 
 
@@ -315,9 +316,7 @@ def export_tlog(path: str | Path, out: str | Path) -> int:
     the Unix epoch, the format MAVProxy writes and pymavlink's ``mavlink_connection`` reads.
     Both directions (``rx`` and ``tx``) go in, in log-time order.
     """
-    frames = sorted(
-        (m for m in read_messages(path) if is_mavlink_frame(m)), key=lambda m: m.log_time_ns
-    )
+    frames = [m for m in ordered_messages(path) if is_mavlink_frame(m)]
     try:
         with open(out, "wb") as stream:
             for msg in frames:

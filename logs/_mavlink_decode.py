@@ -120,8 +120,10 @@ def message_schema(name: str) -> dict[str, Any]:
             "properties": {k: {"type": "integer"} for k in ("sysid", "compid", "seq", "msgid")},
         }
     }
-    for fname, ftype, length in zip(cls.fieldnames, cls.fieldtypes, cls.array_lengths, strict=True):
-        props[fname] = _field_schema(ftype, length)
+    # array_lengths follows the wire order (ordered_fieldnames), fieldtypes the XML order.
+    lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths, strict=True))
+    for fname, ftype in zip(cls.fieldnames, cls.fieldtypes, strict=True):
+        props[fname] = _field_schema(ftype, lengths[fname])
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": f"mavlink.{name}",

@@ -189,11 +189,58 @@ def read_messages(
         )
 
 
-def sorted_messages(
-    path: str | Path, *, topics: Sequence[str] = (), scan: Scan | None = None
-) -> list[RecordedMessage]:
+def ordered_messages(
+    path: str | Path,
+    *,
+    topics: Sequence[str] = (),
+    start_ns: int | None = None,
+    end_ns: int | None = None,
+) -> Iterator[RecordedMessage]:
+    """Like :func:`read_messages`, but in log-time order (file position breaks ties).
+
+    A complete file is read through its index with ``mcap.reader.make_reader`` (which merges
+    overlapping chunks without loading the file); a file without a summary in file order.
+    """
+    from mcap.reader import make_reader
+
+    with _open(Path(path)) as stream:
+        try:
+            reader = make_reader(stream)
+            summary = reader.get_summary()
+        except _tail_errors():
+            summary = None
+        if summary is None:
+            yield from read_messages(path, topics=topics, start_ns=start_ns, end_ns=end_ns)
+            return
+        channels = {}
+        for cid, ch in summary.channels.items():
+            schema = summary.schemas.get(ch.schema_id)
+            channels[cid] = ChannelInfo(
+                id=cid,
+                topic=ch.topic,
+                message_encoding=ch.message_encoding,
+                schema_name=schema.name if schema else "",
+                schema_encoding=schema.encoding if schema else "",
+                metadata=dict(ch.metadata),
+            )
+        wanted = [c.topic for c in channels.values() if topic_matches(c.topic, topics)]
+        if not wanted:
+            return
+        for _, channel, message in reader.iter_messages(
+            topics=wanted, starting_at=start_ns, ending_before=end_ns, log_time_order=True
+        ):
+            yield RecordedMessage(
+                channel=channels[channel.id],
+                log_time_ns=message.log_time,
+                publish_time_ns=message.publish_time,
+                sequence=message.sequence,
+                data=bytes(message.data),
+            )
+
+
+def sorted_messages(path: str | Path, *, topics: Sequence[str] = ()) -> list[RecordedMessage]:
     """All matching messages sorted by log time (file position breaks ties)."""
-    out = list(read_messages(path, topics=topics, scan=scan))
-    # sort() is stable, so equal log times keep file order.
+    out = list(ordered_messages(path, topics=topics))
+    # A truncated file came in file order; sort() is stable, so ties keep it.
     out.sort(key=lambda m: m.log_time_ns)
     return out

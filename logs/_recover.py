@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import BinaryIO
 
 from logs._errors import RecordingError
 from logs._read import Scan, stream_records
@@ -54,9 +55,6 @@ def recover(in_path: str | Path, out_path: str | Path | None = None) -> RecoverR
     RecordingError
         When the input is not MCAP, or the output would overwrite the input.
     """
-    from mcap.records import Attachment, Channel, Message, Metadata, Schema
-    from mcap.writer import CompressionType, Writer
-
     src = Path(in_path)
     dst = Path(out_path) if out_path is not None else default_recovered_path(src)
     if dst.resolve() == src.resolve():
@@ -69,48 +67,12 @@ def recover(in_path: str | Path, out_path: str | Path | None = None) -> RecoverR
         stream = open(dst, "wb")  # noqa: SIM115
     except OSError as exc:
         raise RecordingError(path=str(dst), reason=exc.strerror or str(exc)) from None
-    with stream:
-        writer = Writer(stream, compression=CompressionType.ZSTD)
-        started = False
-        for record in stream_records(src, scan):
-            if not started:
-                writer.start(profile=scan.profile, library=scan.library or LIBRARY)
-                started = True
-            if isinstance(record, Schema) and record.id not in schema_ids:
-                schema_ids[record.id] = writer.register_schema(
-                    name=record.name, encoding=record.encoding, data=record.data
-                )
-            elif isinstance(record, Channel) and record.id not in channel_ids:
-                channel_ids[record.id] = writer.register_channel(
-                    topic=record.topic,
-                    message_encoding=record.message_encoding,
-                    schema_id=schema_ids.get(record.schema_id, 0),
-                    metadata=dict(record.metadata),
-                )
-            elif isinstance(record, Message) and record.channel_id in channel_ids:
-                writer.add_message(
-                    channel_id=channel_ids[record.channel_id],
-                    log_time=record.log_time,
-                    data=record.data,
-                    publish_time=record.publish_time,
-                    sequence=record.sequence,
-                )
-                counts["messages"] += 1
-            elif isinstance(record, Metadata):
-                writer.add_metadata(record.name, dict(record.metadata))
-                counts["metadata"] += 1
-            elif isinstance(record, Attachment):
-                writer.add_attachment(
-                    create_time=record.create_time,
-                    log_time=record.log_time,
-                    name=record.name,
-                    media_type=record.media_type,
-                    data=record.data,
-                )
-                counts["attachments"] += 1
-        if not started:
-            writer.start(profile="", library=LIBRARY)
-        writer.finish()  # type: ignore[no-untyped-call]
+    try:
+        with stream:
+            _copy(src, stream, scan, counts, schema_ids, channel_ids)
+    except RecordingError:
+        dst.unlink(missing_ok=True)  # nothing half-written is left behind
+        raise
     return RecoverResult(
         out_path=dst,
         messages=counts["messages"],
@@ -120,3 +82,57 @@ def recover(in_path: str | Path, out_path: str | Path | None = None) -> RecoverR
         was_truncated=scan.truncated,
         reason=scan.error or ("no summary" if scan.truncated else ""),
     )
+
+
+def _copy(
+    src: Path,
+    stream: BinaryIO,
+    scan: Scan,
+    counts: dict[str, int],
+    schema_ids: dict[int, int],
+    channel_ids: dict[int, int],
+) -> None:
+    from mcap.records import Attachment, Channel, Message, Metadata, Schema
+    from mcap.writer import CompressionType, Writer
+
+    writer = Writer(stream, compression=CompressionType.ZSTD)
+    started = False
+    for record in stream_records(src, scan):
+        if not started:
+            writer.start(profile=scan.profile, library=scan.library or LIBRARY)
+            started = True
+        if isinstance(record, Schema) and record.id not in schema_ids:
+            schema_ids[record.id] = writer.register_schema(
+                name=record.name, encoding=record.encoding, data=record.data
+            )
+        elif isinstance(record, Channel) and record.id not in channel_ids:
+            channel_ids[record.id] = writer.register_channel(
+                topic=record.topic,
+                message_encoding=record.message_encoding,
+                schema_id=schema_ids.get(record.schema_id, 0),
+                metadata=dict(record.metadata),
+            )
+        elif isinstance(record, Message) and record.channel_id in channel_ids:
+            writer.add_message(
+                channel_id=channel_ids[record.channel_id],
+                log_time=record.log_time,
+                data=record.data,
+                publish_time=record.publish_time,
+                sequence=record.sequence,
+            )
+            counts["messages"] += 1
+        elif isinstance(record, Metadata):
+            writer.add_metadata(record.name, dict(record.metadata))
+            counts["metadata"] += 1
+        elif isinstance(record, Attachment):
+            writer.add_attachment(
+                create_time=record.create_time,
+                log_time=record.log_time,
+                name=record.name,
+                media_type=record.media_type,
+                data=record.data,
+            )
+            counts["attachments"] += 1
+    if not started:
+        writer.start(profile="", library=LIBRARY)
+    writer.finish()  # type: ignore[no-untyped-call]

@@ -100,6 +100,7 @@ def replay(
     site: str | None = None,
     stop: threading.Event | None = None,
     progress: Progress | None = None,
+    before_start: Callable[[str], None] | None = None,
     clock: Callable[[], float] = time.monotonic,
 ) -> ReplayReport:
     """Publish a recording through ``publish(key, payload)``.
@@ -112,6 +113,9 @@ def replay(
         Start again from ``start_s`` after the last message, until ``stop`` is set.
     progress
         Called as ``progress(done, total, recorded_seconds)`` after each message.
+    before_start
+        Called once with the first key to be published, before the clock starts (to wait
+        for subscribers: :func:`wait_for_subscribers`).
 
     Raises
     ------
@@ -124,6 +128,8 @@ def replay(
         check_site(site)
     items = plan(path, topics=topics, start_s=start_s)
     stop = stop or threading.Event()
+    if items and before_start is not None:
+        before_start(rekey(items[0][1], site))
     began = clock()
     published = passes = 0
     while items and not stop.is_set():
@@ -154,3 +160,21 @@ def zenoh_publisher(session: object) -> Publish:
         session.put(key, data, congestion_control=zenoh.CongestionControl.BLOCK)  # type: ignore[attr-defined]
 
     return put
+
+
+def wait_for_subscribers(session: object, key: str, *, timeout_s: float) -> bool:
+    """Wait until some subscriber matches ``key`` (at most ``timeout_s``); True if one did.
+
+    A freshly opened session learns the network's subscriptions a moment after it connects;
+    publishing before that would send the first messages to no one.
+    """
+    pub = session.declare_publisher(key)  # type: ignore[attr-defined]
+    try:
+        deadline = time.monotonic() + timeout_s
+        while not pub.matching_status.matching:
+            if time.monotonic() >= deadline:
+                return False
+            time.sleep(0.01)
+        return True
+    finally:
+        pub.undeclare()

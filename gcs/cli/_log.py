@@ -114,6 +114,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--topic", action="append", default=[], metavar="GLOB", help="(repeatable)")
     p.add_argument("--start", type=float, default=0.0, metavar="S", help="skip the first S seconds")
     p.add_argument("--loop", action="store_true", help="start again at the end, until Ctrl-C")
+    p.add_argument(
+        "--wait",
+        type=float,
+        default=2.0,
+        metavar="S",
+        help="wait up to S seconds for a subscriber before starting (default 2)",
+    )
     p.set_defaults(run=run_replay)
 
 
@@ -269,6 +276,13 @@ def _progress_bar() -> object:
     return show
 
 
+def _wait(session: object, key: str, timeout_s: float) -> None:
+    from logs._replay import wait_for_subscribers
+
+    if not wait_for_subscribers(session, key, timeout_s=timeout_s):
+        print(f"no subscriber for {key} after {timeout_s} s; replaying anyway", file=sys.stderr)
+
+
 def run_replay(args: argparse.Namespace) -> int:
     import threading
 
@@ -300,6 +314,7 @@ def run_replay(args: argparse.Namespace) -> int:
                 site=new_site,
                 stop=stop,
                 progress=progress,
+                before_start=lambda key: _wait(session, key, args.wait),
             )
     except (LogError, ValueError) as exc:
         return fail(str(exc))

@@ -5,7 +5,6 @@ from __future__ import annotations
 import asyncio
 import json
 import struct
-import tempfile
 import time
 from pathlib import Path
 
@@ -57,7 +56,9 @@ async def _receive_fix(port: int, capture: Capture) -> tuple[dict[str, object], 
                             if ch["topic"] == "/fix/sim/1":
                                 channel = ch
             await ws.send(
-                json.dumps({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": channel["id"]}]})
+                json.dumps(
+                    {"op": "subscribe", "subscriptions": [{"id": 7, "channelId": channel["id"]}]}
+                )
             )
             while True:
                 now = time.time_ns()
@@ -72,14 +73,13 @@ async def _receive_fix(port: int, capture: Capture) -> tuple[dict[str, object], 
                     return channel, raw[1 + 4 + 8 :]
 
 
-def test_websocket_client_receives_location_fix() -> None:
+def test_websocket_client_receives_location_fix(tmp_path: Path) -> None:
     import jsonschema
 
-    with tempfile.TemporaryDirectory() as tmp:
-        with FoxgloveLive(port=0) as live, Recorder(Path(tmp) / "live.mcap") as rec:
-            assert live.port > 0
-            capture = Capture(recorder=rec, site="drill", live=live)
-            channel, payload = asyncio.run(_receive_fix(live.port, capture))
+    with FoxgloveLive(port=0) as live, Recorder(tmp_path / "live.mcap") as rec:
+        assert live.port > 0
+        capture = Capture(recorder=rec, site="drill", live=live)
+        channel, payload = asyncio.run(_receive_fix(live.port, capture))
     assert channel["schemaName"] == "foxglove.LocationFix"
     assert channel["encoding"] == "json"
     assert json.loads(channel["schema"]) == LOCATION_FIX

@@ -24,8 +24,16 @@ RATE_HZ = 1000
 
 def _alert(seq: int) -> bytes:
     return json.dumps(
-        {"version": 1, "x": 1, "y": 2, "seq": seq, "stamp_ns": time.time_ns(), "sim_s": 0.0,
-         "temperature_c": 90.0, "rule": "threshold"}
+        {
+            "version": 1,
+            "x": 1,
+            "y": 2,
+            "seq": seq,
+            "stamp_ns": time.time_ns(),
+            "sim_s": 0.0,
+            "temperature_c": 90.0,
+            "rule": "threshold",
+        }
     ).encode()
 
 
@@ -35,15 +43,28 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path: Path) -> None:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     with open_session(ZenohOptions(site=SITE, listen=(endpoint,))) as session:
         proc = subprocess.Popen(
-            [sys.executable, "-c", "import sys; from gcs.cli import main; sys.exit(main())",
-             "record", "--site", SITE, "--connect", endpoint, "--out", str(out)],
-            env=env, stderr=subprocess.PIPE, text=True,
+            [
+                sys.executable,
+                "-c",
+                "import sys; from gcs.cli import main; sys.exit(main())",
+                "record",
+                "--site",
+                SITE,
+                "--connect",
+                endpoint,
+                "--out",
+                str(out),
+            ],
+            env=env,
+            stderr=subprocess.PIPE,
+            text=True,
         )
         try:
             assert proc.stderr is not None
             assert proc.stderr.readline().startswith("recording")
-            pub = session.declare_publisher(f"fireline/{SITE}/wsan/alerts/1/2",
-                                            congestion_control=zenoh.CongestionControl.BLOCK)
+            pub = session.declare_publisher(
+                f"fireline/{SITE}/wsan/alerts/1/2", congestion_control=zenoh.CongestionControl.BLOCK
+            )
             deadline = time.monotonic() + 10
             while not pub.matching_status.matching:
                 assert time.monotonic() < deadline
@@ -70,8 +91,11 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path: Path) -> None:
     assert proc.returncode == -signal.SIGKILL
 
     scan = Scan()
-    seqs = [json.loads(m.data)["seq"] for m in read_messages(out, scan=scan)
-            if m.topic.endswith("alerts/1/2")]
+    seqs = [
+        json.loads(m.data)["seq"]
+        for m in read_messages(out, scan=scan)
+        if m.topic.endswith("alerts/1/2")
+    ]
     assert scan.truncated  # no summary: the recorder never finished
     assert seqs == list(range(len(seqs)))  # a prefix, nothing missing inside it
     must_have = sum(1 for t in sent_at if t < killed_at - 1.0)
@@ -82,9 +106,13 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path: Path) -> None:
     with open(fixed, "rb") as f:
         reader = make_reader(f)
         summary = reader.get_summary()
-        assert summary is not None and summary.chunk_indexes
-        got = [json.loads(m.data)["seq"] for _, c, m in reader.iter_messages()
-               if c.topic.endswith("alerts/1/2")]
+        assert summary is not None
+        assert summary.chunk_indexes
+        got = [
+            json.loads(m.data)["seq"]
+            for _, c, m in reader.iter_messages()
+            if c.topic.endswith("alerts/1/2")
+        ]
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
     assert got == seqs
     assert meta["fireline"]["site"] == SITE

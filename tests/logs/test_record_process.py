@@ -70,28 +70,39 @@ def run_recorder(options: ZenohOptions, out: Path, **kw: Any) -> tuple[threading
     return stop, finish
 
 
-def test_records_every_message_valid_or_not(network: tuple[Any, ZenohOptions], tmp_path: Path) -> None:
+def test_records_every_message_valid_or_not(
+    network: tuple[Any, ZenohOptions], tmp_path: Path
+) -> None:
     session, options = network
     out = tmp_path / "drill.mcap"
-    meta = recording_metadata(site=SITE, speedup=20.0, map_name="forest.map", planner="astar",
-                              scenario="s1")
+    meta = recording_metadata(
+        site=SITE, speedup=20.0, map_name="forest.map", planner="astar", scenario="s1"
+    )
     _, finish = run_recorder(options, out, metadata=meta)
     try:
-        alerts = session.declare_publisher(f"fireline/{SITE}/wsan/alerts/3/4",
-                                           congestion_control=zenoh.CongestionControl.BLOCK)
+        alerts = session.declare_publisher(
+            f"fireline/{SITE}/wsan/alerts/3/4", congestion_control=zenoh.CongestionControl.BLOCK
+        )
         wait_matched(alerts)
         link = mav.MAVLink(None, srcSystem=1, srcComponent=1)
         for seq in range(200):
             alerts.put(alert(3, 4, seq))
         session.put(f"fireline/{SITE}/wsan/alerts/3/4", b'{"version": 1, "x": "three"}')
-        session.put(f"fireline/{SITE}/gcs/mavlink/1/rx", link.heartbeat_encode(10, 3, 0, 0, 0).pack(link))
-        session.put(f"fireline/{SITE}/gcs/mavlink/1/rx", link.statustext_encode(4, b"Low battery").pack(link))
+        session.put(
+            f"fireline/{SITE}/gcs/mavlink/1/rx", link.heartbeat_encode(10, 3, 0, 0, 0).pack(link)
+        )
+        session.put(
+            f"fireline/{SITE}/gcs/mavlink/1/rx",
+            link.statustext_encode(4, b"Low battery").pack(link),
+        )
         session.put(f"fireline/{SITE}/unknown/thing", b"\x00\xff raw")
         session.put("fireline/othersite/wsan/alerts/1/1", alert(1, 1, 0))  # not our site
         time.sleep(0.3)
     finally:
         report = finish()
-    assert report.received == 204 and report.written == 204 and report.invalid == 1
+    assert report.received == 204
+    assert report.written == 204
+    assert report.invalid == 1
     assert report.lost == 0
     with open(out, "rb") as f:
         reader = make_reader(f)
@@ -106,9 +117,11 @@ def test_records_every_message_valid_or_not(network: tuple[Any, ZenohOptions], t
     assert by_topic[f"fireline/{SITE}/unknown/thing"] == [b"\x00\xff raw"]
     assert len(by_topic[f"fireline/{SITE}/gcs/mavlink/1/rx"]) == 2
     heartbeat = json.loads(by_topic["/mavlink/1/rx/HEARTBEAT"][0])
-    assert heartbeat["type"] == 10 and heartbeat["header"]["sysid"] == 1
+    assert heartbeat["type"] == 10
+    assert heartbeat["header"]["sysid"] == 1
     logs = [json.loads(d)["message"] for d in by_topic["/log"]]
-    assert "Low battery" in logs and any("bad payload" in m for m in logs)
+    assert "Low battery" in logs
+    assert any("bad payload" in m for m in logs)
     assert not any(t.startswith("fireline/othersite") for t in by_topic)
     assert meta_read["fireline"]["speedup"] == "20.0"
     assert meta_read["fireline"]["planner"] == "astar"
@@ -124,7 +137,9 @@ def test_records_every_message_valid_or_not(network: tuple[Any, ZenohOptions], t
     assert channels[alert_key].metadata["zenoh_key"] == alert_key
 
 
-def test_publish_time_is_the_payload_stamp(network: tuple[Any, ZenohOptions], tmp_path: Path) -> None:
+def test_publish_time_is_the_payload_stamp(
+    network: tuple[Any, ZenohOptions], tmp_path: Path
+) -> None:
     session, options = network
     out = tmp_path / "t.mcap"
     _, finish = run_recorder(options, out)

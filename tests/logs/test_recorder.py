@@ -40,12 +40,19 @@ def test_round_trip_through_the_mcap_reader(tmp_path: Path, compression: str) ->
         assert summary is not None
         assert summary.statistics.message_count == 100
         (schema,) = summary.schemas.values()
-        assert (schema.name, schema.encoding, json.loads(schema.data)) == ("t.A", "jsonschema", SCHEMA)
+        assert (schema.name, schema.encoding, json.loads(schema.data)) == (
+            "t.A",
+            "jsonschema",
+            SCHEMA,
+        )
         (channel,) = summary.channels.values()
-        assert channel.message_encoding == "json" and channel.metadata == {"k": "v"}
+        assert channel.message_encoding == "json"
+        assert channel.metadata == {"k": "v"}
         chunk_compression = {c.compression for c in summary.chunk_indexes}
         assert chunk_compression == {"" if compression == "none" else compression}
-        assert dict((m.name, m.metadata) for m in reader.iter_metadata())["fireline"] == {"site": "t"}
+        assert dict((m.name, m.metadata) for m in reader.iter_metadata())["fireline"] == {
+            "site": "t"
+        }
 
 
 def test_time_based_flush_puts_messages_on_disk_before_close(tmp_path: Path) -> None:
