@@ -10,7 +10,9 @@ its key:
 - MAVLink frames (``gcs/mavlink/<sysid>/{rx,tx}``) raw with the exact bytes, and decoded, one
   JSON message per frame on ``/mavlink/<sysid>/<dir>/<MESSAGE>``; STATUSTEXT also on ``/log``;
 - vehicle positions also as ``foxglove.LocationFix`` (``/fix/gcs/<sysid>``,
-  ``/fix/sim/<sysid>``) and the world as ``foxglove.Grid`` (``/world/grid``).
+  ``/fix/sim/<sysid>``) and the world as ``foxglove.Grid`` (``/world/grid``);
+- liveliness tokens appearing and vanishing (a sensor node's ``wsan/nodes/<x>/<y>``) and
+  Zenoh deletes, as ``fireline.ZenohEvent`` on ``/liveliness/<key>`` and ``/delete/<key>``.
 
 Topics of derived channels start with ``/`` (never a Zenoh key), and every channel that holds
 Zenoh traffic carries the key in its metadata (``zenoh_key``), which is what replay publishes.
@@ -55,6 +57,15 @@ RAW_SCHEMA = ChannelSpec(
     schema_data=b"a Zenoh payload, the exact bytes as received",
 )
 LOG_TOPIC = "/log"
+EVENT_SCHEMA: dict[str, Any] = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "fireline.ZenohEvent",
+    "description": "A liveliness token appeared (alive) or vanished, or a key was deleted",
+    "type": "object",
+    "required": ["key", "event"],
+    "properties": {"key": {"type": "string"}, "event": {"enum": ["alive", "gone", "delete"]}},
+}
+EVENTS = ("alive", "gone", "delete")
 _GCS_COLOR = (0.1, 0.4, 1.0, 1.0)
 _SIM_COLOR = (1.0, 0.55, 0.0, 1.0)
 
@@ -144,14 +155,32 @@ class Capture:
         obj = log_message(stamp_ns=now, level=level, message=message, name="recorder")
         self._derived(LOG_TOPIC, "foxglove.Log", obj, "", now)
 
-    def handle(self, key: str, payload: bytes, log_time_ns: int) -> None:
-        """Record one sample. Counted as received first, so a failure still shows."""
+    def handle(self, key: str, payload: bytes, log_time_ns: int, kind: str = "put") -> None:
+        """Record one sample (``kind`` ``put``, or one of :data:`EVENTS`).
+
+        Counted as received first, so a failure still shows in the counts.
+        """
         self.counts.received += 1
         try:
-            self._handle(key, payload, log_time_ns)
+            if kind == "put":
+                self._handle(key, payload, log_time_ns)
+            else:
+                self._event(key, kind, log_time_ns)
         except RecordingError:
             self.counts.failed += 1
             raise
+
+    def _event(self, key: str, kind: str, log_ns: int) -> None:
+        topic = f"/{'delete' if kind == 'delete' else 'liveliness'}/{key}"
+        spec = self._spec(
+            "event",
+            topic,
+            lambda: ChannelSpec.json(
+                topic, schema_name="fireline.ZenohEvent", schema=EVENT_SCHEMA, metadata={"key": key}
+            ),
+        )
+        self._emit(spec, _json_bytes({"key": key, "event": kind}), log_ns, log_ns)
+        self.counts.written += 1
 
     def _handle(self, key: str, payload: bytes, log_ns: int) -> None:
         suffix = suffix_of(self.site, key)
@@ -319,11 +348,20 @@ def record(
         Received and written counts; they are also the ``fireline.counts`` metadata record.
     """
     meta = dict(metadata or recording_metadata(site=options.site))
-    inbox: queue.SimpleQueue[tuple[str, bytes, int] | None] = queue.SimpleQueue()
+    import zenoh
+
+    inbox: queue.SimpleQueue[tuple[str, bytes, int, str] | None] = queue.SimpleQueue()
+    delete = zenoh.SampleKind.DELETE
 
     def on_sample(sample: Any) -> None:
         # Stamp at arrival, copy the bytes, hand over: nothing slow on Zenoh's thread.
-        inbox.put((str(sample.key_expr), sample.payload.to_bytes(), time.time_ns()))
+        now = time.time_ns()
+        kind = "delete" if sample.kind == delete else "put"
+        inbox.put((str(sample.key_expr), sample.payload.to_bytes(), now, kind))
+
+    def on_token(sample: Any) -> None:
+        now = time.time_ns()
+        inbox.put((str(sample.key_expr), b"", now, "gone" if sample.kind == delete else "alive"))
 
     with Recorder(
         out,
@@ -347,12 +385,15 @@ def record(
         writer.start()
         try:
             with open_session(options) as session:
-                sub = session.declare_subscriber(f"{PREFIX}/{options.site}/**", on_sample)
+                keyexpr = f"{PREFIX}/{options.site}/**"
+                sub = session.declare_subscriber(keyexpr, on_sample)
+                tokens = session.liveliness().declare_subscriber(keyexpr, on_token, history=True)
                 try:
                     if on_ready is not None:
                         on_ready()
                     stop.wait()
                 finally:
+                    tokens.undeclare()
                     sub.undeclare()
         finally:
             inbox.put(None)

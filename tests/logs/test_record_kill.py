@@ -116,3 +116,71 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path: Path) -> None:
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
     assert got == seqs
     assert meta["fireline"]["site"] == SITE
+
+
+def test_sigint_finishes_the_file_and_reports_counts(tmp_path: Path) -> None:
+    out = tmp_path / "clean.mcap"
+    endpoint = free_tcp_endpoint()
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    with open_session(ZenohOptions(site=SITE, listen=(endpoint,))) as session:
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-c",
+                "import sys; from gcs.cli import main; sys.exit(main())",
+                "record",
+                "--site",
+                SITE,
+                "--connect",
+                endpoint,
+                "--out",
+                str(out),
+                "--compression",
+                "lz4",
+                "--split-duration",
+                "0.3",
+                "--speedup",
+                "15",
+            ],
+            env=env,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        try:
+            assert proc.stderr is not None
+            assert proc.stderr.readline().startswith("recording")
+            pub = session.declare_publisher(
+                f"fireline/{SITE}/wsan/alerts/1/2", congestion_control=zenoh.CongestionControl.BLOCK
+            )
+            deadline = time.monotonic() + 10
+            while not pub.matching_status.matching:
+                assert time.monotonic() < deadline
+                time.sleep(0.02)
+            for seq in range(100):
+                pub.put(_alert(seq))
+                time.sleep(0.01)
+            time.sleep(0.2)
+            proc.send_signal(signal.SIGINT)
+            _, err = proc.communicate(timeout=20)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    assert proc.returncode == 0, err
+    assert "received 100, written 100 (0 invalid, 0 not written)" in err
+    parts = [out, *sorted(tmp_path.glob("clean-*.mcap"))]
+    assert len(parts) >= 3  # one second of alerts split every 0.3 s
+    seqs: list[int] = []
+    for part in parts:
+        with open(part, "rb") as f:
+            reader = make_reader(f)
+            assert reader.get_summary() is not None  # every part is complete
+            meta = {m.name: m.metadata for m in reader.iter_metadata()}
+            assert meta["fireline"]["speedup"] == "15.0"
+            seqs += [
+                json.loads(m.data)["seq"]
+                for _, c, m in reader.iter_messages()
+                if c.topic.endswith("alerts/1/2")
+            ]
+    assert sorted(seqs) == list(range(100))
+    assert meta["fireline.counts"]["written"] == "100"  # in the last part

@@ -155,3 +155,34 @@ def test_publish_time_is_the_payload_stamp(
         (msg,) = [m for _, c, m in make_reader(f).iter_messages() if c.topic.endswith("alerts/0/0")]
     assert msg.publish_time == 1_007
     assert before <= msg.log_time <= time.time_ns()
+
+
+def test_liveliness_tokens_and_deletes_are_recorded(
+    network: tuple[Any, ZenohOptions], tmp_path: Path
+) -> None:
+    session, options = network
+    out = tmp_path / "nodes.mcap"
+    early = session.liveliness().declare_token(f"fireline/{SITE}/wsan/nodes/1/1")
+    _, finish = run_recorder(options, out)
+    try:
+        pub = session.declare_publisher(f"fireline/{SITE}/wsan/alerts/5/5")
+        wait_matched(pub)
+        late = session.liveliness().declare_token(f"fireline/{SITE}/wsan/nodes/2/2")
+        time.sleep(0.3)
+        late.undeclare()
+        session.delete(f"fireline/{SITE}/wsan/alerts/5/5")
+        time.sleep(0.3)
+    finally:
+        report = finish()
+        early.undeclare()
+    with open(out, "rb") as f:
+        events = [
+            (c.topic, json.loads(m.data)["event"])
+            for _, c, m in make_reader(f).iter_messages()
+            if c.topic.startswith(("/liveliness/", "/delete/"))
+        ]
+    nodes = f"/liveliness/fireline/{SITE}/wsan/nodes"
+    assert (f"{nodes}/1/1", "alive") in events  # present before the recorder: history
+    assert events.index((f"{nodes}/2/2", "alive")) < events.index((f"{nodes}/2/2", "gone"))
+    assert (f"/delete/fireline/{SITE}/wsan/alerts/5/5", "delete") in events
+    assert report.lost == 0
