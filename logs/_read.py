@@ -1,11 +1,12 @@
 """Reading any MCAP file, complete or cut short.
 
-Every file is read record by record with ``mcap.stream_reader.StreamReader``, in file order,
-so a file without a summary -- a recorder that was killed -- reads exactly like a complete one
-up to its first damaged record, and is reported as truncated (``fireline log recover``
-rewrites it with an index). The recorder writes in arrival order, so file order is log-time
-order for its files; :func:`sorted_messages` sorts for the others. Files Fireline did not
-write read the same way: nothing here depends on Fireline's channels.
+:func:`read_messages` reads any file record by record with ``mcap.stream_reader.StreamReader``,
+in file order, so a file without a summary -- a recorder that was killed -- reads exactly like a
+complete one up to its first damaged record, and is reported as truncated (``fireline log
+recover`` rewrites it with an index). :func:`ordered_messages` reads a complete file through
+its index in log-time order, and falls back to file order, which is log-time order for the
+recorder's files (it writes in arrival order). Files Fireline did not write read the same way:
+nothing here depends on Fireline's channels.
 """
 
 from __future__ import annotations
@@ -236,11 +237,3 @@ def ordered_messages(
                 sequence=message.sequence,
                 data=bytes(message.data),
             )
-
-
-def sorted_messages(path: str | Path, *, topics: Sequence[str] = ()) -> list[RecordedMessage]:
-    """All matching messages sorted by log time (file position breaks ties)."""
-    out = list(ordered_messages(path, topics=topics))
-    # A truncated file came in file order; sort() is stable, so ties keep it.
-    out.sort(key=lambda m: m.log_time_ns)
-    return out

@@ -14,14 +14,16 @@ be taken for live traffic.
 
 from __future__ import annotations
 
+import itertools
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from logs._errors import RecordingError
-from logs._read import RecordedMessage, sorted_messages, topic_matches
+from logs._inspect import start_time_ns
+from logs._read import RecordedMessage, ordered_messages, topic_matches
 from logs._zenoh import PREFIX, check_site
 
 Publish = Callable[[str, bytes], None]
@@ -67,26 +69,31 @@ def rekey(key: str, site: str | None) -> str:
     return f"{PREFIX}/{check_site(site)}/{parts[2]}"
 
 
-def plan(
+def iter_plan(
     path: str | Path, *, topics: Sequence[str] = (), start_s: float = 0.0
-) -> list[tuple[int, str, bytes]]:
+) -> Iterator[tuple[int, str, bytes]]:
     """The (log time, key, bytes) to publish, in log-time order, from ``start_s`` on.
 
     ``topics`` globs match the recorded key (``*/wsan/alerts/*``); ``start_s`` counts from the
-    file's first message.
+    file's first message. A complete file streams through its index (a long drill is never
+    held in memory); a file without a summary is read in file order, which is log-time order
+    for the recorder's files.
     """
-    messages = sorted_messages(path)
-    if not messages:
-        return []
-    first = messages[0].log_time_ns
+    first = start_time_ns(path)
+    if first is None:
+        return
     begin = first + round(start_s * 1e9)
-    out = []
-    for msg in messages:
+    for msg in ordered_messages(path, start_ns=begin):
         key = zenoh_key(msg)
-        if key is None or msg.log_time_ns < begin or not topic_matches(key, topics):
-            continue
-        out.append((msg.log_time_ns, key, msg.data))
-    return out
+        if key is not None and topic_matches(key, topics):
+            yield (msg.log_time_ns, key, msg.data)
+
+
+def plan(
+    path: str | Path, *, topics: Sequence[str] = (), start_s: float = 0.0
+) -> list[tuple[int, str, bytes]]:
+    """:func:`iter_plan` as a list."""
+    return list(iter_plan(path, topics=topics, start_s=start_s))
 
 
 def replay(
@@ -112,7 +119,8 @@ def replay(
     loop
         Start again from ``start_s`` after the last message, until ``stop`` is set.
     progress
-        Called as ``progress(done, total, recorded_seconds)`` after each message.
+        Called as ``progress(done, total, recorded_seconds)`` after each message (the total
+        costs one extra pass over the file, made only when ``progress`` is given).
     before_start
         Called once with the first key to be published, before the clock starts (to wait
         for subscribers: :func:`wait_for_subscribers`).
@@ -126,16 +134,22 @@ def replay(
         raise RecordingError(path=str(path), reason=f"rate {rate} must be 0 (fastest) or more")
     if site is not None:
         check_site(site)
-    items = plan(path, topics=topics, start_s=start_s)
     stop = stop or threading.Event()
-    if items and before_start is not None:
-        before_start(rekey(items[0][1], site))
+    total = 0
+    if progress is not None:
+        total = sum(1 for _ in iter_plan(path, topics=topics, start_s=start_s))
     began = clock()
     published = passes = 0
-    while items and not stop.is_set():
+    while not stop.is_set():
+        items = iter_plan(path, topics=topics, start_s=start_s)
+        head = next(items, None)
+        if head is None:
+            break
+        if passes == 0 and before_start is not None:
+            before_start(rekey(head[1], site))
         passes += 1
-        t0_ns, t0 = items[0][0], clock()
-        for done, (log_ns, key, data) in enumerate(items, 1):
+        t0_ns, t0 = head[0], clock()
+        for done, (log_ns, key, data) in enumerate(itertools.chain([head], items), 1):
             if rate > 0:
                 due = t0 + (log_ns - t0_ns) / 1e9 / rate
                 # Event.wait sleeps and wakes early on stop, unlike time.sleep.
@@ -146,7 +160,7 @@ def replay(
             publish(rekey(key, site), data)
             published += 1
             if progress is not None:
-                progress(done, len(items), (log_ns - t0_ns) / 1e9)
+                progress(done, max(total, done), (log_ns - t0_ns) / 1e9)
         if not loop:
             break
     return ReplayReport(published=published, passes=passes, wall_s=clock() - began)

@@ -173,3 +173,34 @@ def test_replay_from_the_cli(drill: Path, capsys: pytest.CaptureFixture[str]) ->
     assert code == 0
     assert "published 8 messages" in capsys.readouterr().err
     assert got == ["fireline/cli/sim/vehicles/1"] * len(CELLS)
+
+
+def test_foreign_file_replays_only_its_fireline_keys(tmp_path: Path) -> None:
+    from mcap.writer import Writer
+
+    path = tmp_path / "foreign.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start(profile="", library="someone-else")
+        cam = w.register_channel("/camera", "cdr", 0)
+        alerts = w.register_channel("fireline/old/wsan/alerts/1/1", "json", 0)
+        # Written out of log-time order: replay must still publish in log-time order.
+        w.add_message(alerts, log_time=3 * MS, data=b"third", publish_time=0)
+        w.add_message(cam, log_time=1 * MS, data=b"\x00", publish_time=0)
+        w.add_message(alerts, log_time=2 * MS, data=b"second", publish_time=0)
+        w.finish()
+    sent: list[tuple[str, bytes]] = []
+    seen: list[tuple[int, int]] = []
+    report = replay(
+        path,
+        lambda k, d: sent.append((k, d)),
+        rate=0,
+        site="new",
+        progress=lambda done, total, t_s: seen.append((done, total)),
+    )
+    assert sent == [
+        ("fireline/new/wsan/alerts/1/1", b"second"),
+        ("fireline/new/wsan/alerts/1/1", b"third"),
+    ]
+    assert seen == [(1, 2), (2, 2)]
+    assert report.passes == 1
