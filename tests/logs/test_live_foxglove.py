@@ -86,3 +86,82 @@ def test_websocket_client_receives_location_fix(tmp_path: Path) -> None:
     fix = json.loads(payload)
     jsonschema.validate(fix, LOCATION_FIX)
     assert (fix["latitude"], fix["longitude"]) == (45.5, 7.25)
+
+
+def test_fireline_record_foxglove_serves_fixes_from_zenoh(tmp_path: Path) -> None:
+    """End to end: Zenoh publisher -> `fireline record --foxglove 0` -> WebSocket client."""
+    import os
+    import re
+    import signal
+    import subprocess
+    import sys
+
+    import websockets
+
+    from logs import ZenohOptions, free_tcp_endpoint, open_session
+
+    root = Path(__file__).resolve().parents[2]
+    endpoint = free_tcp_endpoint()
+    with open_session(ZenohOptions(site="live", listen=(endpoint,))) as session:
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-c",
+                "import sys; from gcs.cli import main; sys.exit(main())",
+                "record",
+                "--site",
+                "live",
+                "--connect",
+                endpoint,
+                "--out",
+                str(tmp_path / "live.mcap"),
+                "--foxglove",
+                "0",
+            ],
+            env={**os.environ, "PYTHONPATH": str(root)},
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        try:
+            assert proc.stderr is not None
+            line = proc.stderr.readline()
+            match = re.search(r"ws://127\.0\.0\.1:(\d+)", line)
+            assert match, line
+            port = int(match.group(1))
+
+            async def client() -> dict[str, object]:
+                async with websockets.connect(
+                    f"ws://127.0.0.1:{port}", subprotocols=SUBPROTOCOLS
+                ) as ws:
+                    subscribed = False
+                    async with asyncio.timeout(15):
+                        while True:
+                            session.put("fireline/live/sim/vehicles/3", _vehicle(time.time_ns()))
+                            try:
+                                raw = await asyncio.wait_for(ws.recv(), 0.1)
+                            except TimeoutError:
+                                continue
+                            if isinstance(raw, str) and not subscribed:
+                                msg = json.loads(raw)
+                                for ch in (
+                                    msg.get("channels", []) if msg.get("op") == "advertise" else []
+                                ):
+                                    if ch["topic"] == "/fix/sim/3":
+                                        sub = {"id": 1, "channelId": ch["id"]}
+                                        await ws.send(
+                                            json.dumps({"op": "subscribe", "subscriptions": [sub]})
+                                        )
+                                        subscribed = True
+                            elif isinstance(raw, bytes) and raw[0] == MESSAGE_DATA:
+                                fix: dict[str, object] = json.loads(raw[13:])
+                                return fix
+
+            fix = asyncio.run(client())
+            proc.send_signal(signal.SIGINT)
+            proc.communicate(timeout=20)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    assert fix["frame_id"] == "sim/vehicle/3"
+    assert proc.returncode == 0
