@@ -3,11 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import signal
 import sys
-from collections.abc import Callable
+import threading
+from collections.abc import Callable, Iterator
+from typing import TYPE_CHECKING
 
 from gcs.cli._args import EXIT_NO_RESULT, EXIT_OK, fail
+
+if TYPE_CHECKING:
+    from logs import ZenohOptions
 
 READY = "recording"  # the first word on stderr once the subscriber is declared
 
@@ -124,34 +131,46 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(run=run_replay)
 
 
-def _stop_on_signals() -> object:
-    import signal
-    import threading
-
+@contextlib.contextmanager
+def _stop_on_signals() -> Iterator[threading.Event]:
+    """An event set by SIGINT or SIGTERM (a clean stop), the old handlers restored after."""
     stop = threading.Event()
 
     def handler(signum: int, frame: object) -> None:
         stop.set()
 
-    signal.signal(signal.SIGINT, handler)
-    signal.signal(signal.SIGTERM, handler)
-    return stop
+    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield stop
+    finally:
+        for sig, previous in old.items():
+            signal.signal(sig, previous)
 
 
 def run_record(args: argparse.Namespace) -> int:
-    import threading
+    from logs import options_from_args
 
-    from logs import LogError, options_from_args
+    try:
+        options = options_from_args(args)
+    except ValueError as exc:
+        return fail(str(exc))
+    with _stop_on_signals() as stop:
+        timer = threading.Timer(args.duration or 0.0, stop.set)
+        if args.duration is not None:
+            timer.start()
+        try:
+            return _record(args, options, stop)
+        finally:
+            timer.cancel()
+
+
+def _record(args: argparse.Namespace, options: ZenohOptions, stop: threading.Event) -> int:
+    import zenoh
+
+    from logs import LogError
     from logs._live import FoxgloveLive
     from logs._record_process import record, recording_metadata
 
-    options = options_from_args(args)
-    stop = _stop_on_signals()
-    assert isinstance(stop, threading.Event)
-    if args.duration is not None:
-        timer = threading.Timer(args.duration, stop.set)
-        timer.daemon = True
-        timer.start()
     meta = recording_metadata(
         site=options.site,
         speedup=args.speedup,
@@ -185,7 +204,7 @@ def run_record(args: argparse.Namespace) -> int:
             live=live,
             on_ready=ready,
         )
-    except (LogError, OSError, ValueError) as exc:
+    except (LogError, OSError, ValueError, zenoh.ZError) as exc:
         return fail(str(exc))
     finally:
         if live is not None:
@@ -284,10 +303,7 @@ def _wait(session: object, key: str, timeout_s: float) -> None:
 
 
 def run_replay(args: argparse.Namespace) -> int:
-    import threading
-
-    from logs import DEFAULT_SITE, LogError, open_session, options_from_args
-    from logs._replay import replay, zenoh_publisher
+    from logs import DEFAULT_SITE, options_from_args
 
     new_site = args.site
     args.site = args.site or DEFAULT_SITE
@@ -295,8 +311,18 @@ def run_replay(args: argparse.Namespace) -> int:
         options = options_from_args(args)
     except ValueError as exc:
         return fail(str(exc))
-    stop = _stop_on_signals()
-    assert isinstance(stop, threading.Event)
+    with _stop_on_signals() as stop:
+        return _replay(args, options, new_site, stop)
+
+
+def _replay(
+    args: argparse.Namespace, options: ZenohOptions, new_site: str | None, stop: threading.Event
+) -> int:
+    import zenoh
+
+    from logs import LogError, open_session
+    from logs._replay import replay, zenoh_publisher
+
     progress: Callable[[int, int, float], None] | None = None
     if sys.stderr.isatty():
         bar = _progress_bar()
@@ -316,7 +342,7 @@ def run_replay(args: argparse.Namespace) -> int:
                 progress=progress,
                 before_start=lambda key: _wait(session, key, args.wait),
             )
-    except (LogError, ValueError) as exc:
+    except (LogError, ValueError, zenoh.ZError) as exc:
         return fail(str(exc))
     print(
         f"published {report.published} messages in {report.passes} pass(es), {report.wall_s:.2f} s",

@@ -6,7 +6,9 @@ import asyncio
 import json
 import struct
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from logs._live import FoxgloveLive
 from logs._record_process import Capture
@@ -35,42 +37,42 @@ def _vehicle(stamp_ns: int) -> bytes:
     ).encode()
 
 
-async def _receive_fix(port: int, capture: Capture) -> tuple[dict[str, object], bytes]:
+async def _first_message(
+    port: int, topic: str, publish: Callable[[], None]
+) -> tuple[dict[str, Any], bytes]:
+    """Connect, subscribe to ``topic`` once advertised, return (channel, first payload).
+
+    ``publish`` is called before every receive: channels appear on their first message.
+    foxglove-sdk may advertise a new channel a moment before it accepts subscriptions to it
+    (it answers ``Unknown channel ID``), so the subscription is repeated until it holds.
+    """
     import websockets
 
     async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=SUBPROTOCOLS) as ws:
-        # Publish until the fix channel is advertised (channels appear on first message).
-        channel = None
-        async with asyncio.timeout(10):
-            while channel is None:
-                now = time.time_ns()
-                capture.handle("fireline/drill/sim/vehicles/1", _vehicle(now), now)
-                try:
-                    raw = await asyncio.wait_for(ws.recv(), 0.2)
-                except TimeoutError:
-                    continue
-                if isinstance(raw, str):
-                    msg = json.loads(raw)
-                    if msg.get("op") == "advertise":
-                        for ch in msg["channels"]:
-                            if ch["topic"] == "/fix/sim/1":
-                                channel = ch
-            await ws.send(
-                json.dumps(
-                    {"op": "subscribe", "subscriptions": [{"id": 7, "channelId": channel["id"]}]}
-                )
-            )
+        channel: dict[str, Any] | None = None
+        async with asyncio.timeout(15):
             while True:
-                now = time.time_ns()
-                capture.handle("fireline/drill/sim/vehicles/1", _vehicle(now), now)
+                publish()
                 try:
-                    raw = await asyncio.wait_for(ws.recv(), 0.2)
+                    raw = await asyncio.wait_for(ws.recv(), 0.1)
                 except TimeoutError:
                     continue
-                if isinstance(raw, bytes) and raw[0] == MESSAGE_DATA:
-                    (sub_id,) = struct.unpack_from("<I", raw, 1)
-                    assert sub_id == 7
-                    return channel, raw[1 + 4 + 8 :]
+                if isinstance(raw, bytes):
+                    if raw[0] == MESSAGE_DATA and channel is not None:
+                        (sub_id,) = struct.unpack_from("<I", raw, 1)
+                        assert sub_id == 7
+                        return channel, raw[1 + 4 + 8 :]
+                    continue
+                msg = json.loads(raw)
+                if msg.get("op") == "advertise":
+                    channel = next((c for c in msg["channels"] if c["topic"] == topic), channel)
+                elif msg.get("op") == "status" and "Unknown channel" in msg.get("message", ""):
+                    await asyncio.sleep(0.05)
+                else:
+                    continue
+                if channel is not None:
+                    sub = {"id": 7, "channelId": channel["id"]}
+                    await ws.send(json.dumps({"op": "subscribe", "subscriptions": [sub]}))
 
 
 def test_websocket_client_receives_location_fix(tmp_path: Path) -> None:
@@ -79,7 +81,12 @@ def test_websocket_client_receives_location_fix(tmp_path: Path) -> None:
     with FoxgloveLive(port=0) as live, Recorder(tmp_path / "live.mcap") as rec:
         assert live.port > 0
         capture = Capture(recorder=rec, site="drill", live=live)
-        channel, payload = asyncio.run(_receive_fix(live.port, capture))
+
+        def publish() -> None:
+            now = time.time_ns()
+            capture.handle("fireline/drill/sim/vehicles/1", _vehicle(now), now)
+
+        channel, payload = asyncio.run(_first_message(live.port, "/fix/sim/1", publish))
     assert channel["schemaName"] == "foxglove.LocationFix"
     assert channel["encoding"] == "json"
     assert json.loads(channel["schema"]) == LOCATION_FIX
@@ -95,8 +102,6 @@ def test_fireline_record_foxglove_serves_fixes_from_zenoh(tmp_path: Path) -> Non
     import signal
     import subprocess
     import sys
-
-    import websockets
 
     from logs import ZenohOptions, free_tcp_endpoint, open_session
 
@@ -129,39 +134,18 @@ def test_fireline_record_foxglove_serves_fixes_from_zenoh(tmp_path: Path) -> Non
             assert match, line
             port = int(match.group(1))
 
-            async def client() -> dict[str, object]:
-                async with websockets.connect(
-                    f"ws://127.0.0.1:{port}", subprotocols=SUBPROTOCOLS
-                ) as ws:
-                    subscribed = False
-                    async with asyncio.timeout(15):
-                        while True:
-                            session.put("fireline/live/sim/vehicles/3", _vehicle(time.time_ns()))
-                            try:
-                                raw = await asyncio.wait_for(ws.recv(), 0.1)
-                            except TimeoutError:
-                                continue
-                            if isinstance(raw, str) and not subscribed:
-                                msg = json.loads(raw)
-                                for ch in (
-                                    msg.get("channels", []) if msg.get("op") == "advertise" else []
-                                ):
-                                    if ch["topic"] == "/fix/sim/3":
-                                        sub = {"id": 1, "channelId": ch["id"]}
-                                        await ws.send(
-                                            json.dumps({"op": "subscribe", "subscriptions": [sub]})
-                                        )
-                                        subscribed = True
-                            elif isinstance(raw, bytes) and raw[0] == MESSAGE_DATA:
-                                fix: dict[str, object] = json.loads(raw[13:])
-                                return fix
+            def publish() -> None:
+                session.put("fireline/live/sim/vehicles/3", _vehicle(time.time_ns()))
 
-            fix = asyncio.run(client())
+            _, payload = asyncio.run(_first_message(port, "/fix/sim/3", publish))
+            fix = json.loads(payload)
             proc.send_signal(signal.SIGINT)
             proc.communicate(timeout=20)
         finally:
             if proc.poll() is None:
                 proc.kill()
                 proc.wait()
+            if proc.stderr is not None:
+                proc.stderr.close()
     assert fix["frame_id"] == "sim/vehicle/3"
     assert proc.returncode == 0

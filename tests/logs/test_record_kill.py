@@ -166,6 +166,8 @@ def test_sigint_finishes_the_file_and_reports_counts(tmp_path: Path) -> None:
             if proc.poll() is None:
                 proc.kill()
                 proc.wait()
+            if proc.stderr is not None:
+                proc.stderr.close()
     assert proc.returncode == 0, err
     assert "received 100, written 100 (0 invalid, 0 not written)" in err
     parts = [out, *sorted(tmp_path.glob("clean-*.mcap"))]
