@@ -369,11 +369,70 @@ def _recorder_cpu(seconds: float, tmp: Path, *, traffic: bool) -> tuple[float, i
     return cpu, sent
 
 
+def _kill_loss(tmp: Path, trial: int) -> tuple[int, int, float]:
+    """SIGKILL a ``fireline record`` child after 3 s at 1,000 alerts/s.
+
+    Returns (sent, read back, seconds between the kill and the last message read back).
+    """
+    import zenoh
+
+    from logs import ZenohOptions, free_tcp_endpoint, open_session
+    from logs._read import read_messages
+
+    out = tmp / f"kill-{trial}.mcap"
+    endpoint = free_tcp_endpoint()
+    with open_session(ZenohOptions(site="kill", listen=(endpoint,))) as session:
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-c",
+                "import sys; from gcs.cli import main; sys.exit(main())",
+                "record",
+                "--site",
+                "kill",
+                "--connect",
+                endpoint,
+                "--out",
+                str(out),
+            ],
+            env={**os.environ, "PYTHONPATH": str(ROOT)},
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        assert proc.stderr is not None
+        assert proc.stderr.readline().startswith("recording")
+        pub = session.declare_publisher(
+            "fireline/kill/wsan/alerts/1/2", congestion_control=zenoh.CongestionControl.BLOCK
+        )
+        while not pub.matching_status.matching:
+            time.sleep(0.02)
+        sent: list[float] = []
+        began = time.monotonic()
+        while time.monotonic() - began < 3.0:
+            pub.put(_alert_payload(len(sent)))
+            sent.append(time.monotonic())
+            pause = began + len(sent) / 1000 - time.monotonic()
+            if pause > 0:
+                time.sleep(pause)
+        proc.send_signal(signal.SIGKILL)
+        killed = time.monotonic()
+        proc.wait()
+        proc.stderr.close()
+    got = sum(1 for m in read_messages(out) if m.topic.endswith("alerts/1/2"))
+    return len(sent), got, killed - sent[got - 1] if got else float("inf")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--messages", type=int, default=50_000)
     parser.add_argument("--seconds", type=float, default=20.0, help="drill CPU run length")
+    parser.add_argument("--kill-trials", type=int, default=5)
+    parser.add_argument("--only-kill", action="store_true", help="run only the SIGKILL trials")
     args = parser.parse_args()
+    if args.only_kill:
+        with tempfile.TemporaryDirectory() as tmpdir:
+            print_kill(Path(tmpdir), args.kill_trials)
+        return
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)
         write_rows, files = write_benchmarks(args.messages, tmp)
@@ -420,6 +479,22 @@ def main() -> None:
     per_msg_us = extra / max(sent, 1) * 1e6
     print(f"| traffic alone (difference) | {extra:.2f} | {pct * extra:.1f} |")
     print(f"\nThat is {per_msg_us:.0f} µs of recorder CPU per message at {rate:.0f} msg/s.")
+
+    with tempfile.TemporaryDirectory() as tmpdir:
+        print_kill(Path(tmpdir), args.kill_trials)
+
+
+def print_kill(tmp: Path, trials: int) -> None:
+    print("\n### What a SIGKILL loses\n")
+    print(
+        "`fireline record` killed with SIGKILL after 3 s of alerts at 1,000 msg/s "
+        "(zstd, 0.5 s flush interval), the file read back without its summary:\n"
+    )
+    print("| trial | sent | read back | lost | kill - last message on disk |")
+    print("|---:|---:|---:|---:|---:|")
+    for trial in range(trials):
+        sent, got, gap_s = _kill_loss(tmp, trial)
+        print(f"| {trial + 1} | {sent} | {got} | {sent - got} | {gap_s:.3f} s |")
 
 
 if __name__ == "__main__":
