@@ -187,9 +187,14 @@ def test_recover_a_truncated_file(drill: Path, tmp_path: Path) -> None:
     # Drop the summary and footer and a few bytes more: the tail of the data section is damaged.
     cut.write_bytes(whole[: len(whole) // 2])
     assert info(cut).truncated
+    # Everything reads the cut file as far as it goes, before any recover.
+    readable = info(cut).messages
+    assert readable > 0
+    assert len(list(cat(cut))) == readable
+    assert export_tlog(cut, tmp_path / "cut.tlog") > 0
     result = recover(cut, tmp_path / "fixed.mcap")
     assert result.was_truncated
-    assert result.messages > 0
+    assert result.messages == readable
     with open(result.out_path, "rb") as f:
         reader = make_reader(f)
         summary = reader.get_summary()
