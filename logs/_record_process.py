@@ -25,6 +25,7 @@ Zenoh. The process counts what it received and what it wrote and records both at
 
 from __future__ import annotations
 
+import contextlib
 import json
 import queue
 import threading
@@ -34,7 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
-from logs._errors import PayloadError, RecordingError
+from logs._errors import PayloadError
 from logs._mavlink_decode import MavlinkStream, message_schema
 from logs._recorder import ChannelSpec, Compression, Recorder
 from logs._schemas import decode, schema_for
@@ -158,7 +159,8 @@ class Capture:
     def handle(self, key: str, payload: bytes, log_time_ns: int, kind: str = "put") -> None:
         """Record one sample (``kind`` ``put``, or one of :data:`EVENTS`).
 
-        Counted as received first, so a failure still shows in the counts.
+        Counted as received first, so a failure still shows in the counts (``failed``, and
+        ``received - written`` when the sample itself was not written).
         """
         self.counts.received += 1
         try:
@@ -166,7 +168,7 @@ class Capture:
                 self._handle(key, payload, log_time_ns)
             else:
                 self._event(key, kind, log_time_ns)
-        except RecordingError:
+        except Exception:
             self.counts.failed += 1
             raise
 
@@ -378,8 +380,9 @@ def record(
             while (item := inbox.get()) is not None:
                 try:
                     capture.handle(*item)
-                except RecordingError:
-                    continue  # counted as failed; the report shows it
+                except Exception as exc:  # one bad sample must not end the recording
+                    with contextlib.suppress(Exception):  # the disk may be what failed
+                        capture.note(f"could not record a sample on {item[0]}: {exc}", level=4)
 
         writer = threading.Thread(target=drain, name="recorder-writer")
         writer.start()

@@ -186,3 +186,45 @@ def test_liveliness_tokens_and_deletes_are_recorded(
     assert events.index((f"{nodes}/2/2", "alive")) < events.index((f"{nodes}/2/2", "gone"))
     assert (f"/delete/fireline/{SITE}/wsan/alerts/5/5", "delete") in events
     assert report.lost == 0
+
+
+class _BrokenViewer:
+    """A live sink that fails on the first alert it is sent (a bug, a dropped viewer)."""
+
+    def __init__(self) -> None:
+        self.failed = False
+
+    def send(self, spec: Any, data: bytes, *, log_time_ns: int) -> None:
+        if "alerts" in spec.topic and not self.failed:
+            self.failed = True
+            raise RuntimeError("viewer went away")
+
+
+def test_one_failing_sample_does_not_end_the_recording(
+    network: tuple[Any, ZenohOptions], tmp_path: Path
+) -> None:
+    session, options = network
+    out = tmp_path / "f.mcap"
+    _, finish = run_recorder(options, out, live=_BrokenViewer())
+    try:
+        pub = session.declare_publisher(
+            f"fireline/{SITE}/wsan/alerts/2/2", congestion_control=zenoh.CongestionControl.BLOCK
+        )
+        wait_matched(pub)
+        for seq in range(20):
+            pub.put(alert(2, 2, seq))
+        time.sleep(0.3)
+    finally:
+        report = finish()
+    assert report.received == 20
+    assert report.failed == 1
+    with open(out, "rb") as f:
+        reader = make_reader(f)
+        seqs = [
+            json.loads(m.data)["seq"] for _, c, m in reader.iter_messages() if "alerts" in c.topic
+        ]
+        logs = [json.loads(m.data)["message"] for _, c, m in reader.iter_messages(topics=["/log"])]
+        counts = {m.name: m.metadata for m in reader.iter_metadata()}["fireline.counts"]
+    assert seqs == list(range(20))  # the file got the sample the viewer choked on
+    assert any("viewer went away" in m for m in logs)
+    assert counts["failed"] == "1"
