@@ -104,11 +104,11 @@ class Recorder:
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> out = pathlib.Path(tempfile.mkdtemp()) / "x.mcap"
-    >>> with Recorder(out, flush_interval_s=None) as rec:
-    ...     rec.write(ChannelSpec.json("a/b"), b'{"v": 1}', log_time_ns=5)
-    >>> rec.written
-    1
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     with Recorder(pathlib.Path(tmp) / "x.mcap") as rec:
+    ...         rec.write(ChannelSpec.json("a/b"), b'{"v": 1}', log_time_ns=5)
+    >>> rec.written, rec.paths[0].name
+    (1, 'x.mcap')
     """
 
     def __init__(

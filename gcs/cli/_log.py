@@ -86,7 +86,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         epilog="example: fireline log cat drill.mcap --topic '*/wsan/alerts/*'",
     )
     c.add_argument("file")
-    c.add_argument("--topic", action="append", default=[], metavar="GLOB", help="(repeatable)")
+    c.add_argument(
+        "--topic",
+        action="append",
+        default=[],
+        metavar="GLOB",
+        help="only topics matching GLOB, e.g. '*/gcs/incidents' (repeatable)",
+    )
     c.add_argument("--start", type=float, metavar="S", help="seconds from the first message")
     c.add_argument("--end", type=float, metavar="S", help="seconds from the first message")
     c.set_defaults(run=run_cat)
@@ -114,11 +120,20 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         epilog="example: fireline replay drill.mcap --topic '*/wsan/alerts/*' --site whatif "
         "--connect tcp/127.0.0.1:7447",
     )
-    p.add_argument("file")
+    p.add_argument("file", help="an MCAP recording")
     add_zenoh_arguments(p)
-    p.set_defaults(site=None)
+    # Here --site is where the replay goes, not what was recorded.
+    site = next(a for a in p._actions if a.dest == "site")
+    site.default, site.metavar = None, "NEW"
+    site.help = "publish under fireline/NEW/... instead of the recorded site"
     p.add_argument("--rate", type=float, default=1.0, help="speed factor; 0 = as fast as possible")
-    p.add_argument("--topic", action="append", default=[], metavar="GLOB", help="(repeatable)")
+    p.add_argument(
+        "--topic",
+        action="append",
+        default=[],
+        metavar="GLOB",
+        help="only keys matching GLOB, e.g. '*/wsan/alerts/*' (repeatable)",
+    )
     p.add_argument("--start", type=float, default=0.0, metavar="S", help="skip the first S seconds")
     p.add_argument("--loop", action="store_true", help="start again at the end, until Ctrl-C")
     p.add_argument(
