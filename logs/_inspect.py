@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from logs._errors import RecordingError
-from logs._read import RecordedMessage, Scan, ordered_messages, read_messages
+from logs._read import ChannelInfo, RecordedMessage, Scan, ordered_messages, read_messages
 
 EVENT_OF_STATE = {
     "new": "incident",
@@ -198,6 +198,7 @@ def info(path: str | Path) -> LogInfo:
     """
     scan = Scan()
     per: dict[int, list[int]] = {}
+    channels_seen: dict[int, ChannelInfo] = {}
     timeline = _Timeline()
     start = end = 0
     total = 0
@@ -206,6 +207,7 @@ def info(path: str | Path) -> LogInfo:
         total += 1
         start = t if total == 1 else min(start, t)
         end = max(end, t)
+        channels_seen.setdefault(msg.channel.id, msg.channel)
         stats = per.setdefault(msg.channel.id, [0, 0, t, t])
         stats[0] += 1
         stats[1] += len(msg.data)
@@ -217,19 +219,23 @@ def info(path: str | Path) -> LogInfo:
             elif fnmatch.fnmatchcase(msg.topic, "*/gcs/incidents"):
                 timeline.incidents(msg)
     channels = tuple(
-        ChannelStats(
-            topic=scan.channels[cid].topic if cid in scan.channels else f"(channel {cid})",
-            schema_name=scan.channels[cid].schema_name if cid in scan.channels else "",
-            message_encoding=scan.channels[cid].message_encoding if cid in scan.channels else "",
-            messages=s[0],
-            bytes=s[1],
-            first_ns=s[2],
-            last_ns=s[3],
-        )
-        for cid, s in sorted(
-            per.items(), key=lambda kv: scan.channels[kv[0]].topic if kv[0] in scan.channels else ""
+        sorted(
+            (
+                ChannelStats(
+                    topic=channels_seen[cid].topic,
+                    schema_name=channels_seen[cid].schema_name,
+                    message_encoding=channels_seen[cid].message_encoding,
+                    messages=n,
+                    bytes=size,
+                    first_ns=first,
+                    last_ns=last,
+                )
+                for cid, (n, size, first, last) in per.items()
+            ),
+            key=lambda c: c.topic,
         )
     )
+
     events = sorted(timeline.events, key=lambda e: e[0])
     return LogInfo(
         path=str(path),
