@@ -7,6 +7,8 @@ import time
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from mcap.reader import make_reader
 
 from logs import RecordingError
@@ -117,3 +119,36 @@ def test_bad_options_and_use_after_close(tmp_path: Path) -> None:
     rec.close()  # safe to repeat
     with pytest.raises(RecordingError, match="closed"):
         rec.write(SPEC, b"{}", log_time_ns=1)
+
+
+@settings(
+    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    messages=st.lists(
+        st.tuples(
+            st.sampled_from(["a", "b", "c/d"]),
+            st.binary(max_size=300),
+            st.integers(min_value=0, max_value=10**12),
+        ),
+        max_size=60,
+    ),
+    compression=st.sampled_from(["zstd", "lz4", "none"]),
+    split_s=st.none() | st.floats(min_value=1.0, max_value=500.0),
+)
+def test_every_message_comes_back_across_parts(
+    tmp_path_factory: pytest.TempPathFactory,
+    messages: list[tuple[str, bytes, int]],
+    compression: str,
+    split_s: float | None,
+) -> None:
+    out = tmp_path_factory.mktemp("prop") / "p.mcap"
+    messages = sorted(messages, key=lambda m: m[2])  # the recorder writes in arrival order
+    specs = {t: ChannelSpec(topic=t, message_encoding="raw") for t in ("a", "b", "c/d")}
+    with Recorder(
+        out, compression=compression, split_duration_s=split_s, chunk_size_bytes=512
+    ) as rec:  # type: ignore[arg-type]
+        for topic, data, t in messages:
+            rec.write(specs[topic], data, log_time_ns=t, publish_time_ns=t + 1)
+    got = [(topic, t, data) for p in rec.paths for topic, t, _, data in _read(p)]
+    assert got == [(topic, t, data) for topic, data, t in messages]
