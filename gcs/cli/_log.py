@@ -146,6 +146,18 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(run=run_replay)
 
 
+def _default_endpoint(options: ZenohOptions) -> ZenohOptions:
+    """With no --connect and no --listen, join the drill's documented endpoint (as the
+    operator commands do) rather than sit alone on a random port."""
+    import dataclasses
+
+    from logs import DEFAULT_ENDPOINT
+
+    if options.connect or options.listen or options.config_file:
+        return options
+    return dataclasses.replace(options, connect=(DEFAULT_ENDPOINT,))
+
+
 @contextlib.contextmanager
 def _stop_on_signals() -> Iterator[threading.Event]:
     """An event set by SIGINT or SIGTERM (a clean stop), the old handlers restored after."""
@@ -166,7 +178,7 @@ def run_record(args: argparse.Namespace) -> int:
     from logs import options_from_args
 
     try:
-        options = options_from_args(args)
+        options = _default_endpoint(options_from_args(args))
     except ValueError as exc:
         return fail(str(exc))
     with _stop_on_signals() as stop:
@@ -323,7 +335,7 @@ def run_replay(args: argparse.Namespace) -> int:
     new_site = args.site
     args.site = args.site or DEFAULT_SITE
     try:
-        options = options_from_args(args)
+        options = _default_endpoint(options_from_args(args))
     except ValueError as exc:
         return fail(str(exc))
     with _stop_on_signals() as stop:

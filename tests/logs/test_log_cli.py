@@ -44,3 +44,12 @@ def test_missing_files_and_bad_sites(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert "site name" in capsys.readouterr().err
     assert main(["record", "--site", "a*b", "--out", str(tmp_path / "o.mcap")]) == 1
     assert "site name" in capsys.readouterr().err
+
+
+def test_no_endpoint_means_the_drill_default() -> None:
+    from gcs.cli._log import _default_endpoint
+    from logs import DEFAULT_ENDPOINT, ZenohOptions
+
+    assert _default_endpoint(ZenohOptions(site="s")).connect == (DEFAULT_ENDPOINT,)
+    given = ZenohOptions(site="s", listen=("tcp/127.0.0.1:9",))
+    assert _default_endpoint(given) == given
