@@ -355,7 +355,10 @@ def _replay(
         bar = _progress_bar()
         assert callable(bar)
         progress = bar
+    from logs._inspect import start_time_ns
+
     try:
+        start_time_ns(args.file)  # a missing or foreign file fails here, before joining Zenoh
         with open_session(options) as session:
             report = replay(
                 args.file,

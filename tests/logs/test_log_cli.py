@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from gcs.cli import main
+from logs import free_tcp_endpoint
 
 
 @pytest.mark.parametrize(
@@ -36,13 +37,13 @@ def test_missing_files_and_bad_sites(tmp_path: Path, capsys: pytest.CaptureFixtu
         ["log", "cat", missing],
         ["log", "export", missing, "--tlog", str(tmp_path / "o.tlog")],
         ["log", "recover", missing],
-        ["replay", missing, "--wait", "0"],
+        ["replay", missing, "--wait", "0", "--connect", free_tcp_endpoint()],
     ):
         assert main(argv) == 1, argv
         assert "No such file" in capsys.readouterr().err
-    assert main(["replay", missing, "--site", "bad/site"]) == 1
+    assert main(["replay", missing, "--site", "bad/site", "--connect", free_tcp_endpoint()]) == 1
     assert "site name" in capsys.readouterr().err
-    assert main(["record", "--site", "a*b", "--out", str(tmp_path / "o.mcap")]) == 1
+    assert main(["record", "--site", "a*b", "--out", str(tmp_path / "o.mcap")]) == 1  # no Zenoh
     assert "site name" in capsys.readouterr().err
 
 
