@@ -6,8 +6,9 @@ visualization/message-schemas/, generated in the ``foxglove-sdk`` repository as
 panel, ``foxglove.Grid`` for the forest (fire and obstacles) in the 3D panel, and
 ``foxglove.Log`` for STATUSTEXT and the recorder's own notes. The installed ``foxglove-sdk``
 wheel ships these schemas only as compiled protobuf descriptors, not as JSON Schema, so they
-are written out here (only the fields Fireline fills are constrained beyond the published
-``required`` lists) and a test validates every message built below against them.
+are written out here, and a test validates every message built below against them. Where they
+differ from the published files they are stricter (Grid lists its fields as required, colour
+components are bounded to 0..1), so a message valid here is valid there.
 
 Messages are plain JSON-able dicts, built by pure functions from the Fireline payloads.
 """
