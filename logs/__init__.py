@@ -7,7 +7,15 @@ of keys and schemas.
 
 from logs._clock import SimClock
 from logs._errors import KeyFileError, LogError, PayloadError, RecordingError
+from logs._inspect import LogInfo, TimelineEvent, cat, export_tlog, info
 from logs._keys import KEY_BYTES, generate_key_file, read_key_file
+from logs._live import FoxgloveLive
+from logs._mavlink_decode import DecodedFrame, MavlinkStream
+from logs._read import ChannelInfo, RecordedMessage, ordered_messages, read_messages
+from logs._record_process import Capture, RecordingReport, record, recording_metadata
+from logs._recorder import ChannelSpec, Recorder
+from logs._recover import RecoverResult, recover
+from logs._replay import ReplayReport, replay
 from logs._schemas import MAX_PAYLOAD_BYTES, PayloadSchema, catalogue, decode, encode, schema_for
 from logs._zenoh import (
     DEFAULT_ENDPOINT,
@@ -33,26 +41,48 @@ __all__ = [
     "KEY_BYTES",
     "MAX_PAYLOAD_BYTES",
     "PREFIX",
+    "Capture",
+    "ChannelInfo",
+    "ChannelSpec",
+    "DecodedFrame",
+    "FoxgloveLive",
     "KeyFileError",
     "LogError",
+    "LogInfo",
+    "MavlinkStream",
     "PayloadError",
     "PayloadSchema",
+    "RecordedMessage",
+    "Recorder",
     "RecordingError",
+    "RecordingReport",
+    "RecoverResult",
+    "ReplayReport",
     "SimClock",
+    "TimelineEvent",
     "ZenohOptions",
     "add_zenoh_arguments",
+    "cat",
     "catalogue",
     "check_site",
     "config_json",
     "decode",
     "encode",
+    "export_tlog",
     "free_tcp_endpoint",
     "generate_key_file",
+    "info",
     "key",
     "make_config",
     "open_session",
     "options_from_args",
+    "ordered_messages",
     "read_key_file",
+    "read_messages",
+    "record",
+    "recording_metadata",
+    "recover",
+    "replay",
     "schema_for",
     "suffix_of",
 ]
