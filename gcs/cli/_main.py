@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 
-from gcs.cli import _admin, _log, _mission, _operator, _plan
+from gcs.cli import _admin, _drill, _log, _mission, _operator, _plan
 
 _COMMANDS = (
     _plan,
@@ -20,6 +20,7 @@ _COMMANDS = (
     _operator,
     _mission,
     _log,
+    _drill,
 )
 
 

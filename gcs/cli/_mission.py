@@ -347,9 +347,9 @@ def plot_mission(grid: Grid, path: Path, waypoints: tuple[tuple[int, int], ...],
     """A PNG of the map, the planner's cells and the waypoints the vehicle drives."""
     import matplotlib.pyplot as plt
 
-    from gcs.cli._plots import GOAL_COLOUR, PATH_COLOUR, START_COLOUR, _figure
+    from gcs.cli._plots import GOAL_COLOUR, PATH_COLOUR, START_COLOUR, figure
 
-    fig, ax = _figure(grid)
+    fig, ax = figure(grid)
     ax.plot(
         [c[0] for c in path.cells],
         [c[1] for c in path.cells],

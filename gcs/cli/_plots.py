@@ -13,7 +13,7 @@ GOAL_COLOUR = "#d62728"
 PATH_COLOUR = "#00bcd4"
 
 
-def _figure(grid: Grid) -> tuple[Any, Any]:
+def figure(grid: Grid) -> tuple[Any, Any]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -45,7 +45,7 @@ def plot_path(grid: Grid, path: Path, out: str) -> None:
     """Write a PNG of the map with the path, start and goal."""
     import matplotlib.pyplot as plt
 
-    fig, ax = _figure(grid)
+    fig, ax = figure(grid)
     xs = [c[0] for c in path.cells]
     ys = [c[1] for c in path.cells]
     ax.plot(xs, ys, color=PATH_COLOUR, linewidth=2, label=f"{path.planner} path")

@@ -1,0 +1,134 @@
+"""What a drill sees of itself: the incidents, vehicles and fire, as any Zenoh listener would.
+
+The drill keeps no back door into its parts: it learns everything from ``gcs/incidents``,
+``gcs/vehicles/*``, ``sim/world`` and ``sim/vehicles/*``, the same keys an operator's console or
+a recording carries. Callbacks run on Zenoh's threads and only update state under a lock.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from dataclasses import dataclass, field
+from typing import Any
+
+from logs import PayloadError, SimClock, decode, suffix_of
+
+Cell = tuple[int, int]
+KEYS = ("gcs/incidents", "gcs/vehicles/*", "sim/world", "sim/vehicles/*")
+# Incident states in the order a fire goes through them, and the report field each one fills.
+STATE_FIELDS = {
+    "assigned": "dispatched_s",
+    "en_route": "mission_accepted_s",
+    "extinguishing": "arrived_s",
+    "out": "out_s",
+}
+_NS_FIELDS = {
+    "dispatched_s": "dispatched_ns",
+    "mission_accepted_s": "mission_accepted_ns",
+    "arrived_s": "arrived_ns",
+    "out_s": "out_ns",
+}
+
+
+@dataclass
+class IncidentRecord:
+    id: str
+    cells: list[Cell]
+    state: str
+    vehicle: int | None
+    reason: str | None
+    first_alert_s: float | None
+    times: dict[str, float | None] = field(
+        default_factory=lambda: dict.fromkeys(STATE_FIELDS.values())
+    )
+
+
+@dataclass
+class VehicleTrack:
+    sysid: int
+    points_m: list[tuple[float, float]] = field(default_factory=list)
+    distance_m: float = 0.0
+    last: dict[str, Any] = field(default_factory=dict)
+    gcs: dict[str, Any] = field(default_factory=dict)
+
+    def add(self, x_m: float, y_m: float) -> None:
+        if self.points_m:
+            px, py = self.points_m[-1]
+            step = math.hypot(x_m - px, y_m - py)
+            # Below a centimetre is the pose jittering at rest, not driving.
+            if step < 0.01:
+                return
+            self.distance_m += step
+        self.points_m.append((x_m, y_m))
+
+
+@dataclass
+class Observer:
+    site: str
+    clock: SimClock
+    lock: threading.Lock = field(default_factory=threading.Lock)
+    incidents: dict[str, IncidentRecord] = field(default_factory=dict)
+    vehicles: dict[int, VehicleTrack] = field(default_factory=dict)
+    world: dict[str, Any] = field(default_factory=dict)
+    ever_burning: set[Cell] = field(default_factory=set)
+    growth: list[tuple[float, int, int]] = field(default_factory=list)  # sim s, burning, burnt
+    rejected: int = 0
+
+    def on_sample(self, sample: Any) -> None:
+        suffix = suffix_of(self.site, str(sample.key_expr))
+        try:
+            obj = decode(suffix, bytes(sample.payload.to_bytes()))
+        except PayloadError:
+            with self.lock:
+                self.rejected += 1
+            return
+        with self.lock:
+            if suffix == "gcs/incidents":
+                self._incidents(obj)
+            elif suffix == "sim/world":
+                self._world(obj)
+            elif suffix.startswith("sim/vehicles/"):
+                track = self.vehicles.setdefault(obj["sysid"], VehicleTrack(sysid=obj["sysid"]))
+                track.add(obj["x_m"], obj["y_m"])
+                track.last = obj
+            elif suffix.startswith("gcs/vehicles/"):
+                track = self.vehicles.setdefault(obj["sysid"], VehicleTrack(sysid=obj["sysid"]))
+                track.gcs = obj
+
+    def _incidents(self, obj: dict[str, Any]) -> None:
+        for inc in obj["incidents"]:
+            rec = self.incidents.get(inc["id"])
+            if rec is None:
+                rec = IncidentRecord(
+                    id=inc["id"],
+                    cells=[],
+                    state=inc["state"],
+                    vehicle=None,
+                    reason=None,
+                    first_alert_s=inc.get("first_seen_sim_s"),
+                )
+                self.incidents[inc["id"]] = rec
+            rec.cells = [(c[0], c[1]) for c in inc["cells"]]
+            rec.state, rec.vehicle, rec.reason = inc["state"], inc.get("vehicle"), inc.get("reason")
+            for report_field, ns_field in _NS_FIELDS.items():
+                ns = inc.get(ns_field)
+                if ns is not None and rec.times[report_field] is None:
+                    rec.times[report_field] = round(self.clock.sim_s(int(ns)), 3)
+            # Ground control stamps each step; where a payload lacks the stamp, the moment the
+            # state was first seen stands in for it.
+            state_field = STATE_FIELDS.get(rec.state)
+            if state_field and rec.times[state_field] is None:
+                rec.times[state_field] = round(self.clock.sim_s(), 3)
+
+    def _world(self, obj: dict[str, Any]) -> None:
+        self.world = obj
+        self.ever_burning.update((c[0], c[1]) for c in obj["burning"])
+        burning = obj.get("burning_count", len(obj["burning"]))
+        self.growth.append((obj["sim_s"], burning, obj.get("burnt_count", 0)))
+
+    def burning_now(self) -> int:
+        with self.lock:
+            if not self.world:
+                return 0
+            return int(self.world.get("burning_count", len(self.world["burning"])))

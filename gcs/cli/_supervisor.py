@@ -1,0 +1,100 @@
+"""Child processes of a drill: started in order, stopped in reverse, none left behind.
+
+Each part of a drill is its own ``fireline`` process, as it would be on separate machines.
+The supervisor owns their PIDs: on exit (normal, error or Ctrl-C) it asks each to stop with
+SIGINT (a clean shutdown: the recorder finishes its file), then SIGTERM, then SIGKILL.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import IO
+
+
+@dataclass(slots=True)
+class Child:
+    name: str
+    process: subprocess.Popen[bytes]
+    log_path: Path
+
+    @property
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
+
+class Supervisor:
+    """``with Supervisor(log_dir) as sup: sup.start("sim", [...])``; every child is stopped on
+    exit."""
+
+    def __init__(self, log_dir: Path, *, grace_s: float = 5.0) -> None:
+        self.log_dir = log_dir
+        self.grace_s = grace_s
+        self.children: list[Child] = []
+        self._logs: list[IO[bytes]] = []
+
+    def __enter__(self) -> Supervisor:
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.stop_all()
+
+    def start(self, name: str, args: Sequence[str]) -> Child:
+        """Start ``fireline ARGS`` as a child process, its output in ``<log_dir>/<name>.log``."""
+        log_path = self.log_dir / f"{name}.log"
+        log = log_path.open("wb")
+        self._logs.append(log)
+        process = subprocess.Popen(
+            [sys.executable, "-m", "gcs.cli", *args],
+            stdin=subprocess.DEVNULL,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            # Its own process group, so the terminal's Ctrl-C reaches the drill alone and the
+            # drill stops its children in order.
+            start_new_session=True,
+            env={**os.environ, "PYTHONUNBUFFERED": "1"},
+        )
+        child = Child(name=name, process=process, log_path=log_path)
+        self.children.append(child)
+        return child
+
+    def dead(self) -> list[Child]:
+        return [c for c in self.children if not c.alive]
+
+    def stop(self, child: Child) -> int | None:
+        """Stop one child: SIGINT, then SIGTERM, then SIGKILL; returns its exit status."""
+        for sig, wait_s in (
+            (signal.SIGINT, self.grace_s),
+            (signal.SIGTERM, 2.0),
+            (signal.SIGKILL, 2.0),
+        ):
+            if not child.alive:
+                break
+            try:
+                child.process.send_signal(sig)
+            except ProcessLookupError:
+                break
+            deadline = time.monotonic() + wait_s
+            while child.alive and time.monotonic() < deadline:
+                time.sleep(0.02)
+        return child.process.poll()
+
+    def stop_all(self) -> None:
+        for child in reversed(self.children):
+            self.stop(child)
+        for log in self._logs:
+            log.close()
+        self._logs.clear()
