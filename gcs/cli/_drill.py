@@ -78,7 +78,6 @@ def run_drill(args: argparse.Namespace) -> int:
     try:
         scenario = load_scenario(args.scenario)
         run_dir = Path(args.out or f"out/drill-{time.strftime('%Y%m%d-%H%M%S')}")
-        run_dir.mkdir(parents=True, exist_ok=True)
         drill = _Drill.prepare(scenario, args, run_dir)
     except (ScenarioError, PlanningError, ValueError, OSError) as exc:
         return fail(str(exc), EXIT_BAD_INPUT)
@@ -137,6 +136,7 @@ class _Drill:
             cell_size_m=scenario.cell_size_m,
             rotation_deg=scenario.rotation_deg,
         )
+        run_dir.mkdir(parents=True, exist_ok=True)
         map_path = run_dir / "forest.map"
         if scenario.map_file is not None:
             shutil.copyfile(scenario.map_file, map_path.with_suffix(scenario.map_file.suffix))
