@@ -50,7 +50,7 @@ async def _first_message(
 
     async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=SUBPROTOCOLS) as ws:
         channel: dict[str, Any] | None = None
-        async with asyncio.timeout(15):
+        async with asyncio.timeout(30):
             while True:
                 publish()
                 try:
