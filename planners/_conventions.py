@@ -8,8 +8,15 @@ holds a cell in any other form; a thesis planner converts at its door.
   cell is ``(0, 0)``; on an even-sized grid every coordinate is an odd multiple of 0.5.
 - Ch. 5, matrix: ``(row, col)`` from ``(1, 1)`` at the top-left (north-west) cell.
 - Ch. 6, row-major numbering: integers from 1 at the top-left cell, left to right, then down.
-- Ch. 7-9, first quadrant: ``(x, y)`` from ``(0, 0)`` at the bottom-left, which is the canonical
-  cell itself; the adapter exists so that the thesis's code says which frame it means.
+- Ch. 8, first quadrant (Fig. 8.2.1 labels the bottom row ``0,0 1,0 ... 9,0``): ``(x, y)`` from
+  ``(0, 0)`` at the bottom-left, x east, which is the canonical cell itself; the adapter exists so
+  that the thesis's code says which frame it means.
+- Ch. 7 and 9, first quadrant *transposed*: Figs. 7.2.1 and 9.3.1 label the top row of a 5 x 5
+  grid ``4,0 4,1 ... 4,4`` and the graphs of 7.5 say "horizontal axis - y coordinate, vertical
+  axis - x coordinate", so there ``x`` counts rows up from the bottom (north) and ``y`` counts
+  columns (east): the thesis's ``(x, y)`` is the canonical ``(y, x)``. It matters because the
+  genetic planner sorts its via points by x and mutates them in y, and the ant colony's RIGHT
+  move is ``y + 1``.
 """
 
 from __future__ import annotations
@@ -106,3 +113,21 @@ def to_first_quadrant(cell: Cell) -> Cell:
 def from_first_quadrant(x: int, y: int) -> Cell:
     """Ch. 7-9: first-quadrant ``(x, y)`` -> canonical cell (the same numbers)."""
     return (x, y)
+
+
+def to_transposed_quadrant(cell: Cell) -> Cell:
+    """Ch. 7 and 9: canonical cell -> the thesis's ``(x, y)`` = (row from the bottom, column).
+
+    >>> to_transposed_quadrant((1, 4))
+    (4, 1)
+    """
+    return (cell[1], cell[0])
+
+
+def from_transposed_quadrant(x: int, y: int) -> Cell:
+    """Ch. 7 and 9: the thesis's ``(x, y)`` = (row from the bottom, column) -> canonical cell.
+
+    >>> from_transposed_quadrant(4, 1)
+    (1, 4)
+    """
+    return (y, x)

@@ -13,6 +13,7 @@ from typing import Literal, Protocol
 
 import numpy as np
 
+from planners import _aco, _direction, _genetic, _line, _neural, _trigonometry
 from planners._astar import astar, dijkstra
 from planners._errors import UnknownPlannerError
 from planners._grid import Cell, Grid
@@ -70,6 +71,43 @@ PLANNERS: dict[str, PlannerSpec] = {
             summary="Dijkstra's uniform-cost search: optimal, no heuristic",
             optimal=True,
             run=_deterministic(dijkstra),
+        ),
+        # The thesis's six planners (Sivaram Kumar 2013, ch. 4-9), each as published.
+        PlannerSpec(
+            name="trigonometry",
+            summary="thesis ch. 4: quadrant, arctan heading and distance; the straight line",
+            optimal=False,
+            run=_trigonometry.run,
+        ),
+        PlannerSpec(
+            name="direction",
+            summary="thesis ch. 5: incremental moves toward the goal, freespacesearch at obstacles",
+            optimal=False,
+            run=_direction.run,
+        ),
+        PlannerSpec(
+            name="neural",
+            summary="thesis ch. 6: three-neuron model on cell numbers; actor at the top-left cell",
+            optimal=False,
+            run=_neural.run,
+        ),
+        PlannerSpec(
+            name="genetic",
+            summary="thesis ch. 7: via-point chromosomes, F = D + ON, seeded",
+            optimal=False,
+            run=_genetic.run,
+        ),
+        PlannerSpec(
+            name="line",
+            summary="thesis ch. 8: straight-line cells, up/right alternates, integrity check",
+            optimal=False,
+            run=_line.run,
+        ),
+        PlannerSpec(
+            name="aco",
+            summary="thesis ch. 9: three ants on UP/RIGHT/DIAGONAL, 50 iterations, seeded",
+            optimal=False,
+            run=_aco.run,
         ),
     )
 }
