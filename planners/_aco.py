@@ -43,6 +43,7 @@ Where the printed pseudo-code contradicts itself or cannot run, and what this mo
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -101,8 +102,8 @@ def ant_walk(grid: Grid, tau: np.ndarray, s: Point, first: Point, g: Point) -> l
 
 def turns(points: list[Point]) -> int:
     """The number of changes of direction along a walk (step 10)."""
-    steps = [(b[0] - a[0], b[1] - a[1]) for a, b in zip(points, points[1:], strict=False)]
-    return sum(1 for s, t in zip(steps, steps[1:], strict=False) if s != t)
+    steps = [(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(points)]
+    return sum(1 for s, t in itertools.pairwise(steps) if s != t)
 
 
 def aco(
@@ -175,7 +176,16 @@ def aco(
             "moves never reach it (9.3 item 4 puts the actor at the origin)",
         )
     if s == g:
-        return finish(grid, [start], start=start, goal=goal, moves=moves, metric=metric, planner=NAME, expanded=1)
+        return finish(
+            grid,
+            [start],
+            start=start,
+            goal=goal,
+            moves=moves,
+            metric=metric,
+            planner=NAME,
+            expanded=1,
+        )
 
     # tau is indexed like grid.blocked, [y, x] canonical, which is [x, y] in ch. 9's frame.
     tau = np.where(grid.blocked, 0.0, 1.0)
@@ -201,16 +211,27 @@ def aco(
     done = [p for p in paths if p is not None]
     if not done:
         raise PlannerFailedError(
-            planner=NAME, kind="dead-end", detail=f"no ant of iteration {iterations} reached the goal {goal}"
+            planner=NAME,
+            kind="dead-end",
+            detail=f"no ant of iteration {iterations} reached the goal {goal}",
         )
     fewest = min(len(p) for p in done)
     shortest = [p for p in done if len(p) == fewest]
     least_turns = min(turns(p) for p in shortest)
     candidates = [p for p in shortest if turns(p) == least_turns]
-    chosen = candidates[int(rng.integers(0, len(candidates)))] if len(candidates) > 1 else candidates[0]
+    chosen = (
+        candidates[int(rng.integers(0, len(candidates)))] if len(candidates) > 1 else candidates[0]
+    )
     cells = [from_transposed_quadrant(*p) for p in chosen]
     return finish(
-        grid, cells, start=start, goal=goal, moves=moves, metric=metric, planner=NAME, expanded=examined
+        grid,
+        cells,
+        start=start,
+        goal=goal,
+        moves=moves,
+        metric=metric,
+        planner=NAME,
+        expanded=examined,
     )
 
 

@@ -168,7 +168,14 @@ def direction_planner(
         visited.add((xs, ys))
         cells.append(cell)
     return finish(
-        grid, cells, start=start, goal=goal, moves=moves, metric=metric, planner=NAME, expanded=len(cells)
+        grid,
+        cells,
+        start=start,
+        goal=goal,
+        moves=moves,
+        metric=metric,
+        planner=NAME,
+        expanded=len(cells),
     )
 
 

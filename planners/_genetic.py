@@ -47,6 +47,7 @@ Where the printed pseudo-code contradicts itself or cannot run, and what this mo
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -131,7 +132,7 @@ def inversion(chromosome: Chromosome) -> Chromosome:
 def fitness(grid: Grid, s: Cell, g: Cell, chromosome: Chromosome) -> float:
     """7.4.2-7.4.4: ``F = D + ON``; marks each via point on an obstacle negative."""
     points = [s, *((gene.x, gene.y) for gene in chromosome), g]
-    D = math.fsum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(points, points[1:], strict=False))
+    D = math.fsum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(points))
     ON = 0
     for gene in chromosome:
         # O[x, y]; a point off the grid has no free cell, so it counts as an obstacle.
@@ -227,7 +228,9 @@ def genetic(
     V = L - 2
     if V < 1:
         raise PlannerFailedError(
-            planner=NAME, kind="assumption", detail=f"L = {L}: a chromosome needs room for a via point"
+            planner=NAME,
+            kind="assumption",
+            detail=f"L = {L}: a chromosome needs room for a via point",
         )
     s = to_transposed_quadrant(start)
     g = to_transposed_quadrant(goal)
@@ -278,20 +281,33 @@ def genetic(
         raise PlannerFailedError(
             planner=NAME,
             kind=kind,
-            detail=f"the best chromosome after {G - 1} generations keeps a via point on an obstacle",
+            detail=f"the best chromosome after {G - 1} generations keeps a via point on an "
+            "obstacle",
         )
     via = remove([from_transposed_quadrant(gene.x, gene.y) for gene in best])
     points = [start, *via, goal]
     check_segments(grid, points, NAME)
     cells: list[Cell] = []
-    for a, b in zip(points, points[1:], strict=False):
+    for a, b in itertools.pairwise(points):
         cells.extend(line_cells(a, b))
     cells = dedupe_consecutive(cells)
     path = finish(
-        grid, cells, start=start, goal=goal, moves=moves, metric=metric, planner=NAME, expanded=(G - 1) * K
+        grid,
+        cells,
+        start=start,
+        goal=goal,
+        moves=moves,
+        metric=metric,
+        planner=NAME,
+        expanded=(G - 1) * K,
     )
     return with_extras(
-        path, GeneticPath, via_points=tuple(via), fitness=scores[0], generations=G - 1, converged=converged
+        path,
+        GeneticPath,
+        via_points=tuple(via),
+        fitness=scores[0],
+        generations=G - 1,
+        converged=converged,
     )
 
 

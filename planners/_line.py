@@ -141,7 +141,9 @@ def integrity_check(memory: list[Cell]) -> list[Cell]:
     """8.3.3: splice recomputed cells between every two cells more than one move apart."""
     cells = list(memory)
     # Each splice adds at least one cell and a line of N cells needs at most N - 1 splices.
-    budget = 4 * (sum(max(abs(b[0] - a[0]), abs(b[1] - a[1])) for a, b in itertools.pairwise(cells)) + 1)
+    budget = 4 * (
+        sum(max(abs(b[0] - a[0]), abs(b[1] - a[1])) for a, b in itertools.pairwise(cells)) + 1
+    )
     i = 0
     while i < len(cells) - 1:
         (x1, y1), (x2, y2) = cells[i], cells[i + 1]
@@ -154,7 +156,9 @@ def integrity_check(memory: list[Cell]) -> list[Cell]:
         budget -= 1
         if not between or budget < 0:
             raise PlannerFailedError(
-                planner=NAME, kind="loop", detail=f"the integrity check cannot split {cells[i]} -> {cells[i + 1]}"
+                planner=NAME,
+                kind="loop",
+                detail=f"the integrity check cannot split {cells[i]} -> {cells[i + 1]}",
             )
         cells[i + 1 : i + 1] = between
     return cells
@@ -233,7 +237,14 @@ def line(
     memory = integrity_check(memory)
     cells = [from_first_quadrant(x, y) for x, y in memory]
     path = finish(
-        grid, cells, start=start, goal=goal, moves=moves, metric=metric, planner=NAME, expanded=len(cells)
+        grid,
+        cells,
+        start=start,
+        goal=goal,
+        moves=moves,
+        metric=metric,
+        planner=NAME,
+        expanded=len(cells),
     )
     next_cells, rotations_deg = rotation_plan(path.cells)
     return with_extras(path, LinePath, next_cells=next_cells, rotations_deg=rotations_deg)

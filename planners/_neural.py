@@ -96,7 +96,8 @@ def check_assumptions(grid: Grid, start: Cell) -> None:
         raise PlannerFailedError(
             planner=NAME,
             kind="assumption",
-            detail=f"the actor is at cell {to_number(start, grid.width, grid.height)}, not at cell 1 "
+            detail=f"the actor is at cell {to_number(start, grid.width, grid.height)}, not at "
+            "cell 1 "
             f"(the top-left cell {from_number(1, n, grid.height)}) as 6.3 item 4 requires",
         )
     b = grid.blocked
@@ -198,7 +199,8 @@ def neural(
             raise PlannerFailedError(
                 planner=NAME,
                 kind="left-grid",
-                detail=f"cell number {s} is past the last cell {last}: the goal {g} lies behind the "
+                detail=f"cell number {s} is past the last cell {last}: the goal {g} lies behind "
+                "the "
                 "actor's three moves",
             )
     cells = [from_number(c, W, H) for c in numbers]
@@ -212,7 +214,14 @@ def neural(
                 detail=f"the move {na} -> {nb} wraps across the grid's east edge",
             )
     return finish(
-        grid, cells, start=start, goal=goal, moves=moves, metric=metric, planner=NAME, expanded=len(cells)
+        grid,
+        cells,
+        start=start,
+        goal=goal,
+        moves=moves,
+        metric=metric,
+        planner=NAME,
+        expanded=len(cells),
     )
 
 

@@ -30,7 +30,7 @@ import itertools
 import math
 from collections.abc import Sequence
 from fractions import Fraction
-from typing import TypeVar
+from typing import Any, TypeVar
 
 from planners._errors import PlannerFailedError
 from planners._grid import Cell, Grid
@@ -97,7 +97,11 @@ def crossed_cells(a: Cell, b: Cell) -> list[Cell]:
         if lo == hi:
             rows = [round_half_away(lo)]
         else:
-            rows = [r for r in range(math.floor(lo) - 1, math.ceil(hi) + 2) if r - half < hi and r + half > lo]
+            rows = [
+                r
+                for r in range(math.floor(lo) - 1, math.ceil(hi) + 2)
+                if r - half < hi and r + half > lo
+            ]
         out.extend((c, r) for r in rows)
     if x1 < x0:
         out.reverse()
@@ -111,7 +115,9 @@ def check_segments(grid: Grid, points: Sequence[Cell], planner: str) -> None:
         for cell in crossed_cells(a, b):
             if not grid.in_bounds(cell):
                 raise PlannerFailedError(
-                    planner=planner, kind="left-grid", detail=f"the segment {a} -> {b} leaves the grid at {cell}"
+                    planner=planner,
+                    kind="left-grid",
+                    detail=f"the segment {a} -> {b} leaves the grid at {cell}",
                 )
             if not grid.is_free(cell):
                 raise PlannerFailedError(
@@ -136,11 +142,17 @@ def finish(
     for i, (a, b) in enumerate(itertools.pairwise(cells), start=1):
         dx, dy = b[0] - a[0], b[1] - a[1]
         if not grid.in_bounds(b):
-            raise PlannerFailedError(planner=planner, kind="left-grid", detail=f"step {i} {a} -> {b} leaves the grid")
+            raise PlannerFailedError(
+                planner=planner, kind="left-grid", detail=f"step {i} {a} -> {b} leaves the grid"
+            )
         if max(abs(dx), abs(dy)) != 1:
-            raise PlannerFailedError(planner=planner, kind="jump", detail=f"step {i} {a} -> {b} is not one move")
+            raise PlannerFailedError(
+                planner=planner, kind="jump", detail=f"step {i} {a} -> {b} is not one move"
+            )
         if not grid.is_free(b):
-            raise PlannerFailedError(planner=planner, kind="obstacle", detail=f"step {i} {a} -> {b} enters an obstacle")
+            raise PlannerFailedError(
+                planner=planner, kind="obstacle", detail=f"step {i} {a} -> {b} enters an obstacle"
+            )
         if not moves.allowed(grid, a, b):
             raise PlannerFailedError(
                 planner=planner,
@@ -148,9 +160,18 @@ def finish(
                 detail=f"step {i} {a} -> {b} is a diagonal the move rule forbids",
             )
     if tuple(cells[-1]) != tuple(goal):
-        raise PlannerFailedError(planner=planner, kind="jump", detail=f"the path ends at {cells[-1]}, not {goal}")
+        raise PlannerFailedError(
+            planner=planner, kind="jump", detail=f"the path ends at {cells[-1]}, not {goal}"
+        )
     return make_path(
-        grid, cells, start=start, goal=goal, moves=moves, metric=metric, planner=planner, expanded=expanded
+        grid,
+        cells,
+        start=start,
+        goal=goal,
+        moves=moves,
+        metric=metric,
+        planner=planner,
+        expanded=expanded,
     )
 
 
@@ -168,7 +189,7 @@ def dedupe_consecutive(cells: Sequence[Cell]) -> list[Cell]:
     return out
 
 
-def with_extras(path: Path, cls: type[P], **extra: object) -> P:
+def with_extras(path: Path, cls: type[P], **extra: Any) -> P:
     """``path`` re-made as the planner's own :class:`Path` subclass carrying ``extra`` results."""
-    base = {f.name: getattr(path, f.name) for f in dataclasses.fields(Path)}
+    base: dict[str, Any] = {f.name: getattr(path, f.name) for f in dataclasses.fields(Path)}
     return cls(**base, **extra)

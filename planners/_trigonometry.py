@@ -142,9 +142,18 @@ def trigonometry(
     check_segments(grid, [start, goal], NAME)
     cells = line_cells(start, goal)
     path = finish(
-        grid, cells, start=start, goal=goal, moves=moves, metric=metric, planner=NAME, expanded=len(cells)
+        grid,
+        cells,
+        start=start,
+        goal=goal,
+        moves=moves,
+        metric=metric,
+        planner=NAME,
+        expanded=len(cells),
     )
-    return with_extras(path, TrigonometryPath, quadrant=qno, theta_deg=theta_deg, distance_m=distance_m)
+    return with_extras(
+        path, TrigonometryPath, quadrant=qno, theta_deg=theta_deg, distance_m=distance_m
+    )
 
 
 def run(
