@@ -3,18 +3,32 @@
 No I/O beyond reading and writing map files, nothing of MAVLink or Zenoh.
 """
 
+from planners._aco import aco
 from planners._astar import astar, dijkstra
+from planners._compare import (
+    CurvePoint,
+    Query,
+    Report,
+    Run,
+    Summary,
+    run_compare,
+    scenario_queries,
+    thesis_protocol,
+)
 from planners._conventions import (
     from_first_quadrant,
     from_matrix,
     from_number,
     from_quadrant,
+    from_transposed_quadrant,
     quadrant_number,
     to_first_quadrant,
     to_matrix,
     to_number,
     to_quadrant,
+    to_transposed_quadrant,
 )
+from planners._direction import direction_planner
 from planners._errors import (
     BlockedCellError,
     Cell,
@@ -27,7 +41,9 @@ from planners._errors import (
     UnknownPlannerError,
     UnsupportedGridError,
 )
+from planners._genetic import GeneticPath, genetic, parse_obstacle_string
 from planners._grid import Georef, Grid
+from planners._line import LinePath, line
 from planners._mapfiles import (
     MAX_CELLS,
     Scenario,
@@ -37,8 +53,10 @@ from planners._mapfiles import (
     write_map,
 )
 from planners._moves import METRICS, Metric, Moves, octile, step_cost
+from planners._neural import neural
 from planners._path import Path, make_path, path_cost, polyline_length_m, validate_cells
 from planners._plan import PLANNERS, PlannerSpec, plan, planner_names
+from planners._trigonometry import TrigonometryPath, trigonometry
 
 __all__ = [
     "MAX_CELLS",
@@ -46,9 +64,12 @@ __all__ = [
     "PLANNERS",
     "BlockedCellError",
     "Cell",
+    "CurvePoint",
+    "GeneticPath",
     "Georef",
     "Grid",
     "InvalidPathError",
+    "LinePath",
     "MapFormatError",
     "Metric",
     "Moves",
@@ -58,17 +79,29 @@ __all__ = [
     "PlannerFailedError",
     "PlannerSpec",
     "PlanningError",
+    "Query",
+    "Report",
+    "Run",
     "Scenario",
+    "Summary",
+    "TrigonometryPath",
     "UnknownPlannerError",
     "UnsupportedGridError",
+    "aco",
     "astar",
     "dijkstra",
+    "direction_planner",
     "from_first_quadrant",
     "from_matrix",
     "from_number",
     "from_quadrant",
+    "from_transposed_quadrant",
+    "genetic",
+    "line",
     "make_path",
+    "neural",
     "octile",
+    "parse_obstacle_string",
     "parse_scenarios",
     "path_cost",
     "plan",
@@ -77,11 +110,16 @@ __all__ = [
     "quadrant_number",
     "read_map",
     "read_scenarios",
+    "run_compare",
+    "scenario_queries",
     "step_cost",
+    "thesis_protocol",
     "to_first_quadrant",
     "to_matrix",
     "to_number",
     "to_quadrant",
+    "to_transposed_quadrant",
+    "trigonometry",
     "validate_cells",
     "write_map",
 ]

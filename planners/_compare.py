@@ -109,7 +109,7 @@ class Summary:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class Point:
+class CurvePoint:
     """One planner's means at one obstacle count: what Figs. 10.4.1-10.4.6 plot."""
 
     group: str
@@ -129,7 +129,7 @@ class Report:
     metric: Metric
     runs: tuple[Run, ...]
     summaries: tuple[Summary, ...] = field(default=())
-    points: tuple[Point, ...] = field(default=())
+    points: tuple[CurvePoint, ...] = field(default=())
     # Groups whose queries all share one start and goal (ch. 10's tables): their path costs
     # compare directly, as Figs. 10.4.4 and 10.4.6 plot them.
     fixed_ends: tuple[str, ...] = field(default=())
@@ -348,7 +348,7 @@ def run_compare(
     Returns
     -------
     Report
-        The runs, a :class:`Summary` per group and planner, and a :class:`Point` per group,
+        The runs, a :class:`Summary` per group and planner, and a :class:`CurvePoint` per group,
         planner and obstacle count.
     """
     names = tuple(planners) if planners is not None else tuple(PLANNERS)
@@ -498,7 +498,7 @@ def summarise(runs: Sequence[Run], names: Sequence[str]) -> list[Summary]:
 BINS = 12
 
 
-def points(runs: Sequence[Run], names: Sequence[str]) -> list[Point]:
+def points(runs: Sequence[Run], names: Sequence[str]) -> list[CurvePoint]:
     """Means per group, planner and obstacle count; ``obstacles`` is a bin's lower edge when a
     group has many distinct counts (each protocol run has its own)."""
     width: dict[str, int] = {}
@@ -518,7 +518,7 @@ def points(runs: Sequence[Run], names: Sequence[str]) -> list[Point]:
         ratios = [x for r in good if (x := _ratio(r.hops, r.optimal_hops)) is not None]
         hops = [r.hops for r in good if r.hops is not None]
         out.append(
-            Point(
+            CurvePoint(
                 group=group,
                 planner=name,
                 obstacles=k,

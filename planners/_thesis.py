@@ -102,7 +102,8 @@ def crossed_cells(a: Cell, b: Cell) -> list[Cell]:
                 for r in range(math.floor(lo) - 1, math.ceil(hi) + 2)
                 if r - half < hi and r + half > lo
             ]
-        out.extend((c, r) for r in rows)
+        # Along the segment, the rows of a column come in the direction the line climbs.
+        out.extend((c, r) for r in (rows if m >= 0 else reversed(rows)))
     if x1 < x0:
         out.reverse()
     return out

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 from gcs.cli._args import EXIT_BAD_INPUT, EXIT_OK, fail
 
 if TYPE_CHECKING:
-    from planners._compare import Point, Report
+    from planners._compare import CurvePoint, Report
 
 
 def _ints(text: str) -> tuple[int, ...]:
@@ -215,12 +215,12 @@ def plot_report(report: Report, out: FsPath) -> list[FsPath]:
     written = []
     for group in report.groups():
         pts = [p for p in report.points if p.group == group]
-        cost: tuple[str, str, Callable[[Point], float | None]] = (
+        cost: tuple[str, str, Callable[[CurvePoint], float | None]] = (
             ("cost", "mean path cost (hops)", lambda p: p.mean_hops)
             if group in report.fixed_ends
             else ("cost", "mean path cost / optimal (hops)", lambda p: p.mean_hops_ratio)
         )
-        measures: tuple[tuple[str, str, Callable[[Point], float | None]], ...] = (
+        measures: tuple[tuple[str, str, Callable[[CurvePoint], float | None]], ...] = (
             ("time", "median time (ms)", lambda p: p.median_time_ms),
             cost,
         )
