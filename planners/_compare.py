@@ -86,7 +86,9 @@ class Run:
 class Summary:
     """One planner over one group of queries.
 
-    ``success_rate`` is over the solvable queries; ``failures`` counts every outcome that is
+    ``success_rate`` is over the solvable queries, ``in_scope_rate`` over the solvable queries
+    whose assumptions the planner accepted (an ``assumption`` failure is out of its chapter's
+    scope, every other failure is in it); ``failures`` counts every outcome that is
     not a path, by kind (``no-path`` for :class:`NoPathError`), over all queries. Cost ratios
     are path cost over A*'s optimum, over the planner's successes; ``time_vs_astar`` is the
     median over queries of this planner's time over A*'s.
@@ -99,6 +101,7 @@ class Summary:
     solvable: int
     successes: int
     success_rate: float
+    in_scope_rate: float
     failures: dict[str, int]
     mean_hops_ratio: float | None
     worst_hops_ratio: float | None
@@ -466,6 +469,7 @@ def summarise(runs: Sequence[Run], names: Sequence[str]) -> list[Summary]:
                 continue
             solvable = [r for r in rs if r.solvable]
             good = [r for r in solvable if r.found]
+            in_scope = [r for r in solvable if r.outcome != "assumption"]
             hops_r = [x for r in good if (x := _ratio(r.hops, r.optimal_hops)) is not None]
             oct_r = [x for r in good if (x := _ratio(r.octile, r.optimal_octile)) is not None]
             vs = [
@@ -482,6 +486,7 @@ def summarise(runs: Sequence[Run], names: Sequence[str]) -> list[Summary]:
                     solvable=len(solvable),
                     successes=len(good),
                     success_rate=len(good) / len(solvable) if solvable else math.nan,
+                    in_scope_rate=len(good) / len(in_scope) if in_scope else math.nan,
                     failures=dict(sorted(Counter(r.outcome for r in rs if not r.found).items())),
                     mean_hops_ratio=statistics.fmean(hops_r) if hops_r else None,
                     worst_hops_ratio=max(hops_r) if hops_r else None,

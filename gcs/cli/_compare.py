@@ -174,10 +174,10 @@ def format_report(report: Report) -> str:
     """One table per group: success, failures by kind, cost over optimal, median time."""
     lines = []
     header = (
-        f"{'planner':<13} {'success':>8}  {'hops/opt':>13}  {'octile/opt':>13}  "
+        f"{'planner':<13} {'success':>8} {'in scope':>8}  {'hops/opt':>13}  {'octile/opt':>13}  "
         f"{'median ms':>9}  {'vs A*':>6}  failures"
     )
-    sub = f"{'':<13} {'':>8}  {'mean':>6} {'worst':>6}  {'mean':>6} {'worst':>6}"
+    sub = f"{'':<13} {'':>8} {'':>8}  {'mean':>6} {'worst':>6}  {'mean':>6} {'worst':>6}"
     for group in report.groups():
         rows = [s for s in report.summaries if s.group == group]
         q, solvable = rows[0].queries, rows[0].solvable
@@ -190,16 +190,18 @@ def format_report(report: Report) -> str:
         for s in rows:
             failures = ", ".join(f"{k} {v}" for k, v in s.failures.items()) or "-"
             rate = "-" if math.isnan(s.success_rate) else f"{100 * s.success_rate:.1f}%"
+            scope = "-" if math.isnan(s.in_scope_rate) else f"{100 * s.in_scope_rate:.1f}%"
             name = s.planner + ("*" if s.optimal else "")
             lines.append(
-                f"{name:<13} {rate:>8}  "
+                f"{name:<13} {rate:>8} {scope:>8}  "
                 f"{_num(s.mean_hops_ratio):>6} {_num(s.worst_hops_ratio):>6}  "
                 f"{_num(s.mean_octile_ratio):>6} {_num(s.worst_octile_ratio):>6}  "
                 f"{s.median_time_ms:>9.3f}  {_num(s.time_vs_astar, 2):>6}  {failures}"
             )
         lines.append("")
     lines.append(
-        "* optimal planner. success: paths on solvable queries; failures: over all queries "
+        "* optimal planner. success: paths on solvable queries; in scope: the same, leaving out "
+        "queries that break the planner's stated assumptions; failures: over all queries "
         "(no-path is the right answer on an unsolvable one). vs A*: median of time / A*'s time."
     )
     return "\n".join(lines)

@@ -141,3 +141,14 @@ def test_scenario_queries_and_bad_names() -> None:
         run_compare(qs, ["nope"])
     with pytest.raises(ValueError, match="repeats"):
         run_compare(qs, ["astar"], repeats=0)
+
+
+def test_in_scope_rate_leaves_out_assumption_failures() -> None:
+    qs = thesis_protocol(0, ((10, 30),), tables=False)
+    report = run_compare(qs, ["astar", "neural"])
+    s = next(x for x in report.summaries if x.planner == "neural")
+    solvable_assumption = sum(
+        1 for r in report.runs if r.planner == "neural" and r.solvable and r.outcome == "assumption"
+    )
+    assert s.in_scope_rate == s.successes / (s.solvable - solvable_assumption)
+    assert s.in_scope_rate >= s.success_rate
