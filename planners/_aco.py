@@ -1,4 +1,4 @@
-"""Path planning using ant colony optimization: the thesis, ch. 9 (pp. 119-129), 9.4 (pp. 123-126).
+"""Path planning using ant colony optimization: the thesis, ch. 9 (pp. 120-129), 9.4 (pp. 124-126).
 
 Cells are ch. 9's first-quadrant ``(x, y)`` as Fig. 9.3.1 draws them: x counts rows up from the
 bottom, y counts columns (:func:`to_transposed_quadrant`). Three ants walk from the actor with
@@ -32,7 +32,7 @@ Where the printed pseudo-code contradicts itself or cannot run, and what this mo
   this is the order of Fig. 9.3.2 and gives the thesis's own path in 9.5.2.
 - p. 125, step 8a places an ant on a random move from the origin; if that cell is blocked or off
   the grid the ant has no walk.
-- p. 122, assumption 7 ("two adjacent cells (in all the eight directions) will not have
+- pp. 123-124, assumption 7 ("two adjacent cells (in all the eight directions) will not have
   obstacles") contradicts assumption 9 (an obstacle may fill two adjacent cells), so neither is
   enforced. Assumption 4 (the actor at the origin, so every goal lies up and right of it) is:
   a goal below or left of the actor cannot be reached by the three moves and raises

@@ -1,6 +1,6 @@
 """Every planner side by side on one scenario set: the thesis's protocol, or any map and scenarios.
 
-The default scenario set follows the thesis's testing protocol (ch. 3.2, pp. 45-46): 5 x 5,
+The default scenario set follows the thesis's testing protocol (ch. 3.2, pp. 46-47): 5 x 5,
 10 x 10 and 20 x 20 grids run 50, 75 and 100 times "without replication of the input"; the
 ending point within the grid, "generating and varying the number of obstacles along the path",
 and "generating obstacles around the robot so that it cannot find a path"; goals "in all the

@@ -1,4 +1,4 @@
-"""Direction based path planning: the thesis, ch. 5 (pp. 58-73), 5.3.3 (pp. 63-71).
+"""Direction based path planning: the thesis, ch. 5 (pp. 59-74), 5.3.3 (pp. 64-72).
 
 The grid is read in matrix coordinates ``(row, col)`` from ``(1, 1)`` at the top left
 (Fig. 5.2.1, :func:`to_matrix`); ``xs, ys`` is the actor's cell and ``xg, yg`` the fire's. Each
@@ -8,18 +8,18 @@ cell anticlockwise from it; when all eight are blocked there is "no path for the
 
 Where the printed pseudo-code contradicts itself or cannot run, and what this module does:
 
-- p. 67, the loop ``while ((xs - xg != 0) and (ys - yg != 0))`` stops as soon as either
+- p. 68, the loop ``while ((xs - xg != 0) and (ys - yg != 0))`` stops as soon as either
   coordinate matches, short of the goal on every goal not on an exact diagonal; Step 3 of
-  5.3.3.1 (p. 64) says "repeat until (xs = xg and ys = yg)", which is what runs here.
-- pp. 60-64, the labels disagree with the arithmetic: Fig. 5.2.3 and the table of Fig. 5.3.1
+  5.3.3.1 (p. 65) says "repeat until (xs = xg and ys = yg)", which is what runs here.
+- pp. 63-68, the labels disagree with the arithmetic: Fig. 5.2.3 and the table of Fig. 5.3.1
   call move 5 "Diagonal Down Right" and move 7 "Diagonal Down Left", but the cases of 5.3.3.2
   move 5 to ``O[xs+1, ys-1]`` (down-left) and 7 to ``O[xs+1, ys+1]`` (down-right). The
   arithmetic of ``direction`` and the cases agrees and moves toward the goal, so it is what
   runs: 1 up-right, 2 up, 3 up-left, 4 left, 5 down-left, 6 down, 7 down-right, 8 right -- in
   that order anticlockwise, as ``freespacesearch`` needs.
-- p. 64, 5.3.3.1 Step 3 tests ``(xs-xg=0) and (ys-yg)<0`` twice, once for Right and once for
+- p. 66, 5.3.3.1 Step 3 tests ``(xs-xg=0) and (ys-yg)<0`` twice, once for Right and once for
   Left; the table and ``direction`` give Left for ``ys - yg > 0``, which runs here.
-- p. 69, ``freespacesearch(s, f, e)`` switches on an undefined ``t`` and its cases fall through
+- p. 70, ``freespacesearch(s, f, e)`` switches on an undefined ``t`` and its cases fall through
   from ``e`` down to ``case 8`` and then to ``Default: no path``, so as printed it never tries
   the directions anticlockwise *before* ``e`` and says "no path" with free cells beside the
   actor. Its prose says it finds "the next cell which is free ... in the anti clock wise
@@ -47,7 +47,7 @@ from planners._thesis import check_ends, finish
 
 NAME = "direction"
 
-# (row, col) offsets of moves 1..8 as the cases of 5.3.3.2 compute them (pp. 65-67).
+# (row, col) offsets of moves 1..8 as the cases of 5.3.3.2 compute them (pp. 66-68).
 MOVES: dict[int, tuple[int, int]] = {
     1: (-1, +1),
     2: (-1, 0),
@@ -61,7 +61,7 @@ MOVES: dict[int, tuple[int, int]] = {
 
 
 def direction(xs: int, xg: int, ys: int, yg: int) -> int:
-    """Procedure ``direction`` (pp. 68-69): the move 1-8 from the signs of the differences.
+    """Procedure ``direction`` (pp. 68-70): the move 1-8 from the signs of the differences.
 
     >>> direction(5, 2, 3, 8), direction(5, 5, 3, 8), direction(2, 5, 8, 3)
     (1, 8, 5)

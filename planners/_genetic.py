@@ -1,4 +1,4 @@
-"""Genetic algorithm based path planning: the thesis, ch. 7 (pp. 90-105), 7.3-7.4 (pp. 92-99).
+"""Genetic algorithm based path planning: the thesis, ch. 7 (pp. 91-105), 7.3-7.4 (pp. 93-100).
 
 Cells are ch. 7's first-quadrant ``(x, y)`` as Fig. 7.2.1 draws them: x counts rows up from the
 bottom, y counts columns (:func:`to_transposed_quadrant`). A chromosome is a fixed-length
@@ -23,15 +23,15 @@ segment that crosses an obstacle -- the fitness only looks at the via points -- 
 
 Where the printed pseudo-code contradicts itself or cannot run, and what this module does:
 
-- p. 94, Step 12 stops at ``G < 25`` while Fig. 7.3.1 stops at ``G > 25`` and 7.4.9 gives
+- p. 96, Step 12 stops at ``G < 25`` while Fig. 7.3.1 stops at ``G > 25`` and 7.4.9 gives
   ``NG = L x NC``: ``NG`` generations of selection, mutation and crossover run, then the final
   population is evaluated once more to pick the best. ``NG`` is settable.
-- p. 97, a via point on an obstacle "is changed to (-x1, -y1)", which cannot mark a via point
+- p. 98, a via point on an obstacle "is changed to (-x1, -y1)", which cannot mark a via point
   at ``(0, 0)``; the sign is kept as a flag beside the gene.
 - p. 93, Step 8 does not say where the two duplicates go; they follow their originals
   (``p1, p2, p1, p2, p3, ...``), and crossover pairs neighbours (1 with 2, 3 with 4, ...), an odd
   last chromosome crossing with none.
-- p. 98, 7.4.9's convergence test compares "the individuals ... in the current generation" with
+- pp. 99-100, 7.4.9's convergence test compares "the individuals ... in the current generation" with
   "the previous generation" by fitness: the sorted lists of fitness values are compared.
 - Selection "duplicates the best two and deletes the worst two", which needs four chromosomes;
   a smaller population is refused (``ValueError``).

@@ -1,4 +1,4 @@
-"""Line based path planning: the thesis, ch. 8 (pp. 106-118), 8.3 (pp. 107-114).
+"""Line based path planning: the thesis, ch. 8 (pp. 107-119), 8.3 (pp. 108-115).
 
 Cells are first-quadrant ``(x, y)`` with x east (Fig. 8.2.1, the canonical cell). Phase one
 (8.3.1) takes the cells of the straight line through the actor ``(x1, y1)`` and the fire
@@ -12,22 +12,22 @@ Fig. 8.3.6 from the current facing ``f`` (1, east, at the start), positive antic
 
 Where the printed pseudo-code contradicts itself or cannot run, and what this module does:
 
-- p. 108, case (i)a stores ``x1, y2`` at every step, a jump to the goal; ``x1, y1`` is meant.
-- pp. 108-109, case (i)b loops ``while (x1 = x2 and y1 < y2)`` while decrementing ``y1``, so it
+- p. 109, case (i)a stores ``x1, y2`` at every step, a jump to the goal; ``x1, y1`` is meant.
+- pp. 109-110, case (i)b loops ``while (x1 = x2 and y1 < y2)`` while decrementing ``y1``, so it
   never runs when ``y1 > y2``; it loops while ``y1 > y2`` here.
-- p. 109, case (ii) substitutes ``x = x1`` before incrementing, so it stores the actor's cell
+- p. 110, case (ii) substitutes ``x = x1`` before incrementing, so it stores the actor's cell
   twice and stops before ``x2``, never storing the goal; it substitutes ``x1 + 1, ..., x2`` here
   (and refers to "equation 2" for the line's equation 10).
-- p. 110, case (iii) loops ``while (x1 is less than x2)`` while decrementing, so it never runs;
+- p. 111, case (iii) loops ``while (x1 is less than x2)`` while decrementing, so it never runs;
   it steps ``x1 - 1, ..., x2`` here.
-- p. 110, 8.3.2 loops ``while (location != goal location - 1)`` from location 2, which skips the
+- p. 111, 8.3.2 loops ``while (location != goal location - 1)`` from location 2, which skips the
   last intermediate cell; every intermediate cell (locations 2 .. goal - 1) is checked here.
-- p. 110, 8.3.2 takes the right cell without checking it: if it is blocked too, the path
+- p. 111, 8.3.2 takes the right cell without checking it: if it is blocked too, the path
   enters the obstacle and the planner raises ``obstacle``. An up cell beyond the grid is not
   "free from obstacle"; a right cell beyond the grid raises ``left-grid``.
-- p. 111, 8.3.3's test ``((x2-x1) <= 1) and ((y2-y1) <= 1)`` has no absolute values, so it would
+- p. 112, 8.3.3's test ``((x2-x1) <= 1) and ((y2-y1) <= 1)`` has no absolute values, so it would
   pass any step backwards however long; ``|x2-x1| <= 1 and |y2-y1| <= 1`` runs here.
-- p. 111, 8.3.3 "a call is made to the algorithm which finds the sequence of the intermediate
+- p. 112, 8.3.3 "a call is made to the algorithm which finds the sequence of the intermediate
   points" cannot finish as printed for two cells one column apart and two or more rows apart:
   stepping x finds no cell between them, so the call returns the same two cells forever -- yet
   the thesis says the call "will not go into an infinite loop". The evident intent is that the
@@ -37,11 +37,11 @@ Where the printed pseudo-code contradicts itself or cannot run, and what this mo
   recomputed cell that is blocked ends the run with ``obstacle``.
 - A cell equal to the one before it (8.3.2's up cell can be the next cell of a vertical line)
   passes the integrity test, ``0 <= 1``, but is no move: the path check raises ``jump``.
-- p. 112, the next-cell procedure gives 1 (East) for ``x2 - x1 = 0, y2 - y1 > 0`` and 3 (North)
+- p. 113, the next-cell procedure gives 1 (East) for ``x2 - x1 = 0, y2 - y1 > 0`` and 3 (North)
   for ``x2 - x1 > 0, y2 - y1 = 0``: right only if x pointed north, which Fig. 8.2.1 (x east)
   contradicts. The numbers here are the compass directions Fig. 8.3.5 names, on Fig. 8.2.1's
   axes.
-- Rounding is MATLAB's (ch. 8 was implemented in MATLAB, p. 114): halves away from zero.
+- Rounding is MATLAB's (ch. 8 was implemented in MATLAB, p. 115): halves away from zero.
 - The angles are ``(c - f) * 45`` exactly as Fig. 8.3.6 prints them (a turn of -315 degrees is
   not shortened to +45).
 """

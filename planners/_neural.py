@@ -1,4 +1,4 @@
-"""Neural network based path planning: the thesis, ch. 6 (pp. 74-89), 6.3-6.4 (pp. 80-88).
+"""Neural network based path planning: the thesis, ch. 6 (pp. 75-90), 6.3-6.4 (pp. 82-89).
 
 Cells are numbered row-major from 1 at the top left (Fig. 6.3.1, :func:`to_number`); ``n`` is
 the number of cells in a row. The actor starts at cell 1 and has three moves, ``s + n + 1``
@@ -13,7 +13,7 @@ output only when it is the move (``s + n + 1``, ``s + n``, ``s + 1``), and a net
 sum of the three. If cell ``o`` holds an obstacle, the fallbacks of 6.4.1 choose between the
 two other moves. The loop runs until ``s = g``.
 
-Assumptions checked (6.3, pp. 81-82), each raising ``PlannerFailedError(kind="assumption")``:
+Assumptions checked (6.3, pp. 82-83), each raising ``PlannerFailedError(kind="assumption")``:
 item 4, the actor at cell 1 (the top-left cell); items 6-7, "two adjacent cells will have
 obstacles either lengthwise or breadthwise, but not combined", read as: no blocked cell has both
 a blocked east/west neighbour and a blocked north/south neighbour (an L), which is what makes
@@ -21,11 +21,11 @@ item 8's promise "definitely one cell will be free" true away from the grid's ed
 
 Where the printed pseudo-code contradicts itself or cannot run, and what this module does:
 
-- p. 84, the second fallback reads "if (either cells do not contain obstacle or left move cell
+- p. 85, the second fallback reads "if (either cells do not contain obstacle or left move cell
   contains an obstacle) then s = s+n+1", which would step onto a blocked diagonal whenever the
   left cell is free; the first and third fallbacks say "both cells do not contain an obstacle",
   and that symmetric reading runs here.
-- pp. 83-85, each fallback is two consecutive ``If``s over the same two cells; they are read as
+- pp. 84-86, each fallback is two consecutive ``If``s over the same two cells; they are read as
   ``if / else if`` on the cells as they were before the move (the second must not re-test after
   ``s`` has changed).
 - When both alternative cells are blocked the fallbacks' first branch still fires ("or left move
@@ -60,7 +60,7 @@ NAME = "neural"
 
 
 def weights(s: int, g: int, n: int) -> tuple[int, int, int]:
-    """The binary weights ``w1, w2, w3`` of 6.4.2 (p. 86).
+    """The binary weights ``w1, w2, w3`` of 6.4.2 (p. 87).
 
     >>> weights(1, 13, 5), weights(1, 21, 5), weights(1, 9, 5)
     ((1, 0, 0), (0, 1, 0), (0, 0, 1))
@@ -73,7 +73,7 @@ def weights(s: int, g: int, n: int) -> tuple[int, int, int]:
 
 
 def network(s: int, g: int, n: int) -> int:
-    """The net output ``o`` of the parallel distributed model (Fig. 6.4.2, pp. 86-88).
+    """The net output ``o`` of the parallel distributed model (Fig. 6.4.2, pp. 87-89).
 
     >>> network(1, 13, 5), network(1, 21, 5), network(1, 9, 5)
     (7, 6, 2)

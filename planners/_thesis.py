@@ -18,6 +18,9 @@ kind            meaning
 ``no-convergence``  the generation limit ran out with obstacles still on the best chromosome
 ==============  ===============================================================================
 
+Page numbers in the planners' docstrings are those printed on the thesis's pages
+(``seed/000_00786892a3b266e0.txt``); its table of contents numbers the same pages 12 lower.
+
 Rounding is "half away from zero", MATLAB's and C's ``round`` (the thesis implemented chapters
 in MATLAB, C++ and Java), never Python's round-half-to-even. Lines are computed in exact
 rational arithmetic so that a segment through a cell corner is decided exactly.

@@ -9,17 +9,17 @@ savannah without obstacles (4.1, 4.6); the actor drives the straight line.
 
 Where the printed pseudo-code contradicts itself or cannot run, and what this module does:
 
-- p. 53, Algorithm 1 with an actor that is not at the domain centre: the quadrant frame is
+- p. 54, Algorithm 1 with an actor that is not at the domain centre: the quadrant frame is
   translated to the actor (``XC, YC`` = the goal's quadrant coordinates minus the start's).
   For the thesis's own case, the actor at the centre, this is the printed frame unchanged.
-- p. 53, Algorithm 1 gives no quadrant when ``XC`` or ``YC`` is 0, and ``arctan(YC / XC)``
+- p. 54, Algorithm 1 gives no quadrant when ``XC`` or ``YC`` is 0, and ``arctan(YC / XC)``
   divides by zero on the y axis. With the actor at the centre of an even grid (the thesis's
   20 x 20 of 4.6) that never happens, because every cell centre lies off both axes; with the
   actor on a cell centre it happens for every goal in the actor's row or column. Such a query
   raises ``PlannerFailedError(kind="assumption")`` instead of inventing a quadrant.
-- pp. 53-54, Algorithm 2 tests ``QNO=2`` three times; the offsets +180 and +270 evidently belong
+- pp. 54-55, Algorithm 2 tests ``QNO=2`` three times; the offsets +180 and +270 evidently belong
   to quadrants 3 and 4.
-- pp. 53-54, Algorithm 2 with the signed ``arctan(YC / XC)`` plus the offsets 0/90/180/270 points
+- pp. 54-55, Algorithm 2 with the signed ``arctan(YC / XC)`` plus the offsets 0/90/180/270 points
   the actor 90 degrees short in quadrants 2 and 4 (for ``XC = -1, YC = 1`` it gives 45, not 135
   degrees). The offsets say the angle is measured inside each quadrant from the axis where the
   quadrant begins, so this module takes ``arctan`` of the in-quadrant ratio: ``|YC|/|XC|`` in
