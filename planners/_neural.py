@@ -39,6 +39,11 @@ Where the printed pseudo-code contradicts itself or cannot run, and what this mo
   takes such a wrapped move as printed and the path check reports it as ``left-grid``.
 - The moves only ever increase ``s``: a goal up or left of the actor is passed and never
   reached; the actor then runs off the numbering (``left-grid``).
+- p. 82, Fig. 6.3.1 survives in the text as the sequence 1, 21, 41, ... 381, 2, 22, ..., which
+  could be a column-major numbering read row by row; 6.3 calls the numbering row-major
+  ("integers") and Fig. 6.5 puts cell 1 at the top left, so the row-major reading of
+  :func:`to_number` runs here. Transposing it would only swap which of ``s + 1`` and ``s + n``
+  the fallbacks prefer.
 - 6.3 item 1 says M x N grids while 6.4.1 uses one ``n`` for rows and columns; ``n`` is the row
   length here, which is all the numbering needs.
 """

@@ -58,7 +58,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--runs", type=_ints, default=None, metavar="R,R,..", help="runs per size (50,75,100)"
     )
     p.add_argument("--no-tables", action="store_true", help="leave out the ch. 10 table groups")
-    p.add_argument("--planners", help="comma-separated planner names (default: all)")
+    p.add_argument(
+        "--planners",
+        help="comma-separated planner names (default: all); astar is always added as the reference",
+    )
     p.add_argument("--seed", type=int, default=0, help="seeds the scenarios and the planners")
     p.add_argument(
         "--metric",
@@ -208,13 +211,34 @@ def format_report(report: Report) -> str:
 
 
 def plot_report(report: Report, out: FsPath) -> list[FsPath]:
-    """Per group, ``<group>-time.png`` and ``<group>-cost.png`` against the obstacle count."""
+    """Per group, ``<group>-time.png`` and ``<group>-cost.png`` against the obstacle count, and
+    for the groups with one start and goal (ch. 10's tables) ``<group>-no-obstacles.png``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     written = []
+    for group in report.fixed_ends:
+        # Figs. 10.4.1 and 10.4.2: each planner's time and path cost without obstacles.
+        free = [p for p in report.points if p.group == group and p.obstacles == 0]
+        if not free:
+            continue
+        fig, (left, right) = plt.subplots(1, 2, figsize=(9.0, 3.8))
+        names = [p.planner for p in free]
+        left.bar(names, [p.median_time_ms for p in free])
+        left.set_ylabel("median time (ms)")
+        left.set_yscale("log")
+        right.bar(names, [p.mean_hops if p.mean_hops is not None else 0.0 for p in free])
+        right.set_ylabel("path cost (hops; 0 = no path)")
+        for ax in (left, right):
+            ax.tick_params(axis="x", labelrotation=60, labelsize=7)
+        fig.suptitle(f"{group}: without obstacles")
+        fig.tight_layout()
+        path = out / f"{group}-no-obstacles.png"
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        written.append(path)
     for group in report.groups():
         pts = [p for p in report.points if p.group == group]
         cost: tuple[str, str, Callable[[CurvePoint], float | None]] = (

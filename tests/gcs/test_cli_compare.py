@@ -23,13 +23,24 @@ def test_prints_a_table_per_grid_with_every_planner(capsys: pytest.CaptureFixtur
 
 
 def test_json_and_plots(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main([*SMALL, "--json", "--plot", str(tmp_path), "--planners", "direction,line"]) == 0
+    argv = ["compare", "--sizes", "5", "--runs", "6", "--json", "--plot", str(tmp_path)]
+    assert main([*argv, "--planners", "direction,line"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["planners"] == ["astar", "direction", "line"]
     assert {s["planner"] for s in doc["summaries"]} == {"astar", "direction", "line"}
-    assert len(doc["runs"]) == 18
+    assert len(doc["runs"]) == 3 * (6 + 5 + 4)  # the protocol's queries and ch. 10's tables
+    table = [s for s in doc["summaries"] if s["group"] == "table-10.4.1" and s["planner"] == "line"]
+    assert table[0]["failures"] == {"obstacle": 4}
     pngs = sorted(p.name for p in tmp_path.iterdir())
-    assert pngs == ["5x5-cost.png", "5x5-time.png"]
+    assert pngs == [
+        "5x5-cost.png",
+        "5x5-time.png",
+        "table-10.4.1-cost.png",
+        "table-10.4.1-no-obstacles.png",
+        "table-10.4.1-time.png",
+        "table-10.4.2-cost.png",  # phase II starts at two obstacles: no obstacle-free picture
+        "table-10.4.2-time.png",
+    ]
     assert all((tmp_path / p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
 
 
