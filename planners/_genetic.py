@@ -72,7 +72,7 @@ NAME = "genetic"
 POPULATION = 5  # NC of 7.4.9
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class Gene:
     """A via point in ch. 7's frame; ``negative`` is the sign 7.4.4 gives an obstacle point."""
 
@@ -129,15 +129,20 @@ def inversion(chromosome: Chromosome) -> Chromosome:
     return genes
 
 
+def mark(grid: Grid, chromosome: Chromosome) -> Chromosome:
+    """7.4.4: each via point on an obstacle "is changed to negative points"."""
+    # O[x, y]; a point off the grid has no free cell, so it counts as an obstacle.
+    return [
+        Gene(gene.x, gene.y, not grid.is_free(from_transposed_quadrant(gene.x, gene.y)))
+        for gene in chromosome
+    ]
+
+
 def fitness(grid: Grid, s: Cell, g: Cell, chromosome: Chromosome) -> float:
-    """7.4.2-7.4.4: ``F = D + ON``; marks each via point on an obstacle negative."""
+    """7.4.2-7.4.4: ``F = D + ON``, ``ON`` the via points on obstacles."""
     points = [s, *((gene.x, gene.y) for gene in chromosome), g]
     D = math.fsum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(points))
-    ON = 0
-    for gene in chromosome:
-        # O[x, y]; a point off the grid has no free cell, so it counts as an obstacle.
-        gene.negative = not grid.is_free(from_transposed_quadrant(gene.x, gene.y))
-        ON += gene.negative
+    ON = sum(gene.negative for gene in mark(grid, chromosome))
     return D + ON
 
 
@@ -258,7 +263,8 @@ def genetic(
     converged = False
     while True:
         pop = [inversion(c) for c in pop]  # step 5
-        scores = [fitness(grid, s, g, c) for c in pop]  # step 6
+        pop = [mark(grid, c) for c in pop]  # step 6: obstacle via points turn negative
+        scores = [fitness(grid, s, g, c) for c in pop]
         order = sorted(range(K), key=lambda i: scores[i])  # step 7 (stable)
         pop = [pop[i] for i in order]
         scores = [scores[i] for i in order]
