@@ -142,7 +142,7 @@ def fitness(grid: Grid, s: Cell, g: Cell, chromosome: Chromosome) -> float:
     """7.4.2-7.4.4: ``F = D + ON``, ``ON`` the via points on obstacles."""
     points = [s, *((gene.x, gene.y) for gene in chromosome), g]
     D = math.fsum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(points))
-    ON = sum(gene.negative for gene in mark(grid, chromosome))
+    ON = sum(not grid.is_free(from_transposed_quadrant(gene.x, gene.y)) for gene in chromosome)
     return D + ON
 
 
@@ -263,8 +263,8 @@ def genetic(
     converged = False
     while True:
         pop = [inversion(c) for c in pop]  # step 5
-        pop = [mark(grid, c) for c in pop]  # step 6: obstacle via points turn negative
-        scores = [fitness(grid, s, g, c) for c in pop]
+        scores = [fitness(grid, s, g, c) for c in pop]  # step 6
+        pop = [mark(grid, c) for c in pop]
         order = sorted(range(K), key=lambda i: scores[i])  # step 7 (stable)
         pop = [pop[i] for i in order]
         scores = [scores[i] for i in order]
