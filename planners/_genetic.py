@@ -51,6 +51,7 @@ import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -72,9 +73,11 @@ NAME = "genetic"
 POPULATION = 5  # NC of 7.4.9
 
 
-@dataclass(frozen=True, slots=True)
-class Gene:
-    """A via point in ch. 7's frame; ``negative`` is the sign 7.4.4 gives an obstacle point."""
+class Gene(NamedTuple):
+    """A via point in ch. 7's frame; ``negative`` is the sign 7.4.4 gives an obstacle point.
+
+    A named tuple rather than a frozen dataclass: a run builds hundreds of thousands of genes.
+    """
 
     x: int
     y: int
@@ -129,26 +132,22 @@ def inversion(chromosome: Chromosome) -> Chromosome:
     return genes
 
 
-def mark(grid: Grid, chromosome: Chromosome) -> Chromosome:
-    """7.4.4: each via point on an obstacle "is changed to negative points"."""
-    # O[x, y]; a point off the grid has no free cell, so it counts as an obstacle.
-    return [
-        Gene(gene.x, gene.y, not grid.is_free(from_transposed_quadrant(gene.x, gene.y)))
-        for gene in chromosome
-    ]
-
-
-def fitness(grid: Grid, s: Cell, g: Cell, chromosome: Chromosome) -> float:
-    """7.4.2-7.4.4: ``F = D + ON``, ``ON`` the via points on obstacles."""
+def fitness(grid: Grid, s: Cell, g: Cell, chromosome: Chromosome) -> tuple[float, Chromosome]:
+    """7.4.2-7.4.4: ``F = D + ON``, and the chromosome with its obstacle via points negative."""
     points = [s, *((gene.x, gene.y) for gene in chromosome), g]
     D = math.fsum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(points))
-    ON = sum(not grid.is_free(from_transposed_quadrant(gene.x, gene.y)) for gene in chromosome)
-    return D + ON
+    # O[x, y]; a point off the grid has no free cell, so it counts as an obstacle.
+    marked = []
+    for gene in chromosome:
+        negative = not grid.is_free(from_transposed_quadrant(gene.x, gene.y))
+        marked.append(gene if gene.negative == negative else Gene(gene.x, gene.y, negative))
+    ON = sum(gene.negative for gene in marked)
+    return D + ON, marked
 
 
 def mutation(chromosome: Chromosome) -> Chromosome:
     """7.4.7: a negative via point becomes positive with ``y + 1``."""
-    return [Gene(g.x, g.y + 1) if g.negative else Gene(g.x, g.y) for g in chromosome]
+    return [Gene(g.x, g.y + 1) if g.negative else g for g in chromosome]
 
 
 def crossover(a: Chromosome, b: Chromosome, position: int) -> tuple[Chromosome, Chromosome]:
@@ -263,8 +262,9 @@ def genetic(
     converged = False
     while True:
         pop = [inversion(c) for c in pop]  # step 5
-        scores = [fitness(grid, s, g, c) for c in pop]  # step 6
-        pop = [mark(grid, c) for c in pop]
+        evaluated = [fitness(grid, s, g, c) for c in pop]  # step 6
+        scores = [f for f, _ in evaluated]
+        pop = [c for _, c in evaluated]
         order = sorted(range(K), key=lambda i: scores[i])  # step 7 (stable)
         pop = [pop[i] for i in order]
         scores = [scores[i] for i in order]

@@ -51,7 +51,16 @@ def test_the_obstacle_string_puts_the_obstacle_at_3_1() -> None:
 def test_fitness_of_the_7_5_1_population() -> None:
     grid = parse_obstacle_string(OBSTACLES, 5, 5)
     s, g = (0, 0), (4, 1)
-    scores = [fitness(grid, s, g, [Gene(*thesis(c)) for c in ch]) for ch in DIRECT]
+    evaluated = [fitness(grid, s, g, [Gene(*thesis(c)) for c in ch]) for ch in DIRECT]
+    scores = [f for f, _ in evaluated]
+    # 7.4.4: the obstacle via point (3, 1) of chromosomes 1 and 3 turns negative.
+    assert [[gene.negative for gene in c] for _, c in evaluated] == [
+        [False, False, True],
+        [False, False, False],
+        [False, False, True],
+        [False, False, False],
+        [False, False, False],
+    ]
     assert scores == pytest.approx([6.0, 5.242641, 6.0, 4.414214, 5.242641], abs=1e-6)
 
 
