@@ -3,6 +3,7 @@
 No I/O beyond reading and writing map files, nothing of MAVLink or Zenoh.
 """
 
+from planners._anyangle import line_of_sight, thetastar, validate_any_angle
 from planners._astar import astar, dijkstra
 from planners._conventions import (
     from_first_quadrant,
@@ -15,6 +16,7 @@ from planners._conventions import (
     to_number,
     to_quadrant,
 )
+from planners._dstarlite import DStarLite, dstarlite
 from planners._errors import (
     BlockedCellError,
     Cell,
@@ -27,6 +29,7 @@ from planners._errors import (
     UnknownPlannerError,
     UnsupportedGridError,
 )
+from planners._fast import ManyPaths, auto, fast_astar, jps, one_to_many
 from planners._grid import Georef, Grid
 from planners._mapfiles import (
     MAX_CELLS,
@@ -46,9 +49,11 @@ __all__ = [
     "PLANNERS",
     "BlockedCellError",
     "Cell",
+    "DStarLite",
     "Georef",
     "Grid",
     "InvalidPathError",
+    "ManyPaths",
     "MapFormatError",
     "Metric",
     "Moves",
@@ -62,13 +67,19 @@ __all__ = [
     "UnknownPlannerError",
     "UnsupportedGridError",
     "astar",
+    "auto",
     "dijkstra",
+    "dstarlite",
+    "fast_astar",
     "from_first_quadrant",
     "from_matrix",
     "from_number",
     "from_quadrant",
+    "jps",
+    "line_of_sight",
     "make_path",
     "octile",
+    "one_to_many",
     "parse_scenarios",
     "path_cost",
     "plan",
@@ -78,10 +89,12 @@ __all__ = [
     "read_map",
     "read_scenarios",
     "step_cost",
+    "thetastar",
     "to_first_quadrant",
     "to_matrix",
     "to_number",
     "to_quadrant",
+    "validate_any_angle",
     "validate_cells",
     "write_map",
 ]

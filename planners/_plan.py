@@ -13,8 +13,11 @@ from typing import Literal, Protocol
 
 import numpy as np
 
+from planners._anyangle import thetastar
 from planners._astar import astar, dijkstra
+from planners._dstarlite import dstarlite
 from planners._errors import UnknownPlannerError
+from planners._fast import auto, fast_astar, jps
 from planners._grid import Cell, Grid
 from planners._moves import Metric, Moves, check_metric
 from planners._path import Path
@@ -71,6 +74,36 @@ PLANNERS: dict[str, PlannerSpec] = {
             optimal=True,
             run=_deterministic(dijkstra),
         ),
+        PlannerSpec(
+            name="auto",
+            summary="the fastest exact planner for the grid: JPS if uniform, compiled A* if not",
+            optimal=True,
+            run=_deterministic(auto),
+        ),
+        PlannerSpec(
+            name="astar-numba",
+            summary="A* compiled with numba: the same optimum as astar, weighted cells too",
+            optimal=True,
+            run=_deterministic(fast_astar),
+        ),
+        PlannerSpec(
+            name="jps",
+            summary="jump point search on uniform grids, both corner rules (Harabor 2011, 2012)",
+            optimal=True,
+            run=_deterministic(jps),
+        ),
+        PlannerSpec(
+            name="dstarlite",
+            summary="D* Lite's first plan; DStarLite replans as cells change (Koenig 2002)",
+            optimal=True,
+            run=_deterministic(dstarlite),
+        ),
+        PlannerSpec(
+            name="thetastar",
+            summary="Theta* any-angle path: straight segments in line of sight (Nash 2007)",
+            optimal=False,
+            run=_deterministic(thetastar),
+        ),
     )
 }
 
@@ -84,7 +117,7 @@ def plan(
     start: Cell,
     goal: Cell,
     *,
-    planner: str = "astar",
+    planner: str = "auto",
     metric: Metric = "octile",
     corner_cutting: bool = False,
     connectivity: Literal[4, 8] = 8,
@@ -99,7 +132,8 @@ def plan(
     start, goal : (x, y)
         Canonical cells (x east, y north, ``(0, 0)`` south-west).
     planner : str
-        A name from :data:`PLANNERS` (``fireline planners`` lists them).
+        A name from :data:`PLANNERS` (``fireline planners`` lists them). The default,
+        ``"auto"``, is exact: JPS on a uniform grid, compiled A* on a weighted one.
     metric : {"octile", "hops"}
         Octile metres-per-cell cost, or the thesis's hop count.
     corner_cutting : bool

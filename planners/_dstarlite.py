@@ -1,0 +1,264 @@
+"""D* Lite: incremental replanning when cells change under a moving vehicle.
+
+Koenig and Likhachev, "D* Lite", AAAI 2002 (figure 3, the optimised version). The search runs
+backwards from the goal, so when a fire or a fallen tree changes some cells only the part of
+the search those changes touch is repaired, and a vehicle that has moved keeps its search by
+adding ``h(s_last, s_start)`` to ``km`` instead of starting over. Names follow the paper:
+``g``, ``rhs``, ``km``, ``calculate_key``, ``update_vertex``, ``compute_shortest_path``.
+
+The state lives in arrays over the padded grid and the inner loops are compiled
+(``_kernels.py``); the open list is an indexed binary heap, since D* Lite removes and re-keys
+vertices in place. A cell change re-evaluates ``rhs`` of the cell and its eight neighbours:
+those are the vertices whose outgoing moves (entering the cell, or passing its corner under
+the no-corner-cutting rule) can change cost.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+
+import numpy as np
+
+from planners import _kernels as kn
+from planners._errors import BlockedCellError, NoPathError, OutOfGridError
+from planners._fast import Workspace, build_path, heuristic_mode
+from planners._grid import Cell, Grid
+from planners._moves import Metric, Moves
+from planners._path import Path
+
+
+class DStarLite:
+    """An incremental planner from a (moving) start to a fixed goal over changing cells.
+
+    Parameters
+    ----------
+    grid : Grid
+        The initial map; its blocked cells and traversal costs are copied, the Grid itself is
+        never changed.
+    start, goal : (x, y)
+        Canonical cells.
+    moves : Moves, optional
+        The move rule (8-connected, no corner cutting by default).
+    metric : {"octile", "hops"}
+        What the path minimises (``"hops"`` ignores traversal costs, as A* does).
+
+    Raises
+    ------
+    OutOfGridError, BlockedCellError
+        When the start or goal cannot be used.
+
+    Examples
+    --------
+    >>> grid = Grid.from_ascii('''
+    ... .....
+    ... .....
+    ... .....
+    ... ''')
+    >>> d = DStarLite(grid, (0, 1), (4, 1))
+    >>> d.path().hops
+    4
+    >>> d.update_cells({(2, 0): math.inf, (2, 1): math.inf})
+    >>> d.path().cells
+    ((0, 1), (1, 2), (2, 2), (3, 2), (4, 1))
+    """
+
+    def __init__(
+        self,
+        grid: Grid,
+        start: Cell,
+        goal: Cell,
+        *,
+        moves: Moves | None = None,
+        metric: Metric = "octile",
+    ) -> None:
+        grid.check_endpoint("start", start)
+        grid.check_endpoint("goal", goal)
+        self.moves = moves or Moves()
+        self.metric: Metric = metric
+        self._grid = grid
+        # A private workspace: the replanner's cells change, a shared one's never do.
+        ws = Workspace(grid)
+        if metric == "hops":
+            ws.enter = np.ones_like(ws.enter)
+        # Costs may change from here on, so every move is charged from ``enter``.
+        ws.weighted = True
+        self._ws = ws
+        self._off, self._ox, self._oy = ws.moves_table(self.moves)
+        self._base = ws.base(self.moves, metric)
+        self._hmode = heuristic_mode(self.moves, metric)
+        n = ws.blocked.shape[0]
+        self.g = np.full(n, math.inf)
+        self.rhs = np.full(n, math.inf)
+        self._k1 = np.zeros(n)
+        self._k2 = np.zeros(n)
+        self._pos = np.full(n, -1, dtype=np.int32)
+        self._heap = np.empty(n, dtype=np.int32)
+        self._size = np.zeros(1, dtype=np.int64)
+        self.km = 0.0
+        self.s_start = ws.index(start)
+        self.s_last = self.s_start
+        self.s_goal = ws.index(goal)
+        self.expanded = 0
+        self.rhs[self.s_goal] = 0.0
+        kn._kset(self._heap, self._pos, self._k1, self._k2, self._size, self.s_goal,
+                *self.calculate_key(self.s_goal))  # fmt: skip
+        self.compute_shortest_path()
+
+    # -- the paper's procedures ------------------------------------------------------------
+
+    def _h(self, a: int, b: int) -> float:
+        W = self._ws.W
+        return float(kn._h(self._hmode, a % W, a // W, b % W, b // W))
+
+    def calculate_key(self, s: int) -> tuple[float, float]:
+        m = min(self.g[s], self.rhs[s])
+        return (m + self._h(self.s_start, s) + self.km, m)
+
+    def compute_shortest_path(self) -> int:
+        """Repair the search until the start is consistent; returns the vertices expanded."""
+        ws = self._ws
+        n = kn.dstar_compute_shortest_path(
+            ws.blocked, ws.enter, ws.W, self._off, self._ox, self._oy, self._base,
+            len(self._off), self.moves.corner_cutting, self._hmode, self.g, self.rhs,
+            self._heap, self._pos, self._k1, self._k2, self._size, self.s_start, self.s_goal,
+            self.km,
+        )  # fmt: skip
+        self.expanded += int(n)
+        return int(n)
+
+    # -- what a vehicle calls --------------------------------------------------------------
+
+    @property
+    def start(self) -> Cell:
+        return self._cell(self.s_start)
+
+    @property
+    def goal(self) -> Cell:
+        return self._cell(self.s_goal)
+
+    def _cell(self, i: int) -> Cell:
+        return (i % self._ws.W - 1, i // self._ws.W - 1)
+
+    def move_to(self, cell: Cell) -> None:
+        """The vehicle is now at ``cell``: later changes are keyed from there.
+
+        Raises
+        ------
+        OutOfGridError, BlockedCellError
+            When the vehicle cannot be there.
+        """
+        self._check(cell, "start")
+        s = self._ws.index(cell)
+        if self._ws.blocked[s]:
+            raise BlockedCellError(role="start", cell=cell)
+        self.s_start = s
+
+    def _check(self, cell: Cell, role: str) -> None:
+        g = self._grid
+        if not g.in_bounds(cell):
+            raise OutOfGridError(role=role, cell=cell, width=g.width, height=g.height)
+
+    def update_cells(self, changes: Mapping[Cell, float]) -> None:
+        """Give cells new traversal costs (``inf`` blocks, 1 frees a cell) and repair.
+
+        Parameters
+        ----------
+        changes : mapping of (x, y) to cost
+            Each cost is at least 1 or ``inf``.
+
+        Raises
+        ------
+        OutOfGridError
+            When a cell is not on the grid.
+        ValueError
+            When a cost is below 1 or not a number.
+        """
+        ws = self._ws
+        touched: set[int] = set()
+        for cell, cost in changes.items():
+            self._check(cell, "changed cell")
+            c = float(cost)
+            if math.isnan(c) or c < 1.0:
+                raise ValueError(f"cost {cost} of cell {cell} must be >= 1 or inf")
+        self.km += self._h(self.s_last, self.s_start)
+        self.s_last = self.s_start
+        for cell, cost in changes.items():
+            i = ws.index(cell)
+            c = float(cost)
+            ws.blocked[i] = math.isinf(c)
+            if self.metric != "hops":
+                ws.enter[i] = c
+            touched.add(i)
+            touched.update(i + int(o) for o in self._off)
+        for u in sorted(touched):
+            if u != self.s_goal:
+                self.rhs[u] = kn.dstar_rhs(
+                    ws.blocked, ws.enter, ws.W, u, self._off, self._ox, self._oy, self._base,
+                    len(self._off), self.moves.corner_cutting, self.g,
+                )  # fmt: skip
+            kn.dstar_update_vertex(
+                u, self.g, self.rhs, self._heap, self._pos, self._k1, self._k2, self._size,
+                self.s_start, self.km, self._hmode, ws.W,
+            )  # fmt: skip
+        self.compute_shortest_path()
+
+    def block(self, cells: Iterable[Cell]) -> None:
+        """Make ``cells`` obstacles and repair (a fire, a fallen tree)."""
+        self.update_cells(dict.fromkeys(cells, math.inf))
+
+    @property
+    def cost(self) -> float:
+        """The optimal cost from the current start to the goal (``inf`` when cut off).
+
+        This is ``rhs(s_start)``: the optimised search of the paper stops once the start is
+        locally consistent or overconsistent, so its ``g`` may still be stale.
+        """
+        return float(self.rhs[self.s_start])
+
+    def path(self) -> Path:
+        """The optimal path from the current start to the goal on the current cells.
+
+        Raises
+        ------
+        BlockedCellError
+            When the start or the goal has been blocked.
+        NoPathError
+            When the goal cannot be reached.
+        """
+        ws = self._ws
+        start, goal = self.start, self.goal
+        if ws.blocked[self.s_start]:
+            raise BlockedCellError(role="start", cell=start)
+        if ws.blocked[self.s_goal]:
+            raise BlockedCellError(role="goal", cell=goal)
+        if math.isinf(self.rhs[self.s_start]):
+            raise NoPathError(start=start, goal=goal, planner="dstarlite", expanded=self.expanded)
+        flat = kn.dstar_path(
+            ws.blocked, ws.enter, ws.W, self.s_start, self.s_goal, self._off, self._ox,
+            self._oy, self._base, len(self._off), self.moves.corner_cutting, self.g,
+        )  # fmt: skip
+        if flat.shape[0] == 0:
+            raise NoPathError(start=start, goal=goal, planner="dstarlite", expanded=self.expanded)
+        return build_path(
+            ws, flat, start=start, goal=goal, moves=self.moves, metric=self.metric,
+            planner="dstarlite", expanded=self.expanded,
+        )  # fmt: skip
+
+
+def dstarlite(
+    grid: Grid, start: Cell, goal: Cell, *, moves: Moves | None = None, metric: Metric = "octile"
+) -> Path:
+    """The optimal path from a fresh :class:`DStarLite` search (its first plan).
+
+    Examples
+    --------
+    >>> grid = Grid.from_ascii('''
+    ... ...
+    ... .#.
+    ... ...
+    ... ''')
+    >>> round(dstarlite(grid, (0, 0), (2, 2)).cost, 3)
+    4.0
+    """
+    return DStarLite(grid, start, goal, moves=moves, metric=metric).path()

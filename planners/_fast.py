@@ -1,0 +1,499 @@
+"""The compiled planners: A* (``astar-numba``), jump point search (``jps``), ``auto`` and
+one-to-many search, all over the kernels in ``_kernels.py``.
+
+JPS (Harabor and Grastien, AAAI 2011 for corner cutting; SoCS 2012 for the no-corner-cutting
+rule of the Moving AI benchmarks) prunes the symmetric paths of a uniform-cost 8-connected grid
+and so answers the same optimal cost as A* with a fraction of the open-list work. It is only
+exact when every free cell costs the same and the metric is octile, so it refuses anything else
+with :class:`UnsupportedGridError`; ``auto`` picks JPS where it is exact and the compiled A*
+(which honours traversal costs) everywhere else.
+
+A grid is padded and flattened once and kept, with its search arrays, for the next query on
+the same grid (the two most recent grids are kept; a Grid is frozen, so the copy cannot go
+stale). The first call in a process compiles the kernels, or loads them from numba's disk
+cache when an earlier process compiled them.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections import OrderedDict
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from planners import _kernels as kn
+from planners._errors import InvalidPathError, NoPathError, UnsupportedGridError
+from planners._grid import Cell, Grid
+from planners._moves import SQRT2, Metric, Moves
+from planners._path import Path
+
+IntArray = npt.NDArray[np.int64]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ManyPaths:
+    """The result of one search from ``source`` to several ``targets``.
+
+    ``costs[i]`` is the optimal cost between the source and ``targets[i]`` (``inf`` when it
+    cannot be reached) and ``paths[i]`` the path (None when unreachable). With
+    ``toward_source=True`` each path runs from its target to the source (a vehicle driving to
+    the fire) and costs what that vehicle pays.
+    """
+
+    source: Cell
+    targets: tuple[Cell, ...]
+    costs: tuple[float, ...]
+    paths: tuple[Path | None, ...]
+    expanded: int
+
+    def nearest(self) -> int:
+        """The index of the cheapest reachable target (the first one among equal costs).
+
+        Raises
+        ------
+        NoPathError
+            When no target can be reached.
+        """
+        best = min(range(len(self.costs)), key=lambda i: (self.costs[i], i))
+        if math.isinf(self.costs[best]):
+            raise NoPathError(
+                start=self.source, goal=self.targets[best], planner="one-to-many",
+                expanded=self.expanded,
+            )  # fmt: skip
+        return best
+
+
+class Workspace:
+    """A padded, flattened grid and the reusable per-query arrays of the kernels."""
+
+    def __init__(self, grid: Grid) -> None:
+        self.grid = grid
+        self.W = grid.width + 2
+        self.blocked = np.pad(grid.blocked, 1, constant_values=True).astype(np.uint8).ravel()
+        n = self.blocked.shape[0]
+        self.weighted = not grid.uniform
+        if grid.cost is not None:
+            self.enter = np.pad(
+                np.where(grid.blocked, np.inf, grid.cost), 1, constant_values=np.inf
+            ).ravel()
+        else:
+            self.enter = np.ones(n, dtype=np.float64)
+        self.g = np.empty(n, dtype=np.float64)
+        self.seen = np.zeros(n, dtype=np.int32)
+        self.closed = np.zeros(n, dtype=np.int32)
+        self.parent = np.empty(n, dtype=np.int32)
+        self.goalmark = np.zeros(n, dtype=np.uint8)
+        self.gen = 0
+        self.lock = threading.Lock()
+        self.tables: dict[tuple[int, bool], tuple[IntArray, IntArray, IntArray]] = {}
+
+    def next_gen(self) -> int:
+        self.gen += 1
+        if self.gen >= 2**31 - 1:
+            self.seen[:] = 0
+            self.closed[:] = 0
+            self.gen = 1
+        return self.gen
+
+    def index(self, cell: Cell) -> int:
+        return (cell[1] + 1) * self.W + cell[0] + 1
+
+    def moves_table(self, moves: Moves) -> tuple[IntArray, IntArray, IntArray]:
+        """Flat offsets of the moves, and of the two orthogonal cells beside each diagonal."""
+        key = (moves.connectivity, moves.corner_cutting)
+        table = self.tables.get(key)
+        if table is None:
+            offsets = moves.offsets
+            W = self.W
+            off = np.array([dx + dy * W for dx, dy in offsets], dtype=np.int64)
+            ox = np.array([dx if dx and dy else 0 for dx, dy in offsets], dtype=np.int64)
+            oy = np.array([dy * W if dx and dy else 0 for dx, dy in offsets], dtype=np.int64)
+            table = (off, ox, oy)
+            self.tables[key] = table
+        return table
+
+    def base(self, moves: Moves, metric: Metric) -> npt.NDArray[np.float64]:
+        diagonal = 1.0 if metric == "hops" else SQRT2
+        return np.array(
+            [diagonal if dx and dy else 1.0 for dx, dy in moves.offsets], dtype=np.float64
+        )
+
+    def cells(self, flat: IntArray) -> tuple[Cell, ...]:
+        xs = (flat % self.W - 1).tolist()
+        ys = (flat // self.W - 1).tolist()
+        return tuple(zip(xs, ys, strict=True))
+
+
+_CACHE: OrderedDict[int, Workspace] = OrderedDict()
+_CACHE_LOCK = threading.Lock()
+_CACHE_SIZE = 2
+
+
+def workspace(grid: Grid) -> Workspace:
+    """The workspace of ``grid``, built on first use and kept for the next queries."""
+    with _CACHE_LOCK:
+        ws = _CACHE.get(id(grid))
+        # The workspace holds the grid itself, so an id in the cache is never reused.
+        if ws is not None and ws.grid is grid:
+            _CACHE.move_to_end(id(grid))
+            return ws
+        ws = Workspace(grid)
+        _CACHE[id(grid)] = ws
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
+        return ws
+
+
+def heuristic_mode(moves: Moves, metric: Metric) -> int:
+    if moves.connectivity == 4:
+        return kn.H_MANHATTAN
+    return kn.H_CHEBYSHEV if metric == "hops" else kn.H_OCTILE
+
+
+def build_path(
+    ws: Workspace,
+    flat: IntArray,
+    *,
+    start: Cell,
+    goal: Cell,
+    moves: Moves,
+    metric: Metric,
+    planner: str,
+    expanded: int,
+) -> Path:
+    """Validate a move-by-move path in compiled code and wrap it in a :class:`Path`.
+
+    The same checks as :func:`planners.validate_cells` (right ends, every move legal under the
+    rule, every cell free), at compiled speed, since a Python loop over a 700-cell path would
+    cost more than the search.
+    """
+    weighted = ws.weighted and metric != "hops"
+    bad, cost = kn.check_path(
+        ws.blocked, ws.enter, weighted, ws.W, flat, moves.connectivity == 8,
+        moves.corner_cutting, 1.0 if metric == "hops" else SQRT2,
+    )  # fmt: skip
+    cells = ws.cells(flat)
+    if cells[0] != start or cells[-1] != goal:
+        raise InvalidPathError(
+            planner=planner, reason=f"runs {cells[0]} -> {cells[-1]}, not {start} -> {goal}"
+        )
+    if bad >= 0:
+        raise InvalidPathError(
+            planner=planner, reason=f"{cells[max(bad - 1, 0)]} -> {cells[bad]} is not legal",
+            index=int(bad),
+        )  # fmt: skip
+    d = np.diff(flat)
+    diagonal = int(np.count_nonzero((d != 1) & (d != -1) & (d != ws.W) & (d != -ws.W)))
+    straight = len(d) - diagonal
+    return Path(
+        cells=cells,
+        cost=float(cost),
+        length_m=(straight + SQRT2 * diagonal) * ws.grid.resolution_m,
+        hops=len(cells) - 1,
+        expanded=int(expanded),
+        planner=planner,
+        metric=metric,
+    )
+
+
+def fast_astar(
+    grid: Grid, start: Cell, goal: Cell, *, moves: Moves | None = None, metric: Metric = "octile"
+) -> Path:
+    """The optimal path by compiled A* (the same answer as :func:`planners.astar`).
+
+    Parameters
+    ----------
+    grid : Grid
+        The map; blocked cells and traversal costs are honoured.
+    start, goal : (x, y)
+        Canonical cells.
+    moves : Moves, optional
+        The move rule (8-connected, no corner cutting by default).
+    metric : {"octile", "hops"}
+        What the path minimises.
+
+    Returns
+    -------
+    Path
+        An optimal path, start and goal included.
+
+    Raises
+    ------
+    OutOfGridError, BlockedCellError
+        When the start or goal cannot be used.
+    NoPathError
+        When the goal cannot be reached.
+
+    Examples
+    --------
+    >>> grid = Grid.from_ascii('''
+    ... ...
+    ... .#.
+    ... ...
+    ... ''')
+    >>> p = fast_astar(grid, (0, 0), (2, 2))
+    >>> p.hops, round(p.cost, 3)
+    (4, 4.0)
+    """
+    return _astar(grid, start, goal, moves or Moves(), metric, "astar-numba")
+
+
+def _astar(grid: Grid, start: Cell, goal: Cell, moves: Moves, metric: Metric, name: str) -> Path:
+    grid.check_endpoint("start", start)
+    grid.check_endpoint("goal", goal)
+    ws = workspace(grid)
+    off, ox, oy = ws.moves_table(moves)
+    base = ws.base(moves, metric)
+    s, t = ws.index(start), ws.index(goal)
+    with ws.lock:
+        targets = np.array([t], dtype=np.int64)
+        ws.goalmark[t] = 1
+        try:
+            found, expanded = kn.astar_kernel(
+                ws.blocked, ws.enter, ws.weighted and metric != "hops", False, ws.W, s, targets,
+                ws.goalmark, off, ox, oy, base, len(off), moves.corner_cutting,
+                heuristic_mode(moves, metric), ws.g, ws.seen, ws.closed, ws.parent, ws.next_gen(),
+            )  # fmt: skip
+        finally:
+            ws.goalmark[t] = 0
+        if not found:
+            raise NoPathError(start=start, goal=goal, planner=name, expanded=int(expanded))
+        flat = kn.trace(ws.parent, s, t)
+    return build_path(
+        ws, flat, start=start, goal=goal, moves=moves, metric=metric, planner=name,
+        expanded=expanded,
+    )  # fmt: skip
+
+
+def jps_refusal(grid: Grid, moves: Moves, metric: Metric) -> str | None:
+    """Why JPS would not be exact here, or None when it is."""
+    if not grid.uniform:
+        return "the grid has traversal costs (JPS needs every free cell to cost the same)"
+    if moves.connectivity != 8:
+        return "jump point search prunes 8-connected grids only"
+    if metric != "octile":
+        return "jump point search is exact for the octile metric only"
+    return None
+
+
+def jps(
+    grid: Grid, start: Cell, goal: Cell, *, moves: Moves | None = None, metric: Metric = "octile"
+) -> Path:
+    """The optimal path by jump point search (uniform-cost 8-connected grids).
+
+    Parameters
+    ----------
+    grid : Grid
+        A grid whose free cells all cost the same.
+    start, goal : (x, y)
+        Canonical cells.
+    moves : Moves, optional
+        8-connected; ``corner_cutting`` picks the 2011 rules (True) or the 2012 rules (False).
+    metric : {"octile"}
+        The only metric JPS is exact for.
+
+    Returns
+    -------
+    Path
+        An optimal path, every cell on it (the jumps are filled in); ``expanded`` counts the
+        jump points taken off the open list.
+
+    Raises
+    ------
+    UnsupportedGridError
+        On a weighted grid, 4-connectivity or the hop metric.
+    OutOfGridError, BlockedCellError, NoPathError
+        As :func:`planners.astar`.
+
+    Examples
+    --------
+    >>> grid = Grid.from_ascii('''
+    ... .....
+    ... .###.
+    ... .....
+    ... ''')
+    >>> p = jps(grid, (0, 0), (4, 2))
+    >>> round(p.cost, 3), p.expanded < 6
+    (6.0, True)
+    """
+    moves = moves or Moves()
+    why = jps_refusal(grid, moves, metric)
+    if why is not None:
+        raise UnsupportedGridError(planner="jps", reason=why)
+    return _jps(grid, start, goal, moves, "jps")
+
+
+def _jps(grid: Grid, start: Cell, goal: Cell, moves: Moves, name: str) -> Path:
+    grid.check_endpoint("start", start)
+    grid.check_endpoint("goal", goal)
+    ws = workspace(grid)
+    s, t = ws.index(start), ws.index(goal)
+    with ws.lock:
+        targets = np.array([t], dtype=np.int64)
+        ws.goalmark[t] = 1
+        try:
+            found, expanded = kn.jps_kernel(
+                ws.blocked, ws.W, s, targets, ws.goalmark, moves.corner_cutting,
+                ws.g, ws.seen, ws.closed, ws.parent, ws.next_gen(),
+            )  # fmt: skip
+        finally:
+            ws.goalmark[t] = 0
+        if not found:
+            raise NoPathError(start=start, goal=goal, planner=name, expanded=int(expanded))
+        flat = kn.fill_segments(kn.trace(ws.parent, s, t), ws.W)
+    return build_path(
+        ws, flat, start=start, goal=goal, moves=moves, metric="octile", planner=name,
+        expanded=expanded,
+    )  # fmt: skip
+
+
+def auto(
+    grid: Grid, start: Cell, goal: Cell, *, moves: Moves | None = None, metric: Metric = "octile"
+) -> Path:
+    """The optimal path by the fastest exact planner for this grid and rule.
+
+    JPS on a uniform 8-connected grid under the octile metric, compiled A* otherwise (weighted
+    cells, 4-connectivity, the hop metric). The path's ``planner`` says which ran
+    (``"auto:jps"`` or ``"auto:astar"``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> grid = Grid.from_ascii('''
+    ... ....
+    ... ....
+    ... ''')
+    >>> auto(grid, (0, 0), (3, 1)).planner
+    'auto:jps'
+    >>> auto(grid.with_cost(np.full((2, 4), 2.0)), (0, 0), (3, 1)).planner
+    'auto:astar'
+    """
+    moves = moves or Moves()
+    if jps_refusal(grid, moves, metric) is None:
+        return _jps(grid, start, goal, moves, "auto:jps")
+    return _astar(grid, start, goal, moves, metric, "auto:astar")
+
+
+def one_to_many(
+    grid: Grid,
+    source: Cell,
+    targets: Sequence[Cell],
+    *,
+    moves: Moves | None = None,
+    metric: Metric = "octile",
+    toward_source: bool = False,
+) -> ManyPaths:
+    """Optimal costs and paths from one cell to many with a single search.
+
+    For dispatch: search once from the fire and rank every vehicle by the cost of its path.
+    The search is A* toward the nearest target not yet reached, re-aimed each time one is
+    reached, so it stops as soon as the last reachable target is settled.
+
+    Parameters
+    ----------
+    grid : Grid
+        The map; traversal costs are honoured.
+    source : (x, y)
+        The cell searched from (a fire).
+    targets : sequence of (x, y)
+        The cells to reach (vehicles); repeats are allowed.
+    moves, metric
+        As :func:`planners.astar`.
+    toward_source : bool
+        Paths and costs from each target to the source (what a vehicle driving to the fire
+        pays; on a weighted grid this differs from the reverse direction).
+
+    Returns
+    -------
+    ManyPaths
+        A cost and a path per target (``inf`` and None for an unreachable one).
+
+    Raises
+    ------
+    OutOfGridError, BlockedCellError
+        When the source or any target cannot be used.
+    ValueError
+        When ``targets`` is empty.
+
+    Examples
+    --------
+    >>> grid = Grid.from_ascii('''
+    ... .#...
+    ... .#.#.
+    ... ...#.
+    ... ''')
+    >>> r = one_to_many(grid, (0, 2), [(2, 2), (4, 0), (0, 0)])
+    >>> [round(c, 3) for c in r.costs], r.nearest()
+    ([6.0, 10.0, 2.0], 2)
+    """
+    if not targets:
+        raise ValueError("one_to_many needs at least one target")
+    moves = moves or Moves()
+    grid.check_endpoint("source", source)
+    cells = tuple((int(x), int(y)) for x, y in targets)
+    for cell in cells:
+        grid.check_endpoint("target", cell)
+    ws = workspace(grid)
+    off, ox, oy = ws.moves_table(moves)
+    base = ws.base(moves, metric)
+    s = ws.index(source)
+    flat_targets = np.array([ws.index(c) for c in cells], dtype=np.int64)
+    use_jps = not toward_source and jps_refusal(grid, moves, metric) is None
+    with ws.lock:
+        gen = ws.next_gen()
+        ws.goalmark[flat_targets] = 1
+        try:
+            if use_jps:
+                _settled, expanded = kn.jps_kernel(
+                    ws.blocked, ws.W, s, flat_targets, ws.goalmark, moves.corner_cutting,
+                    ws.g, ws.seen, ws.closed, ws.parent, gen,
+                )  # fmt: skip
+            else:
+                _settled, expanded = kn.astar_kernel(
+                    ws.blocked, ws.enter, ws.weighted and metric != "hops", toward_source, ws.W,
+                    s, flat_targets, ws.goalmark, off, ox, oy, base, len(off),
+                    moves.corner_cutting, heuristic_mode(moves, metric), ws.g, ws.seen,
+                    ws.closed, ws.parent, gen,
+                )  # fmt: skip
+        finally:
+            ws.goalmark[flat_targets] = 0
+        costs: list[float] = []
+        flats: list[IntArray | None] = []
+        for t in flat_targets.tolist():
+            if ws.closed[t] == gen:
+                costs.append(float(ws.g[t]))
+                flat = kn.trace(ws.parent, s, t)
+                flats.append(kn.fill_segments(flat, ws.W) if use_jps else flat)
+            else:
+                costs.append(math.inf)
+                flats.append(None)
+    paths: list[Path | None] = []
+    for cell, flat in zip(cells, flats, strict=True):
+        if flat is None:
+            paths.append(None)
+            continue
+        if toward_source:
+            flat = flat[::-1].copy()
+            a, b = cell, source
+        else:
+            a, b = source, cell
+        paths.append(
+            build_path(
+                ws,
+                flat,
+                start=a,
+                goal=b,
+                moves=moves,
+                metric=metric,
+                planner="one-to-many",
+                expanded=expanded,
+            )  # fmt: skip
+        )
+    return ManyPaths(
+        source=source, targets=cells, costs=tuple(costs), paths=tuple(paths),
+        expanded=int(expanded),
+    )  # fmt: skip

@@ -1,0 +1,742 @@
+"""Compiled search kernels (numba, cached on disk): A*, Dijkstra, JPS, Theta* and D* Lite.
+
+Every kernel works on a grid padded with one ring of blocked cells and flattened row-major, so
+a neighbour is ``u + offset`` with no bounds check, and the open list holds plain ints. The
+per-query arrays are reused between queries with *generation stamps*: ``seen[v] == gen`` says
+that ``g[v]``, ``parent[v]`` and ``pos[v]`` belong to this query, so nothing is cleared. The
+open list is an indexed binary heap over node ids (``pos[v]`` is the node's slot, ``-1`` once
+it is closed) ordered by ``f`` with ties toward larger ``g``, the entry nearer the goal.
+
+Sources: Hart, Nilsson and Raphael 1968 (A*); Harabor and Grastien, "Online Graph Pruning for
+Pathfinding on Grid Maps", AAAI 2011, and "The JPS Pathfinding System", SoCS 2012 (jump point
+search, with the no-corner-cutting rules of the latter); Nash, Daniel, Koenig and Felner,
+"Theta*: Any-Angle Path Planning on Grids", AAAI 2007; Koenig and Likhachev, "D* Lite", AAAI
+2002 (figure 3, the optimised version). The kernels only search; the Python wrappers in
+``_fast.py``, ``_anyangle.py`` and ``_dstarlite.py`` validate inputs and build the Path.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+SQRT2 = math.sqrt(2.0)
+H_NONE, H_OCTILE, H_CHEBYSHEV, H_MANHATTAN, H_EUCLID = 0, 1, 2, 3, 4
+INF = math.inf
+
+
+# -- the open list: a binary heap of (f, g, node) held in three parallel arrays ----------------
+# Lazy: a node whose g improves is pushed again and the stale entry is skipped when it surfaces.
+# The keys sit next to each other in the heap arrays (no indirection through node arrays); the
+# arrays double when full. Order: smaller f first, then larger g (the entry nearer the goal).
+
+
+@njit(cache=True)
+def _lpush(hf, hg, hn, n, f, g, v):  # type: ignore[no-untyped-def]
+    if n == hf.shape[0]:
+        nf = np.empty(2 * n, dtype=np.float64)
+        nf[:n] = hf
+        hf = nf
+        ng = np.empty(2 * n, dtype=np.float64)
+        ng[:n] = hg
+        hg = ng
+        nn = np.empty(2 * n, dtype=np.int64)
+        nn[:n] = hn
+        hn = nn
+    i = n
+    while i > 0:
+        p = (i - 1) >> 1
+        if hf[p] < f or (hf[p] == f and hg[p] >= g):
+            break
+        hf[i] = hf[p]
+        hg[i] = hg[p]
+        hn[i] = hn[p]
+        i = p
+    hf[i] = f
+    hg[i] = g
+    hn[i] = v
+    return hf, hg, hn
+
+
+@njit(cache=True)
+def _lsift_down(hf, hg, hn, i, n):  # type: ignore[no-untyped-def]
+    lf, lg, ln = hf[i], hg[i], hn[i]
+    while True:
+        c = 2 * i + 1
+        if c >= n:
+            break
+        if c + 1 < n and (hf[c + 1] < hf[c] or (hf[c + 1] == hf[c] and hg[c + 1] > hg[c])):
+            c += 1
+        if lf < hf[c] or (lf == hf[c] and lg >= hg[c]):
+            break
+        hf[i] = hf[c]
+        hg[i] = hg[c]
+        hn[i] = hn[c]
+        i = c
+    hf[i] = lf
+    hg[i] = lg
+    hn[i] = ln
+
+
+@njit(cache=True)
+def _lpop(hf, hg, hn, n):  # type: ignore[no-untyped-def]
+    """Remove the top of a heap of ``n`` entries; returns its node and g."""
+    v = hn[0]
+    gv = hg[0]
+    n -= 1
+    if n > 0:
+        hf[0] = hf[n]
+        hg[0] = hg[n]
+        hn[0] = hn[n]
+        _lsift_down(hf, hg, hn, 0, n)
+    return v, gv
+
+
+@njit(cache=True, inline="always")
+def _h(mode, vx, vy, tx, ty):  # type: ignore[no-untyped-def]
+    dx = abs(vx - tx)
+    dy = abs(vy - ty)
+    if mode == H_OCTILE:
+        if dx > dy:
+            return dx + (SQRT2 - 1.0) * dy
+        return dy + (SQRT2 - 1.0) * dx
+    if mode == H_CHEBYSHEV:
+        return float(max(dx, dy))
+    if mode == H_MANHATTAN:
+        return float(dx + dy)
+    if mode == H_EUCLID:
+        return math.sqrt(float(dx * dx + dy * dy))
+    return 0.0
+
+
+@njit(cache=True, inline="always")
+def _many_h(mode, v, W, txs, tys, live):  # type: ignore[no-untyped-def]
+    """The heuristic toward the nearest target not yet settled (0 when none is left)."""
+    vx, vy = v % W, v // W
+    if txs.shape[0] == 1:
+        return _h(mode, vx, vy, txs[0], tys[0])
+    best = INF
+    for i in range(txs.shape[0]):
+        if live[i]:
+            h = _h(mode, vx, vy, txs[i], tys[i])
+            if h < best:
+                best = h
+    return 0.0 if best == INF else best
+
+
+@njit(cache=True)
+def _settle(u, targets, live):  # type: ignore[no-untyped-def]
+    """Mark every copy of target ``u`` settled; returns how many were live."""
+    hit = 0
+    for i in range(targets.shape[0]):
+        if live[i] and targets[i] == u:
+            live[i] = False
+            hit += 1
+    return hit
+
+
+@njit(cache=True)
+def _rekey(hf, hg, hn, n, closed, gen, mode, W, txs, tys, live):  # type: ignore[no-untyped-def]
+    """Aim the open list at the targets left: drop closed entries, new f, heapify."""
+    m = 0
+    for i in range(n):
+        v = hn[i]
+        if closed[v] != gen:
+            hn[m] = v
+            hg[m] = hg[i]
+            hf[m] = hg[i] + _many_h(mode, v, W, txs, tys, live)
+            m += 1
+    for i in range(m // 2 - 1, -1, -1):
+        _lsift_down(hf, hg, hn, i, m)
+    return m
+
+
+# -- A* / Dijkstra toward one or many targets -----------------------------------------------
+
+
+@njit(cache=True)
+def astar_kernel(  # type: ignore[no-untyped-def]
+    blocked, enter, weighted, reverse, W, s, targets, goalmark, off, ox, oy, base, nmoves, cut,
+    hmode, g, seen, closed, parent, gen,
+):  # fmt: skip
+    """A* from ``s`` until every target is settled; returns ``(settled, expanded)``.
+
+    With several targets the heuristic is the minimum over those not yet settled, consistent as
+    a minimum of consistent heuristics; when one is settled the open list is re-keyed, so every
+    node still leaves it with its optimal ``g`` (the closed ones already had theirs). A node
+    is closed iff ``closed[v] == gen``; ``goalmark`` flags the target cells. ``reverse``
+    charges the cell a move *leaves* toward ``s``, so the tree holds each target's path to
+    ``s``.
+    """
+    n_t = targets.shape[0]
+    live = np.ones(n_t, dtype=np.bool_)
+    txs = targets % W
+    tys = targets // W
+    remaining = n_t
+    hf = np.empty(1024, dtype=np.float64)
+    hg = np.empty(1024, dtype=np.float64)
+    hn = np.empty(1024, dtype=np.int64)
+    seen[s] = gen
+    g[s] = 0.0
+    parent[s] = s
+    hf, hg, hn = _lpush(hf, hg, hn, 0, _many_h(hmode, s, W, txs, tys, live), 0.0, s)
+    n = 1
+    expanded = 0
+    while n > 0:
+        u, gu = _lpop(hf, hg, hn, n)
+        n -= 1
+        if closed[u] == gen or gu > g[u]:
+            continue
+        closed[u] = gen
+        expanded += 1
+        if goalmark[u]:
+            remaining -= _settle(u, targets, live)
+            if remaining == 0:
+                break
+            if hmode != H_NONE:
+                n = _rekey(hf, hg, hn, n, closed, gen, hmode, W, txs, tys, live)
+        for k in range(nmoves):
+            v = u + off[k]
+            if blocked[v]:
+                continue
+            if k >= 4 and not cut and (blocked[u + ox[k]] or blocked[u + oy[k]]):
+                continue
+            if weighted:
+                ng = gu + base[k] * (enter[u] if reverse else enter[v])
+            else:
+                ng = gu + base[k]
+            if closed[v] == gen or (seen[v] == gen and ng >= g[v]):
+                continue
+            seen[v] = gen
+            g[v] = ng
+            parent[v] = u
+            hf, hg, hn = _lpush(hf, hg, hn, n, ng + _many_h(hmode, v, W, txs, tys, live), ng, v)
+            n += 1
+    return n_t - remaining, expanded
+
+
+@njit(cache=True)
+def trace(parent, s, t):  # type: ignore[no-untyped-def]
+    """The node ids from ``s`` to ``t`` along ``parent`` pointers."""
+    n = 1
+    v = t
+    while v != s:
+        v = parent[v]
+        n += 1
+    out = np.empty(n, dtype=np.int64)
+    v = t
+    for i in range(n - 1, -1, -1):
+        out[i] = v
+        v = parent[v]
+    return out
+
+
+# -- jump point search ----------------------------------------------------------------------
+
+
+@njit(cache=True, inline="always")
+def _free(blocked, W, x, y):  # type: ignore[no-untyped-def]
+    return not blocked[y * W + x]
+
+
+@njit(cache=True)
+def _jump_straight(blocked, W, x, y, dx, dy, goalmark, cut):  # type: ignore[no-untyped-def]
+    """Walk straight from (x, y); the first jump point met, or -1 at a wall."""
+    while True:
+        x += dx
+        y += dy
+        i = y * W + x
+        if blocked[i]:
+            return -1
+        if goalmark[i]:
+            return i
+        if cut:
+            # Harabor and Grastien 2011: a blocked side cell forces the diagonal past it.
+            if dx != 0:
+                if (_free(blocked, W, x + dx, y + 1) and not _free(blocked, W, x, y + 1)) or (
+                    _free(blocked, W, x + dx, y - 1) and not _free(blocked, W, x, y - 1)
+                ):
+                    return i
+            elif (_free(blocked, W, x + 1, y + dy) and not _free(blocked, W, x + 1, y)) or (
+                _free(blocked, W, x - 1, y + dy) and not _free(blocked, W, x - 1, y)
+            ):
+                return i
+        # SoCS 2012, no corner cutting: a side cell that opens up after a wall is forced.
+        elif dx != 0:
+            if (_free(blocked, W, x, y + 1) and not _free(blocked, W, x - dx, y + 1)) or (
+                _free(blocked, W, x, y - 1) and not _free(blocked, W, x - dx, y - 1)
+            ):
+                return i
+        elif (_free(blocked, W, x + 1, y) and not _free(blocked, W, x + 1, y - dy)) or (
+            _free(blocked, W, x - 1, y) and not _free(blocked, W, x - 1, y - dy)
+        ):
+            return i
+
+
+@njit(cache=True)
+def _jump(blocked, W, x, y, dx, dy, goalmark, cut):  # type: ignore[no-untyped-def]
+    if dx == 0 or dy == 0:
+        return _jump_straight(blocked, W, x, y, dx, dy, goalmark, cut)
+    while True:
+        if not cut and (blocked[y * W + x + dx] or blocked[(y + dy) * W + x]):
+            return -1
+        x += dx
+        y += dy
+        i = y * W + x
+        if blocked[i]:
+            return -1
+        if goalmark[i]:
+            return i
+        if cut and (
+            (_free(blocked, W, x - dx, y + dy) and not _free(blocked, W, x - dx, y))
+            or (_free(blocked, W, x + dx, y - dy) and not _free(blocked, W, x, y - dy))
+        ):
+            return i
+        if _jump_straight(blocked, W, x, y, dx, 0, goalmark, cut) >= 0:
+            return i
+        if _jump_straight(blocked, W, x, y, 0, dy, goalmark, cut) >= 0:
+            return i
+
+
+@njit(cache=True)
+def _successor_dirs(blocked, W, x, y, dx, dy, cut, out):  # type: ignore[no-untyped-def]
+    """The pruned directions out of a jump point entered moving (dx, dy); returns how many."""
+    n = 0
+    if dx == 0 and dy == 0:
+        for ddx in (-1, 0, 1):
+            for ddy in (-1, 0, 1):
+                if ddx != 0 or ddy != 0:
+                    out[n, 0] = ddx
+                    out[n, 1] = ddy
+                    n += 1
+        return n
+    if dx != 0 and dy != 0:
+        out[0, 0], out[0, 1] = dx, 0
+        out[1, 0], out[1, 1] = 0, dy
+        out[2, 0], out[2, 1] = dx, dy
+        n = 3
+        if cut:
+            if not _free(blocked, W, x - dx, y):
+                out[n, 0], out[n, 1] = -dx, dy
+                n += 1
+            if not _free(blocked, W, x, y - dy):
+                out[n, 0], out[n, 1] = dx, -dy
+                n += 1
+        return n
+    out[0, 0], out[0, 1] = dx, dy
+    n = 1
+    if dx != 0:
+        for side in (1, -1):
+            if cut:
+                if not _free(blocked, W, x, y + side):
+                    out[n, 0], out[n, 1] = dx, side
+                    n += 1
+            elif _free(blocked, W, x, y + side) and not _free(blocked, W, x - dx, y + side):
+                out[n, 0], out[n, 1] = 0, side
+                out[n + 1, 0], out[n + 1, 1] = dx, side
+                n += 2
+    else:
+        for side in (1, -1):
+            if cut:
+                if not _free(blocked, W, x + side, y):
+                    out[n, 0], out[n, 1] = side, dy
+                    n += 1
+            elif _free(blocked, W, x + side, y) and not _free(blocked, W, x + side, y - dy):
+                out[n, 0], out[n, 1] = side, 0
+                out[n + 1, 0], out[n + 1, 1] = side, dy
+                n += 2
+    return n
+
+
+@njit(cache=True)
+def jps_kernel(  # type: ignore[no-untyped-def]
+    blocked, W, s, targets, goalmark, cut, g, seen, closed, parent, gen
+):
+    """Jump point search from ``s`` on a uniform grid until every target is settled.
+
+    The open list and the re-keying toward several targets are those of :func:`astar_kernel`;
+    a jump also stops on any target cell. Returns ``(settled, expanded)``.
+    """
+    n_t = targets.shape[0]
+    live = np.ones(n_t, dtype=np.bool_)
+    txs = targets % W
+    tys = targets // W
+    remaining = n_t
+    dirs = np.empty((8, 2), dtype=np.int64)
+    hf = np.empty(1024, dtype=np.float64)
+    hg = np.empty(1024, dtype=np.float64)
+    hn = np.empty(1024, dtype=np.int64)
+    seen[s] = gen
+    g[s] = 0.0
+    parent[s] = s
+    hf, hg, hn = _lpush(hf, hg, hn, 0, _many_h(H_OCTILE, s, W, txs, tys, live), 0.0, s)
+    n = 1
+    expanded = 0
+    while n > 0:
+        u, gu = _lpop(hf, hg, hn, n)
+        n -= 1
+        if closed[u] == gen or gu > g[u]:
+            continue
+        closed[u] = gen
+        expanded += 1
+        if goalmark[u]:
+            remaining -= _settle(u, targets, live)
+            if remaining == 0:
+                break
+            n = _rekey(hf, hg, hn, n, closed, gen, H_OCTILE, W, txs, tys, live)
+        ux, uy = u % W, u // W
+        p = parent[u]
+        px, py = p % W, p // W
+        dx = 1 if ux > px else (-1 if ux < px else 0)
+        dy = 1 if uy > py else (-1 if uy < py else 0)
+        nd = _successor_dirs(blocked, W, ux, uy, dx, dy, cut, dirs)
+        for k in range(nd):
+            j = _jump(blocked, W, ux, uy, dirs[k, 0], dirs[k, 1], goalmark, cut)
+            if j < 0 or closed[j] == gen:
+                continue
+            ng = gu + _h(H_OCTILE, j % W, j // W, ux, uy)
+            if seen[j] == gen and ng >= g[j]:
+                continue
+            seen[j] = gen
+            g[j] = ng
+            parent[j] = u
+            hf, hg, hn = _lpush(hf, hg, hn, n, ng + _many_h(H_OCTILE, j, W, txs, tys, live), ng, j)
+            n += 1
+    return n_t - remaining, expanded
+
+
+@njit(cache=True)
+def fill_segments(points, W):  # type: ignore[no-untyped-def]
+    """Jump points -> every cell between them (each segment is straight or diagonal)."""
+    n = 1
+    for i in range(points.shape[0] - 1):
+        a, b = points[i], points[i + 1]
+        n += max(abs(b % W - a % W), abs(b // W - a // W))
+    out = np.empty(n, dtype=np.int64)
+    out[0] = points[0]
+    k = 1
+    for i in range(points.shape[0] - 1):
+        a, b = points[i], points[i + 1]
+        ddx = b % W - a % W
+        ddy = b // W - a // W
+        step = ((ddx > 0) - (ddx < 0)) + ((ddy > 0) - (ddy < 0)) * W
+        for _ in range(max(abs(ddx), abs(ddy))):
+            a += step
+            out[k] = a
+            k += 1
+    return out
+
+
+# -- validation of a move-by-move path ------------------------------------------------------
+
+
+@njit(cache=True)
+def check_path(blocked, enter, weighted, W, cells, conn8, cut, diag_cost):  # type: ignore[no-untyped-def]
+    """``(bad_step, cost)``: ``bad_step`` is -1 when every move is legal, else the first bad one."""
+    if blocked[cells[0]]:
+        return 0, INF
+    total = 0.0
+    for i in range(1, cells.shape[0]):
+        a, b = cells[i - 1], cells[i]
+        ddx = b % W - a % W
+        ddy = b // W - a // W
+        if blocked[b] or max(abs(ddx), abs(ddy)) != 1:
+            return i, INF
+        if ddx != 0 and ddy != 0:
+            if not conn8:
+                return i, INF
+            if not cut and (blocked[a + ddx] or blocked[a + ddy * W]):
+                return i, INF
+            step = diag_cost
+        else:
+            step = 1.0
+        total += step * enter[b] if weighted else step
+    return -1, total
+
+
+# -- Theta* ---------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def line_of_sight(blocked, W, a, b, cut):  # type: ignore[no-untyped-def]
+    """True when the segment between the centres of cells ``a`` and ``b`` touches no obstacle.
+
+    The segment's supercover is walked: every cell its interior crosses must be free, and where
+    it passes exactly through a cell corner, the two cells beside the corner must be free too
+    unless corners may be cut (the same rule as a diagonal move).
+    """
+    x, y = a % W, a // W
+    x1, y1 = b % W, b // W
+    nx, ny = abs(x1 - x), abs(y1 - y)
+    sx = 1 if x1 > x else -1
+    sy = 1 if y1 > y else -1
+    ix = 0
+    iy = 0
+    if blocked[a]:
+        return False
+    while ix < nx or iy < ny:
+        dec = (1 + 2 * ix) * ny - (1 + 2 * iy) * nx
+        if dec == 0:
+            if not cut and (blocked[y * W + x + sx] or blocked[(y + sy) * W + x]):
+                return False
+            x += sx
+            y += sy
+            ix += 1
+            iy += 1
+        elif dec < 0:
+            x += sx
+            ix += 1
+        else:
+            y += sy
+            iy += 1
+        if blocked[y * W + x]:
+            return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def _euclid(W, a, b):  # type: ignore[no-untyped-def]
+    dx = float(a % W - b % W)
+    dy = float(a // W - b // W)
+    return math.sqrt(dx * dx + dy * dy)
+
+
+@njit(cache=True)
+def theta_kernel(  # type: ignore[no-untyped-def]
+    blocked, W, s, t, off, ox, oy, nmoves, cut, g, seen, closed, parent, gen
+):
+    """Theta* (Nash et al. 2007): "path 2" through the parent when it is in sight."""
+    tx, ty = t % W, t // W
+    hf = np.empty(1024, dtype=np.float64)
+    hg = np.empty(1024, dtype=np.float64)
+    hn = np.empty(1024, dtype=np.int64)
+    seen[s] = gen
+    g[s] = 0.0
+    parent[s] = s
+    hf, hg, hn = _lpush(hf, hg, hn, 0, _h(H_EUCLID, s % W, s // W, tx, ty), 0.0, s)
+    n = 1
+    expanded = 0
+    while n > 0:
+        u, gu = _lpop(hf, hg, hn, n)
+        n -= 1
+        if closed[u] == gen or gu > g[u]:
+            continue
+        closed[u] = gen
+        expanded += 1
+        if u == t:
+            return True, expanded
+        pu = parent[u]
+        for k in range(nmoves):
+            v = u + off[k]
+            if blocked[v] or closed[v] == gen:
+                continue
+            if k >= 4 and not cut and (blocked[u + ox[k]] or blocked[u + oy[k]]):
+                continue
+            if pu != u and line_of_sight(blocked, W, pu, v, cut):
+                src = pu
+            else:
+                src = u
+            ng = g[src] + _euclid(W, src, v)
+            if seen[v] == gen and ng >= g[v]:
+                continue
+            seen[v] = gen
+            g[v] = ng
+            parent[v] = src
+            hf, hg, hn = _lpush(hf, hg, hn, n, ng + _h(H_EUCLID, v % W, v // W, tx, ty), ng, v)
+            n += 1
+    return False, expanded
+
+
+# -- D* Lite --------------------------------------------------------------------------------
+# Koenig and Likhachev 2002, fig. 3. The search runs from the goal back to the start: g(s) is
+# the cost from s to the goal, rhs(s) the one-step lookahead min over successors s' of
+# c(s, s') + g(s'). The key is [k1; k2] = [min(g, rhs) + h(s_start, s) + km; min(g, rhs)],
+# kept in ``f`` (k1) and ``k2``; the heap orders by k1 then k2 (smaller first).
+
+
+@njit(cache=True, inline="always")
+def _kless(a, b, k1, k2):  # type: ignore[no-untyped-def]
+    return k1[a] < k1[b] or (k1[a] == k1[b] and k2[a] < k2[b])
+
+
+@njit(cache=True)
+def _ksift_up(heap, pos, k1, k2, i):  # type: ignore[no-untyped-def]
+    v = heap[i]
+    while i > 0:
+        p = (i - 1) >> 1
+        w = heap[p]
+        if not _kless(v, w, k1, k2):
+            break
+        heap[i] = w
+        pos[w] = i
+        i = p
+    heap[i] = v
+    pos[v] = i
+
+
+@njit(cache=True)
+def _ksift_down(heap, pos, k1, k2, i, size):  # type: ignore[no-untyped-def]
+    v = heap[i]
+    while True:
+        c = 2 * i + 1
+        if c >= size:
+            break
+        if c + 1 < size and _kless(heap[c + 1], heap[c], k1, k2):
+            c += 1
+        w = heap[c]
+        if not _kless(w, v, k1, k2):
+            break
+        heap[i] = w
+        pos[w] = i
+        i = c
+    heap[i] = v
+    pos[v] = i
+
+
+@njit(cache=True)
+def _kremove(heap, pos, k1, k2, size, v):  # type: ignore[no-untyped-def]
+    i = pos[v]
+    size[0] -= 1
+    n = size[0]
+    pos[v] = -1
+    if i == n:
+        return
+    w = heap[n]
+    heap[i] = w
+    pos[w] = i
+    _ksift_up(heap, pos, k1, k2, i)
+    _ksift_down(heap, pos, k1, k2, pos[w], n)
+
+
+@njit(cache=True)
+def _kset(heap, pos, k1, k2, size, v, a, b):  # type: ignore[no-untyped-def]
+    """U.Insert or U.Update: give ``v`` the key [a; b]."""
+    k1[v] = a
+    k2[v] = b
+    if pos[v] < 0:
+        n = size[0]
+        heap[n] = v
+        size[0] = n + 1
+        _ksift_up(heap, pos, k1, k2, n)
+    else:
+        _ksift_up(heap, pos, k1, k2, pos[v])
+        _ksift_down(heap, pos, k1, k2, pos[v], size[0])
+
+
+@njit(cache=True, inline="always")
+def _cost(blocked, enter, W, u, k, off, ox, oy, base, cut):  # type: ignore[no-untyped-def]
+    """c(u, u + off[k]): inf when the move is not allowed."""
+    v = u + off[k]
+    if blocked[u] or blocked[v]:
+        return INF
+    if k >= 4 and not cut and (blocked[u + ox[k]] or blocked[u + oy[k]]):
+        return INF
+    return base[k] * enter[v]
+
+
+@njit(cache=True)
+def dstar_rhs(blocked, enter, W, u, off, ox, oy, base, nmoves, cut, g):  # type: ignore[no-untyped-def]
+    """min over successors s' of c(u, s') + g(s')."""
+    best = INF
+    for k in range(nmoves):
+        c = _cost(blocked, enter, W, u, k, off, ox, oy, base, cut)
+        if c < INF:
+            x = c + g[u + off[k]]
+            if x < best:
+                best = x
+    return best
+
+
+@njit(cache=True)
+def dstar_update_vertex(  # type: ignore[no-untyped-def]
+    u, g, rhs, heap, pos, k1, k2, size, s_start, km, hmode, W
+):
+    if g[u] != rhs[u]:
+        m = min(g[u], rhs[u])
+        _kset(heap, pos, k1, k2, size, u,
+              m + _h(hmode, s_start % W, s_start // W, u % W, u // W) + km, m)  # fmt: skip
+    elif pos[u] >= 0:
+        _kremove(heap, pos, k1, k2, size, u)
+
+
+@njit(cache=True)
+def dstar_compute_shortest_path(  # type: ignore[no-untyped-def]
+    blocked, enter, W, off, ox, oy, base, nmoves, cut, hmode,
+    g, rhs, heap, pos, k1, k2, size, s_start, s_goal, km,
+):  # fmt: skip
+    """ComputeShortestPath(); returns the number of vertices expanded."""
+    expanded = 0
+    sx, sy = s_start % W, s_start // W
+    while size[0] > 0:
+        u = heap[0]
+        ms = min(g[s_start], rhs[s_start])
+        start_k1 = ms + km  # h(s_start, s_start) = 0
+        top_less = k1[u] < start_k1 or (k1[u] == start_k1 and k2[u] < ms)
+        if not (top_less or rhs[s_start] > g[s_start]):
+            break
+        expanded += 1
+        k_old1, k_old2 = k1[u], k2[u]
+        m = min(g[u], rhs[u])
+        k_new1 = m + _h(hmode, sx, sy, u % W, u // W) + km
+        k_new2 = m
+        if k_old1 < k_new1 or (k_old1 == k_new1 and k_old2 < k_new2):
+            _kset(heap, pos, k1, k2, size, u, k_new1, k_new2)
+        elif g[u] > rhs[u]:
+            g[u] = rhs[u]
+            _kremove(heap, pos, k1, k2, size, u)
+            for k in range(nmoves):
+                s = u - off[k]  # a predecessor: s + off[k] == u
+                if s == s_goal or blocked[s]:
+                    continue
+                c = _cost(blocked, enter, W, s, k, off, ox, oy, base, cut)
+                if c < INF and c + g[u] < rhs[s]:
+                    rhs[s] = c + g[u]
+                dstar_update_vertex(s, g, rhs, heap, pos, k1, k2, size, s_start, km, hmode, W)
+        else:
+            g_old = g[u]
+            g[u] = INF
+            for k in range(nmoves + 1):
+                if k == nmoves:
+                    s = u
+                    c = INF
+                else:
+                    s = u - off[k]
+                    if blocked[s]:
+                        continue
+                    c = _cost(blocked, enter, W, s, k, off, ox, oy, base, cut)
+                if s != s_goal and (s == u or rhs[s] == c + g_old):
+                    rhs[s] = dstar_rhs(blocked, enter, W, s, off, ox, oy, base, nmoves, cut, g)
+                dstar_update_vertex(s, g, rhs, heap, pos, k1, k2, size, s_start, km, hmode, W)
+    return expanded
+
+
+@njit(cache=True)
+def dstar_path(blocked, enter, W, s_start, s_goal, off, ox, oy, base, nmoves, cut, g):  # type: ignore[no-untyped-def]
+    """Follow argmin c(s, s') + g(s') from the start; an empty array if the walk gets stuck."""
+    out = np.empty(16, dtype=np.int64)
+    out[0] = s_start
+    n = 1
+    s = s_start
+    limit = blocked.shape[0]
+    while s != s_goal:
+        best = INF
+        nxt = -1
+        for k in range(nmoves):
+            c = _cost(blocked, enter, W, s, k, off, ox, oy, base, cut)
+            if c < INF:
+                x = c + g[s + off[k]]
+                if x < best:
+                    best = x
+                    nxt = s + off[k]
+        if nxt < 0 or n > limit:
+            return out[:0]
+        if n == out.shape[0]:
+            grown = np.empty(2 * n, dtype=np.int64)
+            grown[:n] = out
+            out = grown
+        out[n] = nxt
+        n += 1
+        s = nxt
+    return out[:n]
