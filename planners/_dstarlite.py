@@ -109,7 +109,7 @@ class DStarLite:
 
     def _h(self, a: int, b: int) -> float:
         W = self._ws.W
-        return float(kn._h(self._hmode, a % W, a // W, b % W, b // W))
+        return kn.H_SCALE * float(kn._h(self._hmode, a % W, a // W, b % W, b // W))
 
     def calculate_key(self, s: int) -> tuple[float, float]:
         m = min(self.g[s], self.rhs[s])
@@ -209,11 +209,7 @@ class DStarLite:
 
     @property
     def cost(self) -> float:
-        """The optimal cost from the current start to the goal (``inf`` when cut off).
-
-        This is ``rhs(s_start)``: the optimised search of the paper stops once the start is
-        locally consistent or overconsistent, so its ``g`` may still be stale.
-        """
+        """The optimal cost from the current start to the goal (``inf`` when cut off)."""
         return float(self.rhs[self.s_start])
 
     def path(self) -> Path:

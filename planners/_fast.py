@@ -491,7 +491,7 @@ def one_to_many(
                 metric=metric,
                 planner="one-to-many",
                 expanded=expanded,
-            )  # fmt: skip
+            )
         )
     return ManyPaths(
         source=source, targets=cells, costs=tuple(costs), paths=tuple(paths),

@@ -203,10 +203,7 @@ def astar_kernel(  # type: ignore[no-untyped-def]
                 continue
             if k >= 4 and not cut and (blocked[u + ox[k]] or blocked[u + oy[k]]):
                 continue
-            if weighted:
-                ng = gu + base[k] * (enter[u] if reverse else enter[v])
-            else:
-                ng = gu + base[k]
+            ng = gu + base[k] * (enter[u] if reverse else enter[v]) if weighted else gu + base[k]
             if closed[v] == gen or (seen[v] == gen and ng >= g[v]):
                 continue
             seen[v] = gen
@@ -534,10 +531,7 @@ def theta_kernel(  # type: ignore[no-untyped-def]
                 continue
             if k >= 4 and not cut and (blocked[u + ox[k]] or blocked[u + oy[k]]):
                 continue
-            if pu != u and line_of_sight(blocked, W, pu, v, cut):
-                src = pu
-            else:
-                src = u
+            src = pu if pu != u and line_of_sight(blocked, W, pu, v, cut) else u
             ng = g[src] + _euclid(W, src, v)
             if seen[v] == gen and ng >= g[v]:
                 continue
@@ -553,7 +547,15 @@ def theta_kernel(  # type: ignore[no-untyped-def]
 # Koenig and Likhachev 2002, fig. 3. The search runs from the goal back to the start: g(s) is
 # the cost from s to the goal, rhs(s) the one-step lookahead min over successors s' of
 # c(s, s') + g(s'). The key is [k1; k2] = [min(g, rhs) + h(s_start, s) + km; min(g, rhs)],
-# kept in ``f`` (k1) and ``k2``; the heap orders by k1 then k2 (smaller first).
+# kept in ``k1`` and ``k2``; the heap orders by k1 then k2 (smaller first).
+#
+# The heuristic is scaled by H_SCALE < 1. Exact arithmetic would make the key of a vertex on
+# a straight run from the start equal to the start's key; in floating point the octile sum and
+# the path's sum of steps round differently, the vertex's key can land a hair above the start's,
+# and an underconsistent vertex is then left in the queue while the start looks settled (a
+# stale, too-small cost). A scaled consistent heuristic is still consistent and the slack it
+# leaves (1e-9 relative) is far above the rounding (1e-16 relative per step).
+H_SCALE = 1.0 - 1e-9
 
 
 @njit(cache=True, inline="always")
@@ -655,8 +657,8 @@ def dstar_update_vertex(  # type: ignore[no-untyped-def]
 ):
     if g[u] != rhs[u]:
         m = min(g[u], rhs[u])
-        _kset(heap, pos, k1, k2, size, u,
-              m + _h(hmode, s_start % W, s_start // W, u % W, u // W) + km, m)  # fmt: skip
+        h = H_SCALE * _h(hmode, s_start % W, s_start // W, u % W, u // W)
+        _kset(heap, pos, k1, k2, size, u, m + h + km, m)
     elif pos[u] >= 0:
         _kremove(heap, pos, k1, k2, size, u)
 
@@ -674,12 +676,14 @@ def dstar_compute_shortest_path(  # type: ignore[no-untyped-def]
         ms = min(g[s_start], rhs[s_start])
         start_k1 = ms + km  # h(s_start, s_start) = 0
         top_less = k1[u] < start_k1 or (k1[u] == start_k1 and k2[u] < ms)
-        if not (top_less or rhs[s_start] > g[s_start]):
+        # rhs != g rather than the paper's rhs > g: the start ends consistent, so g(s_start)
+        # and rhs(s_start) both hold its cost when the loop stops.
+        if not (top_less or rhs[s_start] != g[s_start]):
             break
         expanded += 1
         k_old1, k_old2 = k1[u], k2[u]
         m = min(g[u], rhs[u])
-        k_new1 = m + _h(hmode, sx, sy, u % W, u // W) + km
+        k_new1 = m + H_SCALE * _h(hmode, sx, sy, u % W, u // W) + km
         k_new2 = m
         if k_old1 < k_new1 or (k_old1 == k_new1 and k_old2 < k_new2):
             _kset(heap, pos, k1, k2, size, u, k_new1, k_new2)
