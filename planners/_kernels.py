@@ -239,61 +239,62 @@ def _free(blocked, W, x, y):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _jump_straight(blocked, W, x, y, dx, dy, goalmark, cut):  # type: ignore[no-untyped-def]
-    """Walk straight from (x, y); the first jump point met, or -1 at a wall."""
+def _jump_straight(blocked, i, st, sd, goalmark, cut):  # type: ignore[no-untyped-def]
+    """Walk from flat cell ``i`` by ``st``; the first jump point met, or -1 at a wall.
+
+    ``sd`` is the unit step across the direction of travel (``W`` when moving along x, 1 along
+    y), so both sides are checked with the same two tests.
+    """
+    if cut:
+        # Harabor and Grastien 2011: a blocked side cell forces the diagonal past it.
+        while True:
+            i += st
+            if blocked[i]:
+                return -1
+            if goalmark[i]:
+                return i
+            if (not blocked[i + st + sd] and blocked[i + sd]) or (
+                not blocked[i + st - sd] and blocked[i - sd]
+            ):
+                return i
+    # SoCS 2012, no corner cutting: a side cell that opens up after a wall is forced.
     while True:
-        x += dx
-        y += dy
-        i = y * W + x
+        i += st
         if blocked[i]:
             return -1
         if goalmark[i]:
             return i
-        if cut:
-            # Harabor and Grastien 2011: a blocked side cell forces the diagonal past it.
-            if dx != 0:
-                if (_free(blocked, W, x + dx, y + 1) and not _free(blocked, W, x, y + 1)) or (
-                    _free(blocked, W, x + dx, y - 1) and not _free(blocked, W, x, y - 1)
-                ):
-                    return i
-            elif (_free(blocked, W, x + 1, y + dy) and not _free(blocked, W, x + 1, y)) or (
-                _free(blocked, W, x - 1, y + dy) and not _free(blocked, W, x - 1, y)
-            ):
-                return i
-        # SoCS 2012, no corner cutting: a side cell that opens up after a wall is forced.
-        elif dx != 0:
-            if (_free(blocked, W, x, y + 1) and not _free(blocked, W, x - dx, y + 1)) or (
-                _free(blocked, W, x, y - 1) and not _free(blocked, W, x - dx, y - 1)
-            ):
-                return i
-        elif (_free(blocked, W, x + 1, y) and not _free(blocked, W, x + 1, y - dy)) or (
-            _free(blocked, W, x - 1, y) and not _free(blocked, W, x - 1, y - dy)
+        if (not blocked[i + sd] and blocked[i + sd - st]) or (
+            not blocked[i - sd] and blocked[i - sd - st]
         ):
             return i
 
 
 @njit(cache=True)
 def _jump(blocked, W, x, y, dx, dy, goalmark, cut):  # type: ignore[no-untyped-def]
-    if dx == 0 or dy == 0:
-        return _jump_straight(blocked, W, x, y, dx, dy, goalmark, cut)
+    i = y * W + x
+    sx = dx
+    sy = dy * W
+    if dy == 0:
+        return _jump_straight(blocked, i, sx, W, goalmark, cut)
+    if dx == 0:
+        return _jump_straight(blocked, i, sy, 1, goalmark, cut)
     while True:
-        if not cut and (blocked[y * W + x + dx] or blocked[(y + dy) * W + x]):
+        if not cut and (blocked[i + sx] or blocked[i + sy]):
             return -1
-        x += dx
-        y += dy
-        i = y * W + x
+        i += sx + sy
         if blocked[i]:
             return -1
         if goalmark[i]:
             return i
         if cut and (
-            (_free(blocked, W, x - dx, y + dy) and not _free(blocked, W, x - dx, y))
-            or (_free(blocked, W, x + dx, y - dy) and not _free(blocked, W, x, y - dy))
+            (not blocked[i - sx + sy] and blocked[i - sx])
+            or (not blocked[i + sx - sy] and blocked[i - sy])
         ):
             return i
-        if _jump_straight(blocked, W, x, y, dx, 0, goalmark, cut) >= 0:
+        if _jump_straight(blocked, i, sx, W, goalmark, cut) >= 0:
             return i
-        if _jump_straight(blocked, W, x, y, 0, dy, goalmark, cut) >= 0:
+        if _jump_straight(blocked, i, sy, 1, goalmark, cut) >= 0:
             return i
 
 
