@@ -94,7 +94,7 @@ def _lpop(hf, hg, hn, n):  # type: ignore[no-untyped-def]
     return v, gv
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _h(mode, vx, vy, tx, ty):  # type: ignore[no-untyped-def]
     dx = abs(vx - tx)
     dy = abs(vy - ty)
@@ -111,7 +111,7 @@ def _h(mode, vx, vy, tx, ty):  # type: ignore[no-untyped-def]
     return 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _many_h(mode, v, W, txs, tys, live):  # type: ignore[no-untyped-def]
     """The heuristic toward the nearest target not yet settled (0 when none is left)."""
     vx, vy = v % W, v // W
@@ -233,7 +233,7 @@ def trace(parent, s, t):  # type: ignore[no-untyped-def]
 # -- jump point search ----------------------------------------------------------------------
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _free(blocked, W, x, y):  # type: ignore[no-untyped-def]
     return not blocked[y * W + x]
 
@@ -494,7 +494,7 @@ def line_of_sight(blocked, W, a, b, cut):  # type: ignore[no-untyped-def]
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _euclid(W, a, b):  # type: ignore[no-untyped-def]
     dx = float(a % W - b % W)
     dy = float(a // W - b // W)
@@ -559,7 +559,7 @@ def theta_kernel(  # type: ignore[no-untyped-def]
 H_SCALE = 1.0 - 1e-9
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _kless(a, b, k1, k2):  # type: ignore[no-untyped-def]
     return k1[a] < k1[b] or (k1[a] == k1[b] and k2[a] < k2[b])
 
@@ -628,7 +628,7 @@ def _kset(heap, pos, k1, k2, size, v, a, b):  # type: ignore[no-untyped-def]
         _ksift_down(heap, pos, k1, k2, pos[v], size[0])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _cost(blocked, enter, W, u, k, off, ox, oy, base, cut):  # type: ignore[no-untyped-def]
     """c(u, u + off[k]): inf when the move is not allowed."""
     v = u + off[k]
