@@ -23,7 +23,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--map", required=True, help="a Moving AI .map, ASCII .txt or .npy file")
     p.add_argument("--start", required=True, type=cell, metavar="X,Y", help="start cell")
     p.add_argument("--goal", required=True, type=cell, metavar="X,Y", help="goal cell")
-    p.add_argument("--planner", default="astar", help="planner name (see 'fireline planners')")
+    p.add_argument(
+        "--planner",
+        default="auto",
+        help="planner name (see 'fireline planners'); auto: JPS on uniform grids, A* otherwise",
+    )
     p.add_argument("--metric", default="octile", choices=("octile", "hops"))
     p.add_argument("--corner-cutting", action="store_true", help="allow diagonals past corners")
     p.add_argument("--connectivity", type=int, default=8, choices=(4, 8))
