@@ -13,6 +13,7 @@ import argparse
 import importlib.util
 import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 
@@ -75,7 +76,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             q.add_argument("rest", nargs=argparse.REMAINDER)
 
 
-def _runner(filename: str):  # type: ignore[no-untyped-def]
+def _runner(filename: str) -> Callable[[argparse.Namespace], int]:
     def run(args: argparse.Namespace) -> int:
         module = _load(filename, args.bench_dir)
         if module is None or not hasattr(module, "main"):
