@@ -3,9 +3,10 @@
 Every kernel works on a grid padded with one ring of blocked cells and flattened row-major, so
 a neighbour is ``u + offset`` with no bounds check, and the open list holds plain ints. The
 per-query arrays are reused between queries with *generation stamps*: ``seen[v] == gen`` says
-that ``g[v]``, ``parent[v]`` and ``pos[v]`` belong to this query, so nothing is cleared. The
-open list is an indexed binary heap over node ids (``pos[v]`` is the node's slot, ``-1`` once
-it is closed) ordered by ``f`` with ties toward larger ``g``, the entry nearer the goal.
+that ``g[v]`` and ``parent[v]`` belong to this query and ``closed[v] == gen`` that ``v`` is
+closed, so nothing is cleared. The open list of A*, JPS and Theta* is a lazy binary heap of
+``(f, g, node)`` in parallel arrays, ordered by ``f`` with ties toward larger ``g`` (the entry
+nearer the goal); D* Lite, which removes and re-keys vertices, has an indexed heap.
 
 Sources: Hart, Nilsson and Raphael 1968 (A*); Harabor and Grastien, "Online Graph Pruning for
 Pathfinding on Grid Maps", AAAI 2011, and "The JPS Pathfinding System", SoCS 2012 (jump point
