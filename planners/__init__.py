@@ -29,7 +29,15 @@ from planners._errors import (
     UnknownPlannerError,
     UnsupportedGridError,
 )
-from planners._fast import ManyPaths, auto, fast_astar, jps, one_to_many
+from planners._fast import (
+    JPS_PLUS_MAX_CELLS,
+    ManyPaths,
+    auto,
+    fast_astar,
+    jps,
+    jps_plus,
+    one_to_many,
+)
 from planners._grid import Georef, Grid
 from planners._mapfiles import (
     MAX_CELLS,
@@ -44,6 +52,7 @@ from planners._path import Path, make_path, path_cost, polyline_length_m, valida
 from planners._plan import PLANNERS, PlannerSpec, plan, planner_names
 
 __all__ = [
+    "JPS_PLUS_MAX_CELLS",
     "MAX_CELLS",
     "METRICS",
     "PLANNERS",
@@ -76,6 +85,7 @@ __all__ = [
     "from_number",
     "from_quadrant",
     "jps",
+    "jps_plus",
     "line_of_sight",
     "make_path",
     "octile",

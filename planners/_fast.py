@@ -1,5 +1,5 @@
-"""The compiled planners: A* (``astar-numba``), jump point search (``jps``), ``auto`` and
-one-to-many search, all over the kernels in ``_kernels.py``.
+"""The compiled planners: A* (``astar-numba``), jump point search (``jps``, ``jps+``),
+``auto`` and one-to-many search, all over the kernels in ``_kernels.py``.
 
 JPS (Harabor and Grastien, AAAI 2011 for corner cutting; SoCS 2012 for the no-corner-cutting
 rule of the Moving AI benchmarks) prunes the symmetric paths of a uniform-cost 8-connected grid
@@ -90,6 +90,7 @@ class Workspace:
         self.gen = 0
         self.lock = threading.Lock()
         self.tables: dict[tuple[int, bool], tuple[IntArray, IntArray, IntArray]] = {}
+        self.jump_table: npt.NDArray[np.int32] | None = None
 
     def next_gen(self) -> int:
         self.gen += 1
@@ -269,6 +270,71 @@ def _astar(grid: Grid, start: Cell, goal: Cell, moves: Moves, metric: Metric, na
     )  # fmt: skip
 
 
+# JPS+ tables (8 int32 per cell) are kept only for grids up to this size: 4 M cells, 128 MiB.
+JPS_PLUS_MAX_CELLS = 4 * 1024 * 1024
+
+
+def jps_plus(
+    grid: Grid, start: Cell, goal: Cell, *, moves: Moves | None = None, metric: Metric = "octile"
+) -> Path:
+    """The optimal path by JPS+: jump point search over precomputed jump distances.
+
+    The distance table (8 per cell; Rabin 2015) is built on the first query of a grid and kept
+    with its workspace, so later queries on the same grid read jumps instead of scanning.
+    No corner cutting only; otherwise as :func:`jps`.
+
+    Raises
+    ------
+    UnsupportedGridError
+        As :func:`jps`, and for ``corner_cutting=True`` or a grid over
+        ``JPS_PLUS_MAX_CELLS``.
+
+    Examples
+    --------
+    >>> grid = Grid.from_ascii('''
+    ... .....
+    ... .###.
+    ... .....
+    ... ''')
+    >>> round(jps_plus(grid, (0, 0), (4, 2)).cost, 3)
+    6.0
+    """
+    moves = moves or Moves()
+    why = jps_refusal(grid, moves, metric) or _jps_plus_refusal(grid, moves)
+    if why is not None:
+        raise UnsupportedGridError(planner="jps+", reason=why)
+    return _jps_plus(grid, start, goal, moves, "jps+")
+
+
+def _jps_plus_refusal(grid: Grid, moves: Moves) -> str | None:
+    if moves.corner_cutting:
+        return "JPS+ tables follow the no-corner-cutting rule"
+    if (grid.width + 2) * (grid.height + 2) > JPS_PLUS_MAX_CELLS:
+        return f"more than {JPS_PLUS_MAX_CELLS} cells: the jump table would be too large"
+    return None
+
+
+def _jps_plus(grid: Grid, start: Cell, goal: Cell, moves: Moves, name: str) -> Path:
+    grid.check_endpoint("start", start)
+    grid.check_endpoint("goal", goal)
+    ws = workspace(grid)
+    s, t = ws.index(start), ws.index(goal)
+    with ws.lock:
+        if ws.jump_table is None:
+            ws.jump_table = kn.jps_plus_table(ws.blocked, ws.W, grid.height + 2)
+        found, expanded = kn.jps_plus_kernel(
+            ws.blocked, ws.jump_table, ws.W, s, t, ws.g, ws.seen, ws.closed, ws.parent,
+            ws.next_gen(),
+        )  # fmt: skip
+        if not found:
+            raise NoPathError(start=start, goal=goal, planner=name, expanded=int(expanded))
+        flat = kn.fill_segments(kn.trace(ws.parent, s, t), ws.W)
+    return build_path(
+        ws, flat, start=start, goal=goal, moves=moves, metric="octile", planner=name,
+        expanded=expanded,
+    )  # fmt: skip
+
+
 def jps_refusal(grid: Grid, moves: Moves, metric: Metric) -> str | None:
     """Why JPS would not be exact here, or None when it is."""
     if not grid.uniform:
@@ -356,9 +422,12 @@ def auto(
 ) -> Path:
     """The optimal path by the fastest exact planner for this grid and rule.
 
-    JPS on a uniform 8-connected grid under the octile metric, compiled A* otherwise (weighted
-    cells, 4-connectivity, the hop metric). The path's ``planner`` says which ran
-    (``"auto:jps"`` or ``"auto:astar"``).
+    On a uniform 8-connected grid under the octile metric: JPS+ without corner cutting (its
+    jump table is built on the grid's first query, up to ``JPS_PLUS_MAX_CELLS`` cells), JPS
+    with corner cutting or on a larger grid. Compiled A* otherwise (weighted cells,
+    4-connectivity, the hop metric). The path's ``planner`` says which ran (``"auto:jps+"``,
+    ``"auto:jps"`` or ``"auto:astar"``); the choice depends only on the grid and the rule, so
+    the same query always gets the same path.
 
     Examples
     --------
@@ -368,12 +437,14 @@ def auto(
     ... ....
     ... ''')
     >>> auto(grid, (0, 0), (3, 1)).planner
-    'auto:jps'
+    'auto:jps+'
     >>> auto(grid.with_cost(np.full((2, 4), 2.0)), (0, 0), (3, 1)).planner
     'auto:astar'
     """
     moves = moves or Moves()
     if jps_refusal(grid, moves, metric) is None:
+        if _jps_plus_refusal(grid, moves) is None:
+            return _jps_plus(grid, start, goal, moves, "auto:jps+")
         return _jps(grid, start, goal, moves, "auto:jps")
     return _astar(grid, start, goal, moves, metric, "auto:astar")
 

@@ -746,3 +746,147 @@ def dstar_path(blocked, enter, W, s_start, s_goal, off, ox, oy, base, nmoves, cu
         n += 1
         s = nxt
     return out[:n]
+
+
+# -- JPS+ -----------------------------------------------------------------------------------
+# Rabin, "JPS+: An Extreme A* Speed Optimization for Static Uniform Cost Grids", Game AI Pro
+# 2, 2015 (the no-corner-cutting rules). For every cell and each of the 8 directions the table
+# holds how far a jump goes: > 0, the distance to the jump point the scan of jps_kernel would
+# stop at; <= 0, minus the number of free steps before a wall. A query reads the table
+# instead of scanning, and stops short on the goal's row, column or diagonal ("target jump
+# points"). Directions are indexed as ``DIRS``.
+
+DIRS = ((1, 0), (0, 1), (-1, 0), (0, -1), (1, 1), (-1, 1), (-1, -1), (1, -1))
+
+
+@njit(cache=True)
+def _forced(blocked, v, st, sd):  # type: ignore[no-untyped-def]
+    return (not blocked[v + sd] and blocked[v + sd - st]) or (
+        not blocked[v - sd] and blocked[v - sd - st]
+    )
+
+
+@njit(cache=True)
+def jps_plus_table(blocked, W, H):  # type: ignore[no-untyped-def]
+    """The jump distances of every cell in the 8 directions (``int32[8, W * H]``)."""
+    n = W * H
+    dist = np.zeros((8, n), dtype=np.int32)
+    # Straight directions: sweep against the direction of travel, so u + st is done first.
+    for d in range(4):
+        dx, dy = DIRS[d]
+        st = dx + dy * W
+        sd = W if dy == 0 else 1
+        for yy in range(1, H - 1):
+            y = H - 1 - yy if dy > 0 else yy
+            for xx in range(1, W - 1):
+                x = W - 1 - xx if dx > 0 else xx
+                u = y * W + x
+                v = u + st
+                if blocked[v]:
+                    dist[d, u] = 0
+                elif _forced(blocked, v, st, sd):
+                    dist[d, u] = 1
+                elif dist[d, v] > 0:
+                    dist[d, u] = dist[d, v] + 1
+                else:
+                    dist[d, u] = dist[d, v] - 1
+    for d in range(4, 8):
+        dx, dy = DIRS[d]
+        sx, sy = dx, dy * W
+        cx = 0 if dx > 0 else 2  # the straight directions along x and along y
+        cy = 1 if dy > 0 else 3
+        for yy in range(1, H - 1):
+            y = H - 1 - yy if dy > 0 else yy
+            for xx in range(1, W - 1):
+                x = W - 1 - xx if dx > 0 else xx
+                u = y * W + x
+                v = u + sx + sy
+                if blocked[u + sx] or blocked[u + sy] or blocked[v]:
+                    dist[d, u] = 0
+                elif dist[cx, v] > 0 or dist[cy, v] > 0:
+                    dist[d, u] = 1
+                elif dist[d, v] > 0:
+                    dist[d, u] = dist[d, v] + 1
+                else:
+                    dist[d, u] = dist[d, v] - 1
+    return dist
+
+
+@njit(cache=True)
+def jps_plus_kernel(blocked, dist, W, s, t, g, seen, closed, parent, gen):  # type: ignore[no-untyped-def]
+    """JPS+ from ``s`` to ``t`` (no corner cutting); ``(found, expanded)`` as jps_kernel."""
+    tx, ty = t % W, t // W
+    dirs = np.empty((8, 2), dtype=np.int64)
+    hf = np.empty(1024, dtype=np.float64)
+    hg = np.empty(1024, dtype=np.float64)
+    hn = np.empty(1024, dtype=np.int64)
+    seen[s] = gen
+    g[s] = 0.0
+    parent[s] = s
+    hf, hg, hn = _lpush(hf, hg, hn, 0, _h(H_OCTILE, s % W, s // W, tx, ty), 0.0, s)
+    n = 1
+    expanded = 0
+    while n > 0:
+        u, gu = _lpop(hf, hg, hn, n)
+        n -= 1
+        if closed[u] == gen or gu > g[u]:
+            continue
+        closed[u] = gen
+        expanded += 1
+        if u == t:
+            return True, expanded
+        ux, uy = u % W, u // W
+        p = parent[u]
+        px, py = p % W, p // W
+        pdx = 1 if ux > px else (-1 if ux < px else 0)
+        pdy = 1 if uy > py else (-1 if uy < py else 0)
+        nd = _successor_dirs(blocked, W, ux, uy, pdx, pdy, False, dirs)
+        gx, gy = tx - ux, ty - uy
+        for k in range(nd):
+            dx, dy = dirs[k, 0], dirs[k, 1]
+            d = _dir_index(dx, dy)
+            jd = dist[d, u]
+            reach = abs(jd)
+            j = -1
+            steps = 0
+            if dx == 0 or dy == 0:
+                along = gx * dx + gy * dy  # signed distance to the goal along the move
+                across = gy if dy == 0 else gx
+                if across == 0 and 0 < along <= reach:
+                    j = t
+                    steps = along
+                elif jd > 0:
+                    steps = jd
+                    j = u + steps * (dx + dy * W)
+                if j < 0:
+                    continue
+                step_cost = float(steps)
+            else:
+                m = min(abs(gx), abs(gy))
+                if gx * dx > 0 and gy * dy > 0 and m <= reach:
+                    steps = m
+                elif jd > 0:
+                    steps = jd
+                else:
+                    continue
+                j = u + steps * (dx + dy * W)
+                step_cost = SQRT2 * steps
+            if closed[j] == gen:
+                continue
+            ng = gu + step_cost
+            if seen[j] == gen and ng >= g[j]:
+                continue
+            seen[j] = gen
+            g[j] = ng
+            parent[j] = u
+            hf, hg, hn = _lpush(hf, hg, hn, n, ng + _h(H_OCTILE, j % W, j // W, tx, ty), ng, j)
+            n += 1
+    return False, expanded
+
+
+@njit(cache=True)
+def _dir_index(dx, dy):  # type: ignore[no-untyped-def]
+    for i in range(8):
+        if DIRS[i][0] == dx and DIRS[i][1] == dy:
+            return i
+    return -1

@@ -17,7 +17,7 @@ from planners._anyangle import thetastar
 from planners._astar import astar, dijkstra
 from planners._dstarlite import dstarlite
 from planners._errors import UnknownPlannerError
-from planners._fast import auto, fast_astar, jps
+from planners._fast import auto, fast_astar, jps, jps_plus
 from planners._grid import Cell, Grid
 from planners._moves import Metric, Moves, check_metric
 from planners._path import Path
@@ -76,7 +76,7 @@ PLANNERS: dict[str, PlannerSpec] = {
         ),
         PlannerSpec(
             name="auto",
-            summary="the fastest exact planner for the grid: JPS if uniform, compiled A* if not",
+            summary="the fastest exact planner for the grid: JPS+/JPS if uniform, else A*",
             optimal=True,
             run=_deterministic(auto),
         ),
@@ -91,6 +91,12 @@ PLANNERS: dict[str, PlannerSpec] = {
             summary="jump point search on uniform grids, both corner rules (Harabor 2011, 2012)",
             optimal=True,
             run=_deterministic(jps),
+        ),
+        PlannerSpec(
+            name="jps+",
+            summary="JPS over precomputed jump distances, no corner cutting (Rabin 2015)",
+            optimal=True,
+            run=_deterministic(jps_plus),
         ),
         PlannerSpec(
             name="dstarlite",
@@ -133,7 +139,7 @@ def plan(
         Canonical cells (x east, y north, ``(0, 0)`` south-west).
     planner : str
         A name from :data:`PLANNERS` (``fireline planners`` lists them). The default,
-        ``"auto"``, is exact: JPS on a uniform grid, compiled A* on a weighted one.
+        ``"auto"``, is exact: JPS+ or JPS on a uniform grid, compiled A* on a weighted one.
     metric : {"octile", "hops"}
         Octile metres-per-cell cost, or the thesis's hop count.
     corner_cutting : bool

@@ -19,6 +19,7 @@ from planners import (
     auto,
     fast_astar,
     jps,
+    jps_plus,
     one_to_many,
     plan,
 )
@@ -36,6 +37,10 @@ def test_jps_refuses_what_it_cannot_solve_exactly() -> None:
         jps(grid, (0, 0), (6, 5), moves=Moves(connectivity=4))
     with pytest.raises(UnsupportedGridError, match="octile"):
         jps(grid, (0, 0), (6, 5), metric="hops")
+    with pytest.raises(UnsupportedGridError, match="no-corner-cutting"):
+        jps_plus(grid, (0, 0), (6, 5), moves=Moves(corner_cutting=True))
+    with pytest.raises(UnsupportedGridError, match="traversal costs"):
+        jps_plus(grid.with_cost(np.full((6, 7), 3.0)), (0, 0), (6, 5))
     # A cost array of ones is a uniform grid: JPS runs.
     assert jps(grid.with_cost(np.ones((6, 7))), (0, 0), (6, 5)).cost == pytest.approx(
         5 * math.sqrt(2) + 1
@@ -44,15 +49,18 @@ def test_jps_refuses_what_it_cannot_solve_exactly() -> None:
 
 def test_auto_picks_jps_on_uniform_grids_and_astar_otherwise() -> None:
     grid = _open()
-    assert auto(grid, (0, 0), (6, 5)).planner == "auto:jps"
-    assert plan(grid, (0, 0), (6, 5)).planner == "auto:jps"
+    assert auto(grid, (0, 0), (6, 5)).planner == "auto:jps+"
+    assert plan(grid, (0, 0), (6, 5)).planner == "auto:jps+"
+    assert plan(grid, (0, 0), (6, 5), corner_cutting=True).planner == "auto:jps"
     weighted = grid.with_cost(np.full((6, 7), 2.0))
     assert plan(weighted, (0, 0), (6, 5)).planner == "auto:astar"
     assert plan(grid, (0, 0), (6, 5), metric="hops").planner == "auto:astar"
     assert plan(grid, (0, 0), (6, 5), connectivity=4).cost == pytest.approx(11.0)
 
 
-@pytest.mark.parametrize("planner", ["auto", "astar-numba", "jps", "dstarlite", "thetastar"])
+@pytest.mark.parametrize(
+    "planner", ["auto", "astar-numba", "jps", "jps+", "dstarlite", "thetastar"]
+)
 def test_errors_are_the_foundation_errors(planner: str) -> None:
     grid = Grid.from_ascii("..#..\n..#..\n..#..\n")
     with pytest.raises(OutOfGridError):
@@ -70,7 +78,7 @@ def test_compiled_planners_are_deterministic_and_registered() -> None:
     free = [(int(x), int(y)) for y, x in np.argwhere(~grid.blocked)]
     start = free[0]
     goal = next(c for c in reversed(free) if math.isfinite(_reach(grid, start, c)))
-    for name in ("auto", "astar-numba", "jps", "dstarlite", "thetastar"):
+    for name in ("auto", "astar-numba", "jps", "jps+", "dstarlite", "thetastar"):
         assert name in PLANNERS
         a = plan(grid, start, goal, planner=name)
         b = plan(grid, start, goal, planner=name)
