@@ -61,9 +61,8 @@ def machine() -> str:
     for dist in ("numpy", "numba"):
         with contextlib.suppress(importlib.metadata.PackageNotFoundError):
             versions.append(f"{dist} {importlib.metadata.version(dist)}")
-    return (
-        f"`nproc` {os.cpu_count()}, {model}, Python {platform.python_version()}, "
-        + ", ".join(versions)
+    return f"`nproc` {os.cpu_count()}, {model}, Python {platform.python_version()}, " + ", ".join(
+        versions
     )
 
 
@@ -144,8 +143,13 @@ def load_queries(maps: FsPath) -> dict[str, tuple[Any, list[Query]]]:
         grid = read_map(scen.with_suffix(""))
         name = scen.name.removesuffix(".map.scen")
         qs = [
-            Query(map_name=name, family=family(name), start=s.start, goal=s.goal,
-                  optimal=s.optimal_length)
+            Query(
+                map_name=name,
+                family=family(name),
+                start=s.start,
+                goal=s.goal,
+                optimal=s.optimal_length,
+            )
             for s in read_scenarios(scen)
         ]
         out[name] = (grid, qs)
@@ -318,8 +322,13 @@ def bench_queries(
     peers: dict[str, Runs] = {name: Runs() for name in PEERS}
     fire_on_peer: dict[str, list[float]] = {name: [] for name in PEERS}
     missing: list[str] = []
+    first_query: dict[str, float] = {}
+    ran: set[str] = set()
     for name, (grid, qs) in data.items():
-        plan(grid, qs[0].start, qs[0].goal)  # compile / load the kernels, build the workspace
+        # The first query of a grid builds its workspace (and JPS+ jump table): timed apart.
+        ms, first = timed(lambda grid=grid, q=qs[0]: plan(grid, q.start, q.goal))
+        first_query[name] = ms
+        ran.add(first.planner)
         for i, q in enumerate(qs):
             ms, path = timed(lambda q=q, grid=grid: plan(grid, q.start, q.goal))
             fire_all.times.append(ms)
@@ -371,9 +380,12 @@ def bench_queries(
             median(fire_all.expanded[i] for i in idx),
         ))  # fmt: skip
     exact_line = (
-        f"Fireline's default (`plan()` with no options: `auto`, which ran JPS on every map) "
-        f"matched the `.scen` optimum within 1e-6 on **{fire_all.matches} of "
-        f"{len(fire_all.times)}** scenarios."
+        f"Fireline's default (`plan()` with no options: `auto`, which ran "
+        f"{', '.join(sorted(ran))}) matched the `.scen` optimum within 1e-6 on "
+        f"**{fire_all.matches} of {len(fire_all.times)}** scenarios. The first query on each "
+        f"map, which builds the grid's search arrays and JPS+ jump table, is timed apart: "
+        f"median {median(first_query.values()):.1f} ms, max {max(first_query.values()):.1f} ms "
+        f"(the kernels were already loaded)."
     )
     t1 = table(
         ["family", "queries", "median ms", "hardest-decile ms", "median expanded"],
@@ -420,10 +432,10 @@ def bench_queries(
         f"tenth of the queries with the longest optimal path):\n\n{t1}\n\n"
         f"Peers on the same queries in the same run ({per_map} scenarios per map spread over "
         f"every bucket, fewer for the slowest peers; the Fireline columns are its times on "
-        f"exactly those queries). A path \"= optimum\" is legal under the no-corner-cutting "
+        f'exactly those queries). A path "= optimum" is legal under the no-corner-cutting '
         f"rule and has the `.scen` length within 1e-6.\n\n{t2}\n\n"
         f"Fireline / peer median time per family (below 1: Fireline is faster):\n\n{t3}\n{notes}\n"
-        f"Any-angle (`planner=\"thetastar\"`, {len(theta_times)} queries, median "
+        f'Any-angle (`planner="thetastar"`, {len(theta_times)} queries, median '
         f"{median(theta_times):.3g} ms): path length against the 8-connected optimum.\n\n"
         f"{theta}\n"
     )
@@ -471,8 +483,16 @@ def bench_replanning(maps: FsPath, trials: int, log: Callable[[str], None]) -> s
         f"each (queries with optimal length > 300; every replanned cost is checked against "
         f"a fresh plan).\n\n"
         + table(
-            ["cells blocked", "k", "trials", "D* Lite replan ms", "fresh D* Lite ms",
-             "speed-up", "fresh plan() (JPS) ms", "speed-up vs plan()"],
+            [
+                "cells blocked",
+                "k",
+                "trials",
+                "D* Lite replan ms",
+                "fresh D* Lite ms",
+                "speed-up",
+                "fresh plan() (JPS) ms",
+                "speed-up vs plan()",
+            ],
             rows,
         )
         + "\n"
@@ -557,7 +577,7 @@ print((t1 - t0) * 1e3, (t2 - t1) * 1e3, (t3 - t2) * 1e3)
 
 def bench_cold(log: Callable[[str], None]) -> str:
     rows = []
-    others = ["astar-numba", "thetastar", "dstarlite"]
+    others = ["jps", "astar-numba", "thetastar", "dstarlite"]
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "NUMBA_CACHE_DIR": cache, "PYTHONPATH": str(REPO)}
         for label in ("first process (empty cache: compiles)", "second process (cached)"):
@@ -570,10 +590,10 @@ def bench_cold(log: Callable[[str], None]) -> str:
     log("  cold start done")
     return (
         "Cold start, each in a fresh process with its own numba cache directory: import, the "
-        "first `plan()` (the default, JPS), then the first call of each other compiled planner "
+        "first `plan()` (the default: JPS+ here), then the first call of each other compiled "
+        "planner "
         f"({', '.join(others)}).\n\n"
-        + table(["process", "import ms", "first plan() ms", "other planners' first calls ms"],
-                rows)
+        + table(["process", "import ms", "first plan() ms", "other planners' first calls ms"], rows)
         + "\n"
     )
 
@@ -624,8 +644,7 @@ def main(args: argparse.Namespace) -> int:
         + " --write"
     )
     parts.append(
-        f"Reproduce: `{command}` (times vary run to run on a shared machine; compare the "
-        "ratios).\n"
+        f"Reproduce: `{command}` (times vary run to run on a shared machine; compare the ratios).\n"
     )
     body = "\n".join(parts)
     print(body)
