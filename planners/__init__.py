@@ -4,6 +4,7 @@ No I/O beyond reading and writing map files, nothing of MAVLink or Zenoh.
 """
 
 from planners._aco import aco
+from planners._anyangle import line_of_sight, thetastar, validate_any_angle
 from planners._astar import astar, dijkstra
 from planners._compare import (
     CurvePoint,
@@ -29,6 +30,7 @@ from planners._conventions import (
     to_transposed_quadrant,
 )
 from planners._direction import direction_planner
+from planners._dstarlite import DStarLite, dstarlite
 from planners._errors import (
     BlockedCellError,
     Cell,
@@ -40,6 +42,15 @@ from planners._errors import (
     PlanningError,
     UnknownPlannerError,
     UnsupportedGridError,
+)
+from planners._fast import (
+    JPS_PLUS_MAX_CELLS,
+    ManyPaths,
+    auto,
+    fast_astar,
+    jps,
+    jps_plus,
+    one_to_many,
 )
 from planners._genetic import GeneticPath, genetic, parse_obstacle_string
 from planners._grid import Georef, Grid
@@ -59,17 +70,20 @@ from planners._plan import PLANNERS, PlannerSpec, plan, planner_names
 from planners._trigonometry import TrigonometryPath, trigonometry
 
 __all__ = [
+    "JPS_PLUS_MAX_CELLS",
     "MAX_CELLS",
     "METRICS",
     "PLANNERS",
     "BlockedCellError",
     "Cell",
     "CurvePoint",
+    "DStarLite",
     "GeneticPath",
     "Georef",
     "Grid",
     "InvalidPathError",
     "LinePath",
+    "ManyPaths",
     "MapFormatError",
     "Metric",
     "Moves",
@@ -89,18 +103,25 @@ __all__ = [
     "UnsupportedGridError",
     "aco",
     "astar",
+    "auto",
     "dijkstra",
     "direction_planner",
+    "dstarlite",
+    "fast_astar",
     "from_first_quadrant",
     "from_matrix",
     "from_number",
     "from_quadrant",
     "from_transposed_quadrant",
     "genetic",
+    "jps",
+    "jps_plus",
     "line",
+    "line_of_sight",
     "make_path",
     "neural",
     "octile",
+    "one_to_many",
     "parse_obstacle_string",
     "parse_scenarios",
     "path_cost",
@@ -114,12 +135,14 @@ __all__ = [
     "scenario_queries",
     "step_cost",
     "thesis_protocol",
+    "thetastar",
     "to_first_quadrant",
     "to_matrix",
     "to_number",
     "to_quadrant",
     "to_transposed_quadrant",
     "trigonometry",
+    "validate_any_angle",
     "validate_cells",
     "write_map",
 ]

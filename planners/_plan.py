@@ -14,8 +14,11 @@ from typing import Literal, Protocol
 import numpy as np
 
 from planners import _aco, _direction, _genetic, _line, _neural, _trigonometry
+from planners._anyangle import thetastar
 from planners._astar import astar, dijkstra
+from planners._dstarlite import dstarlite
 from planners._errors import UnknownPlannerError
+from planners._fast import auto, fast_astar, jps, jps_plus
 from planners._grid import Cell, Grid
 from planners._moves import Metric, Moves, check_metric
 from planners._path import Path
@@ -79,35 +82,40 @@ PLANNERS: dict[str, PlannerSpec] = {
             optimal=False,
             run=_trigonometry.run,
         ),
-        PlannerSpec(
             name="direction",
             summary="thesis ch. 5: incremental moves toward the goal, freespacesearch at obstacles",
-            optimal=False,
             run=_direction.run,
-        ),
-        PlannerSpec(
             name="neural",
             summary="thesis ch. 6: three-neuron model on cell numbers; actor at the top-left cell",
-            optimal=False,
             run=_neural.run,
-        ),
-        PlannerSpec(
             name="genetic",
             summary="thesis ch. 7: via-point chromosomes, F = D + ON, seeded",
-            optimal=False,
             run=_genetic.run,
-        ),
-        PlannerSpec(
             name="line",
             summary="thesis ch. 8: straight-line cells, up/right alternates, integrity check",
-            optimal=False,
             run=_line.run,
-        ),
-        PlannerSpec(
             name="aco",
             summary="thesis ch. 9: three ants on UP/RIGHT/DIAGONAL, 50 iterations, seeded",
-            optimal=False,
             run=_aco.run,
+            name="auto",
+            summary="the fastest exact planner for the grid: JPS+/JPS if uniform, else A*",
+            optimal=True,
+            run=_deterministic(auto),
+            name="astar-numba",
+            summary="A* compiled with numba: the same optimum as astar, weighted cells too",
+            run=_deterministic(fast_astar),
+            name="jps",
+            summary="jump point search on uniform grids, both corner rules (Harabor 2011, 2012)",
+            run=_deterministic(jps),
+            name="jps+",
+            summary="JPS over precomputed jump distances, no corner cutting (Rabin 2015)",
+            run=_deterministic(jps_plus),
+            name="dstarlite",
+            summary="D* Lite's first plan; DStarLite replans as cells change (Koenig 2002)",
+            run=_deterministic(dstarlite),
+            name="thetastar",
+            summary="Theta* any-angle path: straight segments in line of sight (Nash 2007)",
+            run=_deterministic(thetastar),
         ),
     )
 }
@@ -122,7 +130,7 @@ def plan(
     start: Cell,
     goal: Cell,
     *,
-    planner: str = "astar",
+    planner: str = "auto",
     metric: Metric = "octile",
     corner_cutting: bool = False,
     connectivity: Literal[4, 8] = 8,
@@ -137,7 +145,8 @@ def plan(
     start, goal : (x, y)
         Canonical cells (x east, y north, ``(0, 0)`` south-west).
     planner : str
-        A name from :data:`PLANNERS` (``fireline planners`` lists them).
+        A name from :data:`PLANNERS` (``fireline planners`` lists them). The default,
+        ``"auto"``, is exact: JPS+ or JPS on a uniform grid, compiled A* on a weighted one.
     metric : {"octile", "hops"}
         Octile metres-per-cell cost, or the thesis's hop count.
     corner_cutting : bool

@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 
-from gcs.cli import _admin, _compare, _drill, _log, _mission, _operator, _plan
+from gcs.cli import _admin, _bench, _compare, _drill, _log, _mission, _operator, _plan
 
 _COMMANDS = (
     _plan,
@@ -22,6 +22,7 @@ _COMMANDS = (
     _log,
     _drill,
     _compare,
+    _bench,
 )
 
 
