@@ -1,0 +1,883 @@
+"""The simulated rover's MAVLink side: a TCP server like ArduPilot SITL's SERIAL0.
+
+Instance N listens on ``127.0.0.1:5760+10N``; any number of clients may connect (ground control,
+an operator's MAVProxy, a recorder) and each gets the whole telemetry stream, at its own message
+intervals (``SET_MESSAGE_INTERVAL`` and ``REQUEST_DATA_STREAM`` act on the link they came on, as
+ArduPilot's per-channel stream rates do). Replies to the mission protocol and to commands go to
+the link that asked; STATUSTEXT goes to all. A UDP destination (``--out``) is one more link.
+
+Each link has its own pymavlink ``MAVLink`` object (sequence numbers, parser), which is where
+MAVLink signing will attach (``MAVLink.signing``/``setup_signing``) per link.
+
+One thread runs everything with ``selectors``: no lock is needed, and the vehicle, the mission
+protocol and the links see one order of events. Vehicle time (physics, telemetry rates, the
+mission protocol's 1 s / 8 s timers) is the shared :class:`logs.SimClock`, sped up like
+ArduPilot SITL's ``--speedup``; the impairment delays are wall time (``time.monotonic``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import queue
+import random
+import selectors
+import socket
+import threading
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+from logs import SimClock
+from missions import ItemInt, MissionType, latlon_to_grid_m
+from planners import Georef, Grid
+from sitl_bridge._impairment import ImpairedQueue, Impairment
+from sitl_bridge._mission_server import (
+    POSITIONAL_COMMANDS,
+    AckIn,
+    AckOut,
+    ClearAllIn,
+    CountIn,
+    CountOut,
+    Incoming,
+    ItemIn,
+    ItemOut,
+    MissionServer,
+    Outgoing,
+    Peer,
+    RequestIn,
+    RequestListIn,
+    RequestOut,
+    Stored,
+)
+from sitl_bridge._rover import SKID_STEER, Mode, Obstacles, Reached, Rover, RoverProfile, Text
+from sitl_bridge._rover_errors import RoverConfigError
+
+BASE_PORT = 5760
+# ArduPilot SITL's default home (CMAC, Canberra), used when neither --home nor a map says.
+DEFAULT_HOME = (-35.363261, 149.165230, 584.0, 353.0)
+# Messages sent without being asked, per second of vehicle time (each link may change them).
+DEFAULT_RATES_HZ: dict[int, float] = {
+    mav.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
+    mav.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
+    mav.MAVLINK_MSG_ID_GPS_RAW_INT: 2.0,
+    mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 4.0,
+    mav.MAVLINK_MSG_ID_ATTITUDE: 4.0,
+    mav.MAVLINK_MSG_ID_VFR_HUD: 4.0,
+    mav.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
+    mav.MAVLINK_MSG_ID_SYSTEM_TIME: 0.5,
+}
+# REQUEST_DATA_STREAM's stream ids -> the messages ArduPilot puts in each.
+DATA_STREAMS: dict[int, tuple[int, ...]] = {
+    mav.MAV_DATA_STREAM_EXTENDED_STATUS: (
+        mav.MAVLINK_MSG_ID_SYS_STATUS,
+        mav.MAVLINK_MSG_ID_GPS_RAW_INT,
+        mav.MAVLINK_MSG_ID_MISSION_CURRENT,
+    ),
+    mav.MAV_DATA_STREAM_POSITION: (mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,),
+    mav.MAV_DATA_STREAM_EXTRA1: (mav.MAVLINK_MSG_ID_ATTITUDE,),
+    mav.MAV_DATA_STREAM_EXTRA2: (mav.MAVLINK_MSG_ID_VFR_HUD,),
+    mav.MAV_DATA_STREAM_EXTRA3: (mav.MAVLINK_MSG_ID_SYSTEM_TIME,),
+}
+# What REQUEST_MESSAGE and SET_MESSAGE_INTERVAL may name.
+SUPPORTED_MESSAGES = frozenset(
+    {
+        *DEFAULT_RATES_HZ,
+        mav.MAVLINK_MSG_ID_HOME_POSITION,
+        mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
+    }
+)
+# More than this waiting for a slow client and telemetry is dropped (ArduPilot: no payload space).
+MAX_BACKLOG_BYTES = 256 * 1024
+TICK_S = 0.01
+CAPABILITIES = (
+    mav.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
+    | mav.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+    | mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+    | mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+    | mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    | mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    | mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+)
+FORCE_ARM_MAGIC = 21196
+SEVERITY_WARNING = mav.MAV_SEVERITY_WARNING
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RoverConfig:
+    """Everything one simulated rover process is given."""
+
+    instance: int = 0
+    home_lat_deg: float = DEFAULT_HOME[0]
+    home_lon_deg: float = DEFAULT_HOME[1]
+    home_alt_m: float = DEFAULT_HOME[2]
+    home_heading_deg: float = DEFAULT_HOME[3]
+    grid: Grid | None = None
+    profile: RoverProfile = SKID_STEER
+    arming_delay_s: float = 3.0
+    request_int: bool = False
+    out_udp: tuple[str, int] | None = None
+    impairment: Impairment = field(default_factory=Impairment)
+    port: int | None = None  # None: 5760 + 10 * instance; 0: any free port
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.instance <= 253:
+            raise RoverConfigError(option="instance", value=self.instance, reason="must be 0..253")
+        if not (-90 <= self.home_lat_deg <= 90 and -180 <= self.home_lon_deg <= 180):
+            raise RoverConfigError(
+                option="home",
+                value=(self.home_lat_deg, self.home_lon_deg),
+                reason="is not on Earth",
+            )
+        if not (math.isfinite(self.arming_delay_s) and self.arming_delay_s >= 0):
+            raise RoverConfigError(
+                option="arming_delay_s", value=self.arming_delay_s, reason="must be >= 0"
+            )
+        if self.out_udp is not None and self.out_udp[0] != "127.0.0.1":
+            raise RoverConfigError(
+                option="out", value=self.out_udp, reason="only 127.0.0.1 is allowed"
+            )
+
+    @property
+    def sysid(self) -> int:
+        return self.instance + 1
+
+    @property
+    def tcp_port(self) -> int:
+        return BASE_PORT + 10 * self.instance if self.port is None else self.port
+
+
+@dataclass(slots=True)
+class _Link:
+    """One client: its socket, its MAVLink channel and its stream rates."""
+
+    link_id: int
+    sock: socket.socket
+    udp_peer: tuple[str, int] | None
+    channel: Any
+    rx: ImpairedQueue[Any] | None
+    tx: ImpairedQueue[bytes] | None
+    intervals_s: dict[int, float | None] = field(default_factory=dict)
+    next_due_s: dict[int, float] = field(default_factory=dict)
+    outbuf: bytearray = field(default_factory=bytearray)
+    closed: bool = False
+
+
+def _channel(sysid: int) -> Any:
+    channel = mav.MAVLink(None, srcSystem=sysid, srcComponent=1)
+    channel.robust_parsing = True
+    return channel
+
+
+class RoverSim:
+    """The rover, its mission store and its MAVLink links, driven by :meth:`poll`.
+
+    Use :func:`running_rover` to run one on a thread, or :meth:`run` in a process.
+    """
+
+    def __init__(
+        self,
+        config: RoverConfig,
+        clock: SimClock,
+        *,
+        world_updates: queue.SimpleQueue[dict[str, Any]] | None = None,
+        publish: Callable[[dict[str, Any]], None] | None = None,
+        publish_period_s: float = 0.25,
+    ) -> None:
+        self.config = config
+        self.clock = clock
+        self.sysid = config.sysid
+        grid = config.grid
+        if grid is not None:
+            georef = grid.georef
+        else:
+            georef = Georef(
+                origin_lat_deg=config.home_lat_deg,
+                origin_lon_deg=config.home_lon_deg,
+                origin_alt_m=config.home_alt_m,
+            )
+        self.georef = georef
+        self.obstacles = Obstacles(grid)
+        self.rover = Rover(
+            georef=georef,
+            profile=config.profile,
+            obstacles=self.obstacles,
+            arming_delay_s=config.arming_delay_s,
+            heading_deg=config.home_heading_deg % 360.0,
+            alt_m=config.home_alt_m,
+        )
+        if grid is not None:
+            self.rover.x_m, self.rover.y_m = latlon_to_grid_m(
+                georef, config.home_lat_deg, config.home_lon_deg
+            )
+            cell = self.obstacles.cell_of(self.rover.x_m, self.rover.y_m)
+            if self.obstacles.blocked(cell):
+                raise RoverConfigError(
+                    option="home",
+                    value=(config.home_lat_deg, config.home_lon_deg),
+                    reason=f"is in cell {cell}, an obstacle or off the map",
+                )
+        self.missions = MissionServer(request_int=config.request_int)
+        self.world_updates = world_updates
+        self.publish = publish
+        self.publish_period_s = publish_period_s
+        self._next_publish_wall = 0.0
+        self._last_pump = False
+        self._links: dict[int, _Link] = {}
+        self._link_ids = 0
+        self._sel = selectors.DefaultSelector()
+        self._listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self._listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            self._listener.bind(("127.0.0.1", config.tcp_port))
+        except OSError as exc:
+            self._listener.close()
+            raise RoverConfigError(
+                option="port", value=config.tcp_port, reason=f"cannot listen: {exc.strerror}"
+            ) from exc
+        self._listener.listen(8)
+        self._listener.setblocking(False)
+        self._sel.register(self._listener, selectors.EVENT_READ, None)
+        self.port: int = self._listener.getsockname()[1]
+        if config.out_udp is not None:
+            udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            udp.bind(("127.0.0.1", 0))
+            udp.setblocking(False)
+            self._add_link(udp, udp_peer=config.out_udp)
+        self._sent_home = False
+        self._closed = False
+
+    # ---- links ---------------------------------------------------------------------------
+
+    def _add_link(self, sock: socket.socket, *, udp_peer: tuple[str, int] | None) -> _Link:
+        link_id = self._link_ids
+        self._link_ids += 1
+        imp = self.config.impairment
+        rx: ImpairedQueue[Any] | None = None
+        tx: ImpairedQueue[bytes] | None = None
+        if imp.active:
+            # One seeded generator per direction and link: the same run drops the same frames.
+            rx = ImpairedQueue(imp, random.Random(f"{imp.seed}/{link_id}/rx"))
+            tx = ImpairedQueue(imp, random.Random(f"{imp.seed}/{link_id}/tx"))
+        link = _Link(
+            link_id=link_id,
+            sock=sock,
+            udp_peer=udp_peer,
+            channel=_channel(self.sysid),
+            rx=rx,
+            tx=tx,
+        )
+        now = self.clock.sim_s()
+        for msg_id, hz in DEFAULT_RATES_HZ.items():
+            link.intervals_s[msg_id] = 1.0 / hz
+            link.next_due_s[msg_id] = now
+        self._links[link_id] = link
+        self._sel.register(sock, selectors.EVENT_READ, link_id)
+        return link
+
+    def _close_link(self, link: _Link) -> None:
+        if link.closed:
+            return
+        link.closed = True
+        with contextlib.suppress(KeyError, ValueError):
+            self._sel.unregister(link.sock)
+        link.sock.close()
+        self._links.pop(link.link_id, None)
+
+    @property
+    def link_count(self) -> int:
+        return len(self._links)
+
+    def close(self) -> None:
+        """Close every socket (safe to repeat)."""
+        if self._closed:
+            return
+        self._closed = True
+        for link in list(self._links.values()):
+            self._close_link(link)
+        with contextlib.suppress(KeyError, ValueError):
+            self._sel.unregister(self._listener)
+        self._listener.close()
+        self._sel.close()
+
+    # ---- the loop ------------------------------------------------------------------------
+
+    def run(self, stop: threading.Event) -> None:
+        """Poll until ``stop`` is set, then close."""
+        try:
+            while not stop.is_set():
+                self.poll(TICK_S)
+        finally:
+            self.close()
+
+    def poll(self, timeout_s: float) -> None:
+        """Wait up to ``timeout_s`` for traffic, then advance the vehicle and send what is due."""
+        for key, _ in self._sel.select(timeout_s):
+            if key.data is None:
+                self._accept()
+            else:
+                link = self._links.get(key.data)
+                if link is not None:
+                    self._read(link)
+        wall = time.monotonic()
+        for link in list(self._links.values()):
+            if link.rx is not None:
+                for msg in link.rx.pop_due(now_s=wall):
+                    self._handle(link, msg)
+        now = self.clock.sim_s()
+        self._apply_world()
+        for event in self.rover.step(now):
+            if isinstance(event, Text):
+                self._statustext(event.severity, event.text)
+            elif isinstance(event, Reached):
+                self._broadcast(self._channel_msg("mission_item_reached", event.seq))
+                self._broadcast_mission_current()
+        if self.rover.home is not None and not self._sent_home:
+            self._sent_home = True
+            self._home_changed()
+        self._dispatch(self.missions.on_timeout(now_s=now))
+        self._telemetry(now)
+        self._publish_truth(wall)
+        for link in list(self._links.values()):
+            if link.tx is not None:
+                for frame in link.tx.pop_due(now_s=wall):
+                    link.outbuf += frame
+            self._flush(link)
+
+    def _accept(self) -> None:
+        try:
+            sock, _ = self._listener.accept()
+        except OSError:
+            return
+        sock.setblocking(False)
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        link = self._add_link(sock, udp_peer=None)
+        self._send(link, self._heartbeat())
+
+    def _read(self, link: _Link) -> None:
+        try:
+            if link.udp_peer is not None:
+                data, _ = link.sock.recvfrom(65536)
+            else:
+                data = link.sock.recv(65536)
+        except (BlockingIOError, InterruptedError):
+            return
+        except OSError:
+            self._close_link(link)
+            return
+        if not data and link.udp_peer is None:
+            self._close_link(link)
+            return
+        msgs = link.channel.parse_buffer(data) or []
+        wall = time.monotonic()
+        for msg in msgs:
+            if msg.get_type() == "BAD_DATA":
+                continue
+            if link.rx is not None:
+                link.rx.push(msg, now_s=wall)
+            else:
+                self._handle(link, msg)
+
+    def _flush(self, link: _Link) -> None:
+        if not link.outbuf or link.closed:
+            return
+        try:
+            if link.udp_peer is not None:
+                # UDP: the buffer holds whole frames; send them one datagram each is not needed
+                # for MAVLink (a datagram may carry several frames).
+                link.sock.sendto(bytes(link.outbuf), link.udp_peer)
+                sent = len(link.outbuf)
+            else:
+                sent = link.sock.send(link.outbuf)
+        except (BlockingIOError, InterruptedError):
+            return
+        except OSError:
+            if link.udp_peer is None:
+                self._close_link(link)
+            else:
+                link.outbuf.clear()
+            return
+        del link.outbuf[:sent]
+
+    def _send(self, link: _Link, msg: Any) -> None:
+        if link.closed or len(link.outbuf) > MAX_BACKLOG_BYTES:
+            return
+        frame = msg.pack(link.channel)
+        if link.tx is not None:
+            link.tx.push(frame, now_s=time.monotonic())
+        else:
+            link.outbuf += frame
+
+    def _broadcast(self, msg: Any) -> None:
+        for link in list(self._links.values()):
+            self._send(link, msg)
+
+    def _channel_msg(self, name: str, *args: Any) -> Any:
+        # Building a message needs no channel state; packing (per link) numbers it.
+        cls = getattr(mav, f"MAVLink_{name}_message")
+        return cls(*args)
+
+    def _statustext(self, severity: int, text: str) -> None:
+        self._broadcast(self._channel_msg("statustext", severity, text.encode()[:50], 0, 0))
+
+    # ---- the world over Zenoh ------------------------------------------------------------
+
+    def _apply_world(self) -> None:
+        if self.world_updates is None:
+            return
+        while True:
+            try:
+                world = self.world_updates.get_nowait()
+            except queue.Empty:
+                return
+            self.obstacles.add((int(c[0]), int(c[1])) for c in world.get("blocked_added", []))
+
+    def truth(self) -> dict[str, Any]:
+        """The ``fireline.sim.Vehicle`` payload: where the rover really is."""
+        r = self.rover
+        lat, lon = r.latlon()
+        return {
+            "version": 1,
+            "sysid": self.sysid,
+            "stamp_ns": time.time_ns(),
+            "sim_s": self.clock.sim_s(),
+            "lat_deg": lat,
+            "lon_deg": lon,
+            "x_m": r.x_m,
+            "y_m": r.y_m,
+            "heading_deg": r.heading_deg,
+            "speed_m_s": r.speed_m_s,
+            "pump_on": r.pump_on,
+            "armed": r.armed,
+            "mode": r.mode.name,
+            "blocked": r.blocked,
+        }
+
+    def _publish_truth(self, wall: float) -> None:
+        if self.publish is None:
+            return
+        pump_changed = self.rover.pump_on != self._last_pump
+        if wall >= self._next_publish_wall or pump_changed:
+            self._next_publish_wall = wall + self.publish_period_s
+            self._last_pump = self.rover.pump_on
+            self.publish(self.truth())
+
+    # ---- telemetry -----------------------------------------------------------------------
+
+    def _telemetry(self, now: float) -> None:
+        for link in list(self._links.values()):
+            for msg_id, interval in link.intervals_s.items():
+                if interval is None:
+                    continue
+                due = link.next_due_s.get(msg_id, now)
+                if now >= due:
+                    # Catch up without bursts after a stall.
+                    link.next_due_s[msg_id] = max(due + interval, now)
+                    msg = self._message(msg_id, now)
+                    if msg is not None:
+                        self._send(link, msg)
+
+    def _time_boot_ms(self, now: float) -> int:
+        boot = self.rover.boot_s if self.rover.boot_s is not None else now
+        return max(0, int((now - boot) * 1000)) & 0xFFFFFFFF
+
+    def _heartbeat(self) -> Any:
+        r = self.rover
+        base = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        if r.mode in (Mode.AUTO, Mode.GUIDED, Mode.RTL, Mode.SMART_RTL):
+            base |= mav.MAV_MODE_FLAG_GUIDED_ENABLED | mav.MAV_MODE_FLAG_STABILIZE_ENABLED
+        if r.mode == Mode.AUTO:
+            base |= mav.MAV_MODE_FLAG_AUTO_ENABLED
+        if r.mode in (Mode.MANUAL, Mode.ACRO, Mode.STEERING):
+            base |= mav.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+        if r.armed:
+            base |= mav.MAV_MODE_FLAG_SAFETY_ARMED
+        status = mav.MAV_STATE_ACTIVE if r.armed else mav.MAV_STATE_STANDBY
+        return mav.MAVLink_heartbeat_message(
+            mav.MAV_TYPE_GROUND_ROVER, mav.MAV_AUTOPILOT_ARDUPILOTMEGA, base, int(r.mode), status, 3
+        )
+
+    def _mission_current(self) -> Any:
+        r = self.rover
+        count = self.missions.count(MissionType.MISSION)
+        if count <= 1:
+            state = mav.MISSION_STATE_NO_MISSION
+        elif r.mission_complete:
+            state = mav.MISSION_STATE_COMPLETE
+        elif r.mode == Mode.AUTO:
+            state = mav.MISSION_STATE_ACTIVE
+        elif r.current_seq > 1:
+            state = mav.MISSION_STATE_PAUSED
+        else:
+            state = mav.MISSION_STATE_NOT_STARTED
+        mode = 1 if r.mode == Mode.AUTO else 2
+        # ArduPilot: total is the last sequence number (the count less one).
+        return mav.MAVLink_mission_current_message(r.current_seq, max(0, count - 1), state, mode)
+
+    def _broadcast_mission_current(self) -> None:
+        self._broadcast(self._mission_current())
+
+    def _message(self, msg_id: int, now: float) -> Any | None:
+        r = self.rover
+        ready = r.position_ready(now)
+        lat, lon = r.latlon()
+        lat_e7, lon_e7 = (round(lat * 1e7), round(lon * 1e7)) if ready else (0, 0)
+        boot_ms = self._time_boot_ms(now)
+        h = math.radians(r.heading_deg)
+        if msg_id == mav.MAVLINK_MSG_ID_HEARTBEAT:
+            return self._heartbeat()
+        if msg_id == mav.MAVLINK_MSG_ID_SYS_STATUS:
+            sensors = (
+                mav.MAV_SYS_STATUS_SENSOR_3D_GYRO
+                | mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+                | mav.MAV_SYS_STATUS_SENSOR_GPS
+                | mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+                | mav.MAV_SYS_STATUS_SENSOR_BATTERY
+            )
+            health = sensors if ready else sensors & ~mav.MAV_SYS_STATUS_SENSOR_GPS
+            voltage_mv = round(11_000 + 1_600 * r.battery_pct / 100.0)
+            current_ca = round(50 + 400 * r.speed_m_s) if r.armed else 10
+            return mav.MAVLink_sys_status_message(
+                sensors, sensors, health, 200, voltage_mv, current_ca, round(r.battery_pct),
+                0, 0, 0, 0, 0, 0,
+            )  # fmt: skip
+        if msg_id == mav.MAVLINK_MSG_ID_GPS_RAW_INT:
+            fix = mav.GPS_FIX_TYPE_3D_FIX if ready else mav.GPS_FIX_TYPE_NO_FIX
+            return mav.MAVLink_gps_raw_int_message(
+                int(now * 1e6), fix, lat_e7, lon_e7, round(r.alt_m * 1000), 121, 200,
+                round(r.speed_m_s * 100), round(r.heading_deg * 100) % 36000,
+                10 if ready else 0,
+            )  # fmt: skip
+        if msg_id == mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+            vx = round(r.speed_m_s * math.cos(h) * 100)
+            vy = round(r.speed_m_s * math.sin(h) * 100)
+            rel = r.alt_m - (r.home[2] if r.home else r.alt_m)
+            return mav.MAVLink_global_position_int_message(
+                boot_ms, lat_e7, lon_e7, round(r.alt_m * 1000), round(rel * 1000), vx, vy, 0,
+                round(r.heading_deg * 100) % 36000,
+            )  # fmt: skip
+        if msg_id == mav.MAVLINK_MSG_ID_ATTITUDE:
+            yaw = math.atan2(math.sin(h), math.cos(h))
+            return mav.MAVLink_attitude_message(
+                boot_ms, 0.0, 0.0, yaw, 0.0, 0.0, math.radians(r.yaw_rate_deg_s)
+            )
+        if msg_id == mav.MAVLINK_MSG_ID_VFR_HUD:
+            throttle = round(100 * r.speed_m_s / r.profile.max_speed_m_s)
+            return mav.MAVLink_vfr_hud_message(
+                r.speed_m_s, r.speed_m_s, round(r.heading_deg) % 360, throttle, r.alt_m, 0.0
+            )
+        if msg_id == mav.MAVLINK_MSG_ID_MISSION_CURRENT:
+            return self._mission_current()
+        if msg_id == mav.MAVLINK_MSG_ID_SYSTEM_TIME:
+            return mav.MAVLink_system_time_message(time.time_ns() // 1000, boot_ms)
+        if msg_id == mav.MAVLINK_MSG_ID_HOME_POSITION:
+            return self._home_position()
+        if msg_id == mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            return mav.MAVLink_autopilot_version_message(
+                CAPABILITIES, (4 << 24) | (7 << 16) | (0 << 8) | 255, 0, 0, 0,
+                [0] * 8, [0] * 8, [0] * 8, 0, 0, self.sysid,
+            )  # fmt: skip
+        return None
+
+    def _home_position(self) -> Any | None:
+        home = self.rover.home
+        if home is None:
+            return None
+        return mav.MAVLink_home_position_message(
+            round(home[0] * 1e7), round(home[1] * 1e7), round(home[2] * 1000),
+            0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0,
+        )  # fmt: skip
+
+    def _home_changed(self) -> None:
+        home = self.rover.home
+        if home is None:
+            return
+        self.missions.set_home(
+            lat_e7=round(home[0] * 1e7), lon_e7=round(home[1] * 1e7), alt_m=home[2]
+        )
+        # The mission the rover flies also starts with home.
+        self.rover.mission = self.missions.items(MissionType.MISSION)
+        msg = self._home_position()
+        if msg is not None:
+            self._broadcast(msg)
+
+    # ---- what arrives ----------------------------------------------------------------------
+
+    def _for_us(self, msg: Any) -> bool:
+        target = getattr(msg, "target_system", 0)
+        return target in (0, self.sysid)
+
+    def _handle(self, link: _Link, msg: Any) -> None:
+        kind = msg.get_type()
+        if not self._for_us(msg):
+            return
+        src = Peer(link=link.link_id, sysid=msg.get_srcSystem(), compid=msg.get_srcComponent())
+        incoming = self._mission_incoming(kind, msg, src)
+        if incoming is not None:
+            self._dispatch(self.missions.on_message(incoming, now_s=self.clock.sim_s()))
+            return
+        if kind == "COMMAND_LONG":
+            params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6)
+            self._command(link, src, msg.command, params, msg.param7, is_int=False)
+        elif kind == "COMMAND_INT":
+            params = (msg.param1, msg.param2, msg.param3, msg.param4, float(msg.x), float(msg.y))
+            self._command(link, src, msg.command, params, msg.z, is_int=True)
+        elif kind == "SET_MODE":
+            # Confirmed only by the next HEARTBEAT, as ArduPilot Rover 4.7 does.
+            if msg.base_mode & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+                self.rover.set_mode(msg.custom_mode)
+                self._flush_events()
+        elif kind == "MISSION_SET_CURRENT":
+            if self.rover.set_current(msg.seq):
+                self._broadcast_mission_current()
+        elif kind == "SET_POSITION_TARGET_GLOBAL_INT":
+            ignore_position = msg.type_mask & 0b111 == 0b111
+            if self.rover.mode == Mode.GUIDED and not ignore_position:
+                self.rover.set_guided_target(msg.lat_int / 1e7, msg.lon_int / 1e7)
+        elif kind == "REQUEST_DATA_STREAM":
+            self._request_data_stream(link, msg)
+        elif kind == "TIMESYNC" and msg.tc1 == 0:
+            self._send(link, mav.MAVLink_timesync_message(time.monotonic_ns(), msg.ts1))
+
+    def _mission_incoming(self, kind: str, msg: Any, src: Peer) -> Incoming | None:
+        if kind == "MISSION_COUNT":
+            return CountIn(src=src, count=msg.count, mission_type=msg.mission_type)
+        if kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
+            legacy = kind == "MISSION_ITEM"
+            x, y = msg.x, msg.y
+            if legacy:
+                # MISSION_ITEM carries degrees as floats, and plain parameters elsewhere.
+                scale = 1e7 if msg.command in POSITIONAL_COMMANDS else 1.0
+                x, y = round(x * scale), round(y * scale)
+            item = ItemInt(
+                seq=msg.seq,
+                frame=msg.frame,
+                command=msg.command,
+                current=msg.current,
+                autocontinue=msg.autocontinue,
+                param1=msg.param1,
+                param2=msg.param2,
+                param3=msg.param3,
+                param4=msg.param4,
+                x=int(x),
+                y=int(y),
+                z=msg.z,
+                mission_type=msg.mission_type,
+            )
+            return ItemIn(src=src, item=item, legacy=legacy)
+        if kind == "MISSION_REQUEST_LIST":
+            return RequestListIn(src=src, mission_type=msg.mission_type)
+        if kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
+            return RequestIn(
+                src=src,
+                seq=msg.seq,
+                mission_type=msg.mission_type,
+                legacy=kind == "MISSION_REQUEST",
+            )
+        if kind == "MISSION_ACK":
+            return AckIn(src=src, result=msg.type, mission_type=msg.mission_type)
+        if kind == "MISSION_CLEAR_ALL":
+            return ClearAllIn(src=src, mission_type=msg.mission_type)
+        return None
+
+    def _dispatch(self, out: list[Outgoing]) -> None:
+        for o in out:
+            if isinstance(o, Stored):
+                if o.mission_type == MissionType.MISSION:
+                    self.rover.load_mission(self.missions.items(MissionType.MISSION))
+                    self._broadcast_mission_current()
+                continue
+            link = self._links.get(o.dst.link)
+            if link is None:
+                continue
+            self._send(link, self._mission_message(o))
+
+    def _mission_message(self, o: Outgoing) -> Any:
+        if isinstance(o, RequestOut):
+            cls = (
+                mav.MAVLink_mission_request_int_message
+                if o.use_int
+                else (mav.MAVLink_mission_request_message)
+            )
+            return cls(o.dst.sysid, o.dst.compid, o.seq, o.mission_type)
+        if isinstance(o, AckOut):
+            return mav.MAVLink_mission_ack_message(
+                o.dst.sysid, o.dst.compid, int(o.result), o.mission_type
+            )
+        if isinstance(o, CountOut):
+            return mav.MAVLink_mission_count_message(
+                o.dst.sysid, o.dst.compid, o.count, o.mission_type
+            )
+        if isinstance(o, ItemOut):
+            it = o.item
+            current = 1 if (it.mission_type == 0 and it.seq == self.rover.current_seq) else 0
+            if o.legacy:
+                scale = 1e-7 if it.command in POSITIONAL_COMMANDS else 1.0
+                x, y = it.x * scale, it.y * scale
+                return mav.MAVLink_mission_item_message(
+                    o.dst.sysid, o.dst.compid, it.seq, it.frame, it.command, current,
+                    it.autocontinue, it.param1, it.param2, it.param3, it.param4, x, y, it.z,
+                    it.mission_type,
+                )  # fmt: skip
+            return mav.MAVLink_mission_item_int_message(
+                o.dst.sysid, o.dst.compid, it.seq, it.frame, it.command, current,
+                it.autocontinue, it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z,
+                it.mission_type,
+            )  # fmt: skip
+        raise TypeError(f"not a message: {o!r}")
+
+    def _request_data_stream(self, link: _Link, msg: Any) -> None:
+        ids: tuple[int, ...]
+        if msg.req_stream_id == mav.MAV_DATA_STREAM_ALL:
+            ids = tuple(i for group in DATA_STREAMS.values() for i in group)
+        else:
+            ids = DATA_STREAMS.get(msg.req_stream_id, ())
+        now = self.clock.sim_s()
+        for msg_id in ids:
+            if msg.start_stop == 0 or msg.req_message_rate == 0:
+                link.intervals_s[msg_id] = None
+            else:
+                link.intervals_s[msg_id] = 1.0 / msg.req_message_rate
+                link.next_due_s[msg_id] = now
+
+    def _flush_events(self) -> None:
+        for event in self.rover.events():
+            if isinstance(event, Text):
+                self._statustext(event.severity, event.text)
+
+    # ---- commands ------------------------------------------------------------------------
+
+    def _ack(self, link: _Link, src: Peer, command: int, result: int) -> None:
+        ack = mav.MAVLink_command_ack_message(command, result, 0, 0, src.sysid, src.compid)
+        self._send(link, ack)
+
+    def _command(
+        self,
+        link: _Link,
+        src: Peer,
+        command: int,
+        p: tuple[float, float, float, float, float, float],
+        p7: float,
+        *,
+        is_int: bool,
+    ) -> None:
+        r = self.rover
+        now = self.clock.sim_s()
+        ok, failed = mav.MAV_RESULT_ACCEPTED, mav.MAV_RESULT_FAILED
+        result: int
+        if command == mav.MAV_CMD_COMPONENT_ARM_DISARM:
+            if p[0] >= 0.5:
+                armed, _ = r.arm(now, force=round(p[1]) == FORCE_ARM_MAGIC)
+                result = ok if armed else failed
+            else:
+                r.disarm()
+                result = ok
+        elif command == mav.MAV_CMD_DO_SET_MODE:
+            result = ok if (int(p[0]) & 1 and r.set_mode(int(p[1]))) else failed
+        elif command == mav.MAV_CMD_MISSION_START:
+            result = ok if r.start_mission(int(p[0])) else failed
+        elif command == mav.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            result = ok if r.set_mode(Mode.RTL) else failed
+        elif command == mav.MAV_CMD_DO_SET_HOME:
+            result = self._set_home(p, p7, is_int=is_int, now=now)
+        elif command == mav.MAV_CMD_DO_SET_RELAY:
+            r.set_relay(int(p[0]), p[1] >= 0.5)
+            result = ok
+        elif command == mav.MAV_CMD_DO_SET_SERVO:
+            r.set_servo(int(p[0]), int(p[1]))
+            result = ok
+        elif command == mav.MAV_CMD_DO_CHANGE_SPEED:
+            r.set_speed(p[1])
+            result = ok
+        elif command == mav.MAV_CMD_DO_SET_MISSION_CURRENT:
+            result = ok if r.set_current(int(p[0])) else failed
+            if result == ok:
+                self._broadcast_mission_current()
+        elif command == mav.MAV_CMD_REQUEST_MESSAGE:
+            msg = self._message(int(p[0]), now) if int(p[0]) in SUPPORTED_MESSAGES else None
+            result = ok if msg is not None else failed
+            self._ack(link, src, command, result)
+            if msg is not None:
+                self._send(link, msg)
+            self._flush_events()
+            return
+        elif command == mav.MAV_CMD_SET_MESSAGE_INTERVAL:
+            result = self._set_interval(link, int(p[0]), p[1], now)
+        elif command == mav.MAV_CMD_GET_MESSAGE_INTERVAL:
+            msg_id = int(p[0])
+            interval = link.intervals_s.get(msg_id)
+            us = -1 if interval is None else round(interval * 1e6)
+            self._send(link, mav.MAVLink_message_interval_message(msg_id, us))
+            result = ok
+        elif command == mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+            self._ack(link, src, command, ok)
+            self._send(link, self._message(mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, now))
+            return
+        elif command == mav.MAV_CMD_GET_HOME_POSITION:
+            home = self._home_position()
+            result = ok if home is not None else failed
+            self._ack(link, src, command, result)
+            if home is not None:
+                self._send(link, home)
+            return
+        else:
+            result = mav.MAV_RESULT_UNSUPPORTED
+        self._ack(link, src, command, result)
+        self._flush_events()
+
+    def _set_home(self, p: tuple[float, ...], p7: float, *, is_int: bool, now: float) -> int:
+        r = self.rover
+        if not r.position_ready(now):
+            return int(mav.MAV_RESULT_FAILED)
+        if p[0] >= 0.5:
+            lat, lon = r.latlon()
+            r.set_home(lat, lon, r.alt_m)
+        else:
+            lat = p[4] / 1e7 if is_int else p[4]
+            lon = p[5] / 1e7 if is_int else p[5]
+            if not (-90 <= lat <= 90 and -180 <= lon <= 180) or (lat == 0 and lon == 0):
+                return int(mav.MAV_RESULT_DENIED)
+            r.set_home(lat, lon, p7)
+        self._home_changed()
+        return int(mav.MAV_RESULT_ACCEPTED)
+
+    def _set_interval(self, link: _Link, msg_id: int, interval_us: float, now: float) -> int:
+        if msg_id not in SUPPORTED_MESSAGES:
+            return int(mav.MAV_RESULT_FAILED)
+        if interval_us < 0:
+            link.intervals_s[msg_id] = None
+        elif interval_us == 0:
+            hz = DEFAULT_RATES_HZ.get(msg_id)
+            link.intervals_s[msg_id] = None if hz is None else 1.0 / hz
+        else:
+            link.intervals_s[msg_id] = interval_us / 1e6
+        link.next_due_s[msg_id] = now
+        return int(mav.MAV_RESULT_ACCEPTED)
+
+
+@contextlib.contextmanager
+def running_rover(
+    config: RoverConfig,
+    clock: SimClock | None = None,
+    **kwargs: Any,
+) -> Iterator[RoverSim]:
+    """Run a rover on a thread for the duration of the ``with`` block (tests, drills).
+
+    >>> with running_rover(RoverConfig(port=0)) as sim:
+    ...     sim.port > 0
+    True
+    """
+    sim = RoverSim(config, clock or SimClock(), **kwargs)
+    stop = threading.Event()
+    thread = threading.Thread(target=sim.run, args=(stop,), name=f"rover-{config.sysid}")
+    thread.start()
+    try:
+        yield sim
+    finally:
+        stop.set()
+        thread.join(timeout=10)
+        sim.close()
