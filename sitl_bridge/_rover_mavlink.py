@@ -248,7 +248,7 @@ class RoverSim:
             udp.bind(("127.0.0.1", 0))
             udp.setblocking(False)
             self._add_link(udp, udp_peer=config.out_udp)
-        self._sent_home = False
+        self._announced_home: tuple[float, float, float] | None = None
         self._closed = False
 
     # ---- links ---------------------------------------------------------------------------
@@ -336,8 +336,8 @@ class RoverSim:
             elif isinstance(event, Reached):
                 self._broadcast(self._channel_msg("mission_item_reached", event.seq))
                 self._broadcast_mission_current()
-        if self.rover.home is not None and not self._sent_home:
-            self._sent_home = True
+        if self.rover.home != self._announced_home:
+            # Set by the estimate becoming ready, DO_SET_HOME, or a mission's DO_SET_HOME.
             self._home_changed()
         self._dispatch(self.missions.on_timeout(now_s=now))
         self._telemetry(now)
@@ -594,6 +594,7 @@ class RoverSim:
 
     def _home_changed(self) -> None:
         home = self.rover.home
+        self._announced_home = home
         if home is None:
             return
         self.missions.set_home(
@@ -842,7 +843,6 @@ class RoverSim:
             if not (-90 <= lat <= 90 and -180 <= lon <= 180) or (lat == 0 and lon == 0):
                 return int(mav.MAV_RESULT_DENIED)
             r.set_home(lat, lon, p7)
-        self._home_changed()
         return int(mav.MAV_RESULT_ACCEPTED)
 
     def _set_interval(self, link: _Link, msg_id: int, interval_us: float, now: float) -> int:

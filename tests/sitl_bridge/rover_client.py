@@ -136,6 +136,4 @@ def waypoint(seq: int, lat_deg: float, lon_deg: float, *, radius_m: float = 0.0)
 
 def item(seq: int, command: int, *params: float, x: int = 0, y: int = 0, frame: int = 2) -> Any:
     p = list(params) + [0.0] * (4 - len(params))
-    return mav.MAVLink_mission_item_int_message(
-        1, 1, seq, frame, command, 0, 1, *p, x, y, 0.0, 0
-    )
+    return mav.MAVLink_mission_item_int_message(1, 1, seq, frame, command, 0, 1, *p, x, y, 0.0, 0)

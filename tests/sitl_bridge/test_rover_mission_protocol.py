@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Iterator
 
@@ -27,6 +28,20 @@ def gcs(rover: RoverSim) -> Iterator[Client]:
     with Client(rover.port) as client:
         assert client.recv("HEARTBEAT") is not None
         yield client
+
+
+def fence_vertex(seq: int, lat: float, lon: float) -> object:
+    return mav.MAVLink_mission_item_int_message(
+        1, 1, seq, mav.MAV_FRAME_GLOBAL_INT, mav.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+        0, 1, 4.0, 0, 0, 0, round(lat * 1e7), round(lon * 1e7), 0.0, 1,
+    )  # fmt: skip
+
+
+def rally_point(seq: int, lat: float, lon: float) -> object:
+    return mav.MAVLink_mission_item_int_message(
+        1, 1, seq, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mav.MAV_CMD_NAV_RALLY_POINT,
+        0, 1, 0, 0, 0, 0, round(lat * 1e7), round(lon * 1e7), 0.0, 2,
+    )  # fmt: skip
 
 
 def square(n: int = 4) -> list[object]:
@@ -94,7 +109,7 @@ def test_lost_item_is_requested_again_every_second(gcs: Client) -> None:
         if req is not None:
             assert req.seq == 0
             stamps.append(time.monotonic())
-    gaps = [(b - a) * SPEEDUP for a, b in zip(stamps, stamps[1:], strict=False)]
+    gaps = [(b - a) * SPEEDUP for a, b in itertools.pairwise(stamps)]
     assert len(gaps) >= 3
     assert all(0.9 <= g <= 1.5 for g in gaps), gaps
 
@@ -167,7 +182,9 @@ def test_mission_current_total_is_the_last_sequence_number(gcs: Client) -> None:
     ],
     ids=["unknown-command", "local-frame", "latitude"],
 )  # fmt: skip
-def test_an_item_the_rover_cannot_fly_ends_the_upload(gcs: Client, bad: object, result: int) -> None:
+def test_an_item_the_rover_cannot_fly_ends_the_upload(
+    gcs: Client, bad: object, result: int
+) -> None:
     gcs.send(mav.MAVLink_mission_count_message(1, 1, 3, 0))
     gcs.recv("MISSION_REQUEST", where=lambda m: m.seq == 0)
     gcs.send(waypoint(0, LAT, LON))
@@ -207,19 +224,9 @@ def test_clear_all_leaves_only_home(gcs: Client) -> None:
 
 
 def test_fence_and_rally_are_stored_apart_from_the_mission(gcs: Client) -> None:
-    fence = [
-        mav.MAVLink_mission_item_int_message(
-            1, 1, i, mav.MAV_FRAME_GLOBAL_INT, mav.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
-            0, 1, 4.0, 0, 0, 0, round((LAT + dy) * 1e7), round((LON + dx) * 1e7), 0.0, 1,
-        )  # fmt: skip
-        for i, (dx, dy) in enumerate([(0, 0), (0, 1e-3), (1e-3, 1e-3), (1e-3, 0)])
-    ]
-    rally = [
-        mav.MAVLink_mission_item_int_message(
-            1, 1, 0, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mav.MAV_CMD_NAV_RALLY_POINT,
-            0, 1, 0, 0, 0, 0, round(LAT * 1e7), round(LON * 1e7), 0.0, 2,
-        )  # fmt: skip
-    ]
+    corners = [(0, 0), (0, 1e-3), (1e-3, 1e-3), (1e-3, 0)]
+    fence = [fence_vertex(i, LAT + dy, LON + dx) for i, (dx, dy) in enumerate(corners)]
+    rally = [rally_point(0, LAT, LON)]
     assert gcs.upload(square(3)) == mav.MAV_MISSION_ACCEPTED
     assert gcs.upload(fence, mission_type=1) == mav.MAV_MISSION_ACCEPTED
     assert gcs.upload(rally, mission_type=2) == mav.MAV_MISSION_ACCEPTED
