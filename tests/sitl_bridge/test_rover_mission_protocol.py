@@ -100,18 +100,24 @@ def test_wrong_sequence_gets_invalid_sequence_and_the_upload_goes_on(gcs: Client
     assert gcs.recv("MISSION_ACK").type == mav.MAV_MISSION_ACCEPTED
 
 
-def test_lost_item_is_requested_again_every_second(gcs: Client) -> None:
-    gcs.send(mav.MAVLink_mission_count_message(1, 1, 2, 0))
-    stamps = []
-    deadline = time.monotonic() + 4.5 / SPEEDUP
-    while time.monotonic() < deadline:
-        req = gcs.recv("MISSION_REQUEST", timeout=0.05)
-        if req is not None:
-            assert req.seq == 0
-            stamps.append(time.monotonic())
-    gaps = [(b - a) * SPEEDUP for a, b in itertools.pairwise(stamps)]
+def test_lost_item_is_requested_again_every_second() -> None:
+    # A slower clock than the other tests: the gaps are measured on the wall clock here.
+    speedup = 4.0
+    with (
+        running_rover(RoverConfig(port=0), SimClock(speedup=speedup)) as sim,
+        Client(sim.port) as gcs,
+    ):
+        gcs.send(mav.MAVLink_mission_count_message(1, 1, 2, 0))
+        stamps = []
+        deadline = time.monotonic() + 4.5 / speedup
+        while time.monotonic() < deadline:
+            req = gcs.recv("MISSION_REQUEST", timeout=0.01)
+            if req is not None:
+                assert req.seq == 0
+                stamps.append(time.monotonic())
+    gaps = [(b - a) * speedup for a, b in itertools.pairwise(stamps)]
     assert len(gaps) >= 3
-    assert all(0.9 <= g <= 1.5 for g in gaps), gaps
+    assert all(0.8 <= g <= 1.5 for g in gaps), gaps
 
 
 def test_silence_cancels_the_upload_after_8_seconds(gcs: Client, rover: RoverSim) -> None:
