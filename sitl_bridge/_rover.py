@@ -189,6 +189,7 @@ class Rover:
     _events: list[VehicleEvent] = field(default_factory=list)
     _rtl_done: bool = False
     _blocked_cell: Cell | None = None
+    _steps: int = 0
 
     # ---- state -----------------------------------------------------------------------------
 
@@ -255,6 +256,7 @@ class Rover:
             self.guided_target = None
         self.mode = new
         self._rtl_done = False
+        self.blocked = False
         if new == Mode.AUTO:
             self._resume_mission()
         return True
@@ -266,6 +268,7 @@ class Rover:
             return False
         self.current_seq = max(1, first_seq)
         self.mission_complete = False
+        self.blocked = False
         self._nav = None
         self._jump_counts.clear()
         if self.mode != Mode.AUTO:
@@ -279,6 +282,7 @@ class Rover:
             return False
         self.current_seq = max(1, seq)
         self.mission_complete = False
+        self.blocked = False
         self._nav = None
         if self.mode == Mode.AUTO:
             self._resume_mission()
@@ -287,6 +291,7 @@ class Rover:
     def load_mission(self, items: list[ItemInt]) -> None:
         """A new mission was stored: AUTO goes on at the current index if it still exists."""
         self.mission = list(items)
+        self.blocked = False
         self._jump_counts.clear()
         self._nav = None
         if self.current_seq >= len(self.mission) or self.current_seq < 1:
@@ -479,9 +484,13 @@ class Rover:
             lat, lon = self.latlon()
             self.set_home(lat, lon, self.alt_m)
             self._say(INFO, "EKF3 IMU0 is using GPS")
-        assert self.last_s is not None
-        while now_s - self.last_s >= _SIM_STEP_S:
-            self.last_s += _SIM_STEP_S
+        assert self.boot_s is not None
+        # Whole sub-steps since boot, counted in integers so float sums cannot skip or
+        # double one.
+        due = math.floor((now_s - self.boot_s) / _SIM_STEP_S + 1e-6)
+        while self._steps < due:
+            self._steps += 1
+            self.last_s = self.boot_s + self._steps * _SIM_STEP_S
             self._substep(_SIM_STEP_S, self.last_s)
         return self.events()
 
@@ -525,7 +534,10 @@ class Rover:
         self.yaw_rate_deg_s = max(-max_rate, min(max_rate, yaw_des))
         # Look ahead as far as the rover needs to stop: brake before an obstacle cell.
         stopping_m = self.speed_m_s**2 / (2.0 * p.accel_m_s2) + 0.5
-        if v_des > 0 and self._obstacle_within(stopping_m + v_des * dt):
+        if self.blocked:
+            # Stopped at an obstacle: it stays until given somewhere else to go.
+            v_des = 0.0
+        elif v_des > 0 and self._obstacle_within(stopping_m + v_des * dt):
             v_des = 0.0
             self._on_blocked()
         dv = max(-p.accel_m_s2 * dt, min(p.accel_m_s2 * dt, v_des - self.speed_m_s))
@@ -542,8 +554,6 @@ class Rover:
             self._blocked_cell = there
             self._on_blocked()
             return
-        if self.speed_m_s > 0.05 and self.blocked and not self._obstacle_within(0.5):
-            self.blocked = False
         self.distance_m += math.hypot(nx - self.x_m, ny - self.y_m)
         self.x_m, self.y_m = nx, ny
         drain = (0.02 if self.armed else 0.0) + 0.05 * self.speed_m_s
