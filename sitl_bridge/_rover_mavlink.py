@@ -342,6 +342,7 @@ class RoverSim:
         self._dispatch(self.missions.on_timeout(now_s=now))
         self._telemetry(now)
         self._publish_truth(wall)
+        wall = time.monotonic()  # what was sent during this poll is due now, not next poll
         for link in list(self._links.values()):
             if link.tx is not None:
                 for frame in link.tx.pop_due(now_s=wall):
@@ -407,6 +408,9 @@ class RoverSim:
         if link.closed or len(link.outbuf) > MAX_BACKLOG_BYTES:
             return
         frame = msg.pack(link.channel)
+        # pymavlink numbers frames in MAVLink.send(), not in pack(): a GCS counts lost frames
+        # by this sequence.
+        link.channel.seq = (link.channel.seq + 1) % 256
         if link.tx is not None:
             link.tx.push(frame, now_s=time.monotonic())
         else:

@@ -15,13 +15,24 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 
+class _SocketFile:
+    """What pymavlink's ``MAVLink.send`` writes to (it numbers the frames as it sends)."""
+
+    def __init__(self, sock: socket.socket) -> None:
+        self.sock = sock
+
+    def write(self, data: bytes) -> None:
+        self.sock.sendall(data)
+
+
 class Client:
     """One ground station on the rover's TCP port."""
 
     def __init__(self, port: int, *, sysid: int = 255, compid: int = 190) -> None:
         self.sock = socket.create_connection(("127.0.0.1", port), timeout=5)
-        self.sock.settimeout(0.05)
-        self.mav = mav.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.sock.settimeout(0.01)
+        self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.mav = mav.MAVLink(_SocketFile(self.sock), srcSystem=sysid, srcComponent=compid)
         self.mav.robust_parsing = True
         self.pending: deque[Any] = deque()
         self.raw = bytearray()  # every byte received, for byte-level checks
@@ -36,7 +47,7 @@ class Client:
         self.close()
 
     def send(self, msg: Any) -> None:
-        self.sock.sendall(msg.pack(self.mav))
+        self.mav.send(msg)
 
     def _fill(self) -> None:
         try:
