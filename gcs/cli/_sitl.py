@@ -29,7 +29,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "reads the world from the map and sim/world, and publishes sim/vehicles/<sysid>."
         ),
         epilog=(
-            "example: fireline sitl -I 0 --map forest.map --origin -35.3632,149.1652 "
+            "example: fireline sitl -I 0 --map forest.map --origin=-35.3632,149.1652 "
             "--cell-size 10 --speedup 10 --out udp:127.0.0.1:14550"
         ),
     )
@@ -49,7 +49,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--origin",
         type=floats(2, "LAT,LON"),
         metavar="LAT,LON",
-        help="latitude,longitude of the map's south-west corner (required with --map)",
+        help="latitude,longitude of the map's south-west corner (required with --map; "
+        "write --origin=-35.36,149.16 when the latitude is negative)",
     )
     p.add_argument("--cell-size", type=float, default=10.0, help="map cell size in metres")
     p.add_argument(
