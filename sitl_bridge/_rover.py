@@ -171,7 +171,8 @@ class Rover:
     yaw_rate_deg_s: float = 0.0
     mode: Mode = Mode.HOLD
     armed: bool = False
-    pump_on: bool = False
+    pump_servo_pwm: int = 1100  # SERVO9, the pump's PWM output
+    relays: int = 0  # bit n: RELAY n+1 on
     blocked: bool = False
     home: tuple[float, float, float] | None = None  # lat, lon, alt once the estimate is ready
     mission: list[ItemInt] = field(default_factory=list)
@@ -315,18 +316,27 @@ class Rover:
         if speed_m_s >= 0:
             self.speed_override_m_s = min(speed_m_s, self.profile.max_speed_m_s)
 
+    @property
+    def pump_on(self) -> bool:
+        """The pump runs while its servo output is high or its relay is on."""
+        return self.pump_servo_pwm >= PUMP_PWM_ON or bool(self.relays & (1 << PUMP_RELAY))
+
     def set_relay(self, relay: int, on: bool) -> None:
-        if relay == PUMP_RELAY:
-            self._set_pump(on)
+        if not 0 <= relay < 16:
+            return
+        was = self.pump_on
+        self.relays = self.relays | (1 << relay) if on else self.relays & ~(1 << relay)
+        self._pump_changed(was)
 
     def set_servo(self, servo: int, pwm: int) -> None:
         if servo == PUMP_SERVO:
-            self._set_pump(pwm >= PUMP_PWM_ON)
+            was = self.pump_on
+            self.pump_servo_pwm = pwm
+            self._pump_changed(was)
 
-    def _set_pump(self, on: bool) -> None:
-        if on != self.pump_on:
-            self._say(INFO, "Pump on" if on else "Pump off")
-        self.pump_on = on
+    def _pump_changed(self, was: bool) -> None:
+        if self.pump_on != was:
+            self._say(INFO, "Pump on" if self.pump_on else "Pump off")
 
     # ---- mission execution ------------------------------------------------------------
 

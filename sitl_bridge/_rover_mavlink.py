@@ -81,6 +81,7 @@ DATA_STREAMS: dict[int, tuple[int, ...]] = {
     mav.MAV_DATA_STREAM_EXTRA1: (mav.MAVLINK_MSG_ID_ATTITUDE,),
     mav.MAV_DATA_STREAM_EXTRA2: (mav.MAVLINK_MSG_ID_VFR_HUD,),
     mav.MAV_DATA_STREAM_EXTRA3: (mav.MAVLINK_MSG_ID_SYSTEM_TIME,),
+    mav.MAV_DATA_STREAM_RC_CHANNELS: (mav.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,),
 }
 # What REQUEST_MESSAGE and SET_MESSAGE_INTERVAL may name.
 SUPPORTED_MESSAGES = frozenset(
@@ -88,6 +89,8 @@ SUPPORTED_MESSAGES = frozenset(
         *DEFAULT_RATES_HZ,
         mav.MAVLINK_MSG_ID_HOME_POSITION,
         mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
+        mav.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
+        mav.MAVLINK_MSG_ID_RELAY_STATUS,
     }
 )
 # More than this waiting for a slow client and telemetry is dropped (ArduPilot: no payload space).
@@ -580,6 +583,16 @@ class RoverSim:
             return mav.MAVLink_system_time_message(time.time_ns() // 1000, boot_ms)
         if msg_id == mav.MAVLINK_MSG_ID_HOME_POSITION:
             return self._home_position()
+        if msg_id == mav.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW:
+            # Throttle and steering on 1 and 3 (ArduPilot Rover's defaults), the pump on 9.
+            throttle = 1500 + round(500 * r.speed_m_s / r.profile.max_speed_m_s)
+            steering = 1500 + round(500 * r.yaw_rate_deg_s / r.profile.max_turn_rate_deg_s)
+            return mav.MAVLink_servo_output_raw_message(
+                int(now * 1e6) & 0xFFFFFFFF, 0, throttle, 0, steering, 0, 0, 0, 0, 0,
+                r.pump_servo_pwm,
+            )  # fmt: skip
+        if msg_id == mav.MAVLINK_MSG_ID_RELAY_STATUS:
+            return mav.MAVLink_relay_status_message(boot_ms, r.relays, 0xFFFF)
         if msg_id == mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
             return mav.MAVLink_autopilot_version_message(
                 CAPABILITIES, (4 << 24) | (7 << 16) | (0 << 8) | 255, 0, 0, 0,

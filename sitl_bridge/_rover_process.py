@@ -18,7 +18,10 @@ from collections.abc import Callable, Iterator
 from typing import Any
 
 from logs import LogError, SimClock, ZenohOptions, decode, encode, key, open_session
+from planners import Georef, Grid
+from sitl_bridge._rover import Obstacles
 from sitl_bridge._rover_mavlink import RoverConfig, RoverSim
+from sitl_bridge._sitl_attach import SitlAttach
 
 log = logging.getLogger(__name__)
 
@@ -36,14 +39,13 @@ def vehicle_key(sysid: int) -> str:
 
 @contextlib.contextmanager
 def zenoh_world(
-    options: ZenohOptions, sysid: int
+    options: ZenohOptions,
 ) -> Iterator[tuple[queue.SimpleQueue[dict[str, Any]], Callable[[dict[str, Any]], None]]]:
-    """A Zenoh session for one rover: the world updates it receives (a queue the rover's loop
-    drains) and the function that publishes its truth."""
+    """A Zenoh session for a vehicle: the world updates it receives (a queue the vehicle's loop
+    drains) and the function that publishes its truth on ``sim/vehicles/<sysid>``."""
     import zenoh
 
     updates: queue.SimpleQueue[dict[str, Any]] = queue.SimpleQueue()
-    suffix = vehicle_key(sysid)
 
     def on_world(sample: Any) -> None:
         # Zenoh's thread: validate here, hand over through the queue.
@@ -54,18 +56,29 @@ def zenoh_world(
 
     with open_session(options) as session:
         subscriber = session.declare_subscriber(key(options.site, WORLD_KEY), on_world)
-        publisher = session.declare_publisher(
-            key(options.site, suffix), congestion_control=zenoh.CongestionControl.BLOCK
-        )
+        publishers: dict[int, Any] = {}
 
         def publish(truth: dict[str, Any]) -> None:
-            publisher.put(encode(suffix, truth))
+            sysid = int(truth["sysid"])
+            if sysid not in publishers:
+                publishers[sysid] = session.declare_publisher(
+                    key(options.site, vehicle_key(sysid)),
+                    congestion_control=zenoh.CongestionControl.BLOCK,
+                )
+            publishers[sysid].put(encode(vehicle_key(sysid), truth))
 
         try:
             yield updates, publish
         finally:
-            publisher.undeclare()
+            for publisher in publishers.values():
+                publisher.undeclare()
             subscriber.undeclare()
+
+
+def _stop_on_signals(stop: threading.Event) -> None:
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: stop.set())
 
 
 def run_rover(
@@ -78,17 +91,46 @@ def run_rover(
 ) -> int:
     """Run one rover until ``stop`` is set (or SIGINT/SIGTERM in the main thread)."""
     stop = stop or threading.Event()
-    if threading.current_thread() is threading.main_thread():
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: stop.set())
+    _stop_on_signals(stop)
     with contextlib.ExitStack() as stack:
         updates: queue.SimpleQueue[dict[str, Any]] | None = None
         publish: Callable[[dict[str, Any]], None] | None = None
         if zenoh is not None:
-            updates, publish = stack.enter_context(zenoh_world(zenoh, config.sysid))
+            updates, publish = stack.enter_context(zenoh_world(zenoh))
         sim = RoverSim(config, clock, world_updates=updates, publish=publish)
         stack.callback(sim.close)
         if on_ready is not None:
             on_ready(sim)
         sim.run(stop)
+    return 0
+
+
+def run_attach(
+    connection: str,
+    *,
+    grid: Grid | None,
+    georef: Georef,
+    clock: SimClock,
+    zenoh: ZenohOptions,
+    stop: threading.Event | None = None,
+) -> int:
+    """Bridge an external SITL vehicle into the world until ``stop`` (or SIGINT/SIGTERM)."""
+    stop = stop or threading.Event()
+    _stop_on_signals(stop)
+    obstacles = Obstacles(grid)
+    with zenoh_world(zenoh) as (updates, publish):
+
+        def publish_with_world(truth: dict[str, Any]) -> None:
+            while True:
+                try:
+                    world = updates.get_nowait()
+                except queue.Empty:
+                    break
+                obstacles.add((int(c[0]), int(c[1])) for c in world.get("blocked_added", []))
+            publish(truth)
+
+        with SitlAttach(
+            connection, georef=georef, obstacles=obstacles, clock=clock, publish=publish_with_world
+        ) as attach:
+            attach.run(stop)
     return 0

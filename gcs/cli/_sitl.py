@@ -74,6 +74,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--reorder", type=float, default=0.0, metavar="P")
     p.add_argument("--impair-seed", type=int, default=0, metavar="N")
     p.add_argument("--no-zenoh", action="store_true", help="do not join Zenoh at all")
+    p.add_argument(
+        "--attach",
+        metavar="tcp:127.0.0.1:PORT",
+        help="do not simulate: bridge a running ArduPilot Rover SITL into the world "
+        "(needs --origin; see docs/sitl.md)",
+    )
     add_zenoh_arguments(p)
     p.set_defaults(run=run_sitl)
 
@@ -85,6 +91,8 @@ def run_sitl(args: argparse.Namespace) -> int:
     from sitl_bridge._rover_process import run_rover
 
     try:
+        if args.attach:
+            return _attach(args)
         grid = None
         home = args.home
         if args.map:
@@ -148,3 +156,26 @@ def run_sitl(args: argparse.Namespace) -> int:
     except (RoverError, PlanningError, ValueError, OSError) as exc:
         print(f"fireline sitl: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+
+
+def _attach(args: argparse.Namespace) -> int:
+    from logs import SimClock, options_from_args
+    from planners import Georef, Grid
+    from sitl_bridge._rover_process import run_attach
+
+    if args.no_zenoh:
+        return fail("--attach feeds the world over Zenoh: drop --no-zenoh")
+    if args.origin is None:
+        return fail("--attach needs --origin LAT,LON (the map's south-west corner)")
+    georef = Georef(
+        origin_lat_deg=args.origin[0], origin_lon_deg=args.origin[1], cell_size_m=args.cell_size
+    )
+    grid = Grid.from_file(args.map, georef=georef) if args.map else None
+    clock = SimClock(
+        epoch_ns=args.epoch_ns if args.epoch_ns is not None else time.time_ns(),
+        speedup=args.speedup,
+    )
+    print(f"fireline sitl: bridging {args.attach} into the world", flush=True)
+    return run_attach(
+        args.attach, grid=grid, georef=georef, clock=clock, zenoh=options_from_args(args)
+    )

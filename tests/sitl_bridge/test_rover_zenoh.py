@@ -87,8 +87,10 @@ def test_ground_truth_is_published_and_follows_the_pump(world: Any) -> None:
     with Client(sim.port) as gcs:
         assert gcs.command(mav.MAV_CMD_DO_SET_SERVO, 9, 1900).result == mav.MAV_RESULT_ACCEPTED
         assert next_truth(truths, lambda t: t["pump_on"]) is not None
-        gcs.command(mav.MAV_CMD_DO_SET_RELAY, 0, 0)
+        gcs.command(mav.MAV_CMD_DO_SET_SERVO, 9, 1100)
         assert next_truth(truths, lambda t: not t["pump_on"]) is not None
+        gcs.command(mav.MAV_CMD_DO_SET_RELAY, 0, 1)
+        assert next_truth(truths, lambda t: t["pump_on"]) is not None
 
 
 def test_an_obstacle_from_sim_world_stops_the_rover(world: Any) -> None:
