@@ -18,6 +18,7 @@ ArduPilot SITL's ``--speedup``; the impairment delays are wall time (``time.mono
 from __future__ import annotations
 
 import contextlib
+import logging
 import math
 import queue
 import random
@@ -55,6 +56,8 @@ from sitl_bridge._mission_server import (
 )
 from sitl_bridge._rover import SKID_STEER, Mode, Obstacles, Reached, Rover, RoverProfile, Text
 from sitl_bridge._rover_errors import RoverConfigError
+
+log = logging.getLogger(__name__)
 
 BASE_PORT = 5760
 # ArduPilot SITL's default home (CMAC, Canberra), used when neither --home nor a map says.
@@ -630,9 +633,24 @@ class RoverSim:
         return target in (0, self.sysid)
 
     def _handle(self, link: _Link, msg: Any) -> None:
-        kind = msg.get_type()
         if not self._for_us(msg):
             return
+        try:
+            self._handle_one(link, msg)
+        except (ValueError, OverflowError) as exc:
+            # A field no autopilot could use (NaN, infinity, out of range): refuse, keep going.
+            log.warning("refused %s: %s", msg.get_type(), exc)
+            src = Peer(link=link.link_id, sysid=msg.get_srcSystem(), compid=msg.get_srcComponent())
+            if msg.get_type() in ("COMMAND_LONG", "COMMAND_INT"):
+                self._ack(link, src, msg.command, mav.MAV_RESULT_DENIED)
+            elif msg.get_type() in ("MISSION_ITEM", "MISSION_ITEM_INT"):
+                reply = mav.MAVLink_mission_ack_message(
+                    src.sysid, src.compid, mav.MAV_MISSION_INVALID, msg.mission_type
+                )
+                self._send(link, reply)
+
+    def _handle_one(self, link: _Link, msg: Any) -> None:
+        kind = msg.get_type()
         src = Peer(link=link.link_id, sysid=msg.get_srcSystem(), compid=msg.get_srcComponent())
         incoming = self._mission_incoming(kind, msg, src)
         if incoming is not None:

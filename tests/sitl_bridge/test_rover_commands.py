@@ -191,3 +191,51 @@ def test_rover_closes_cleanly_with_a_client_connected(rover: RoverSim) -> None:
     raw.close()
     with Client(rover.port) as again:
         assert again.recv("HEARTBEAT") is not None
+
+
+def test_nonsense_parameters_are_refused_and_the_rover_goes_on(gcs: Client) -> None:
+    nan = float("nan")
+    assert gcs.command(mav.MAV_CMD_DO_SET_SERVO, 9, nan).result == mav.MAV_RESULT_DENIED
+    assert gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, float("inf")).result == mav.MAV_RESULT_DENIED
+    gcs.send(mav.MAVLink_mission_count_message(1, 1, 1, 0))
+    gcs.recv("MISSION_REQUEST")
+    gcs.send(mav.MAVLink_mission_item_message(1, 1, 0, 3, 16, 0, 1, 0, 0, 0, 0, nan, nan, 0, 0))
+    assert gcs.recv("MISSION_ACK").type == mav.MAV_MISSION_INVALID
+    assert gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, GUIDED).result == mav.MAV_RESULT_ACCEPTED
+
+
+def test_arming_in_auto_with_the_mission_cleared_says_why(gcs: Client, rover: RoverSim) -> None:
+    gcs.wait_ready()
+    g = rover.georef
+    items = [waypoint(i, *grid_m_to_latlon(g, 0.0, 10.0 * i)) for i in range(3)]
+    assert gcs.upload(items) == mav.MAV_MISSION_ACCEPTED
+    assert gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, AUTO).result == mav.MAV_RESULT_ACCEPTED
+    gcs.send(mav.MAVLink_mission_clear_all_message(1, 1, 0))
+    assert gcs.recv("MISSION_ACK").type == mav.MAV_MISSION_ACCEPTED
+    assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_FAILED
+    text = gcs.recv("STATUSTEXT", where=lambda m: m.text.startswith("PreArm"))
+    assert text.text == "PreArm: No mission loaded in AUTO"
+
+
+def test_udp_out_sends_telemetry_and_takes_commands() -> None:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as gcs_udp:
+        gcs_udp.bind(("127.0.0.1", 0))
+        gcs_udp.settimeout(3.0)
+        out = gcs_udp.getsockname()
+        config = RoverConfig(port=0, out_udp=out)
+        with running_rover(config, SimClock(speedup=SPEEDUP)):
+            parser = mav.MAVLink(None, srcSystem=255, srcComponent=190)
+            data, rover_addr = gcs_udp.recvfrom(65536)
+            msgs = parser.parse_buffer(data) or []
+            assert any(m.get_type() == "HEARTBEAT" for m in msgs)
+            cmd = mav.MAVLink_command_long_message(
+                1, 1, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 0, 0
+            )
+            gcs_udp.sendto(cmd.pack(parser), rover_addr)
+            deadline = time.monotonic() + 3
+            acks = []
+            while not acks and time.monotonic() < deadline:
+                data, _ = gcs_udp.recvfrom(65536)
+                acks = [m for m in parser.parse_buffer(data) or [] if m.get_type() == "COMMAND_ACK"]
+            assert acks
+            assert acks[0].result == mav.MAV_RESULT_UNSUPPORTED
