@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Literal
 
-from missions import ItemInt, grid_m_to_latlon, latlon_to_grid_m
+from missions import ItemInt, from_item_int, grid_m_to_latlon, latlon_to_grid_m
 from planners import Cell, Georef, Grid
 from sitl_bridge._rover_errors import RoverConfigError
 
@@ -354,7 +354,8 @@ class Rover:
         if item.x == 0 and item.y == 0:
             # ArduPilot: a waypoint at 0,0 means "here".
             return None
-        return latlon_to_grid_m(self.georef, item.x / 1e7, item.y / 1e7)
+        plain = from_item_int(item)
+        return latlon_to_grid_m(self.georef, plain.lat_deg, plain.lon_deg)
 
     def _start_nav(self, seq: int, now_s: float) -> bool:
         """Find the next navigation command from ``seq`` on (following DO_JUMPs) and start it;
@@ -414,7 +415,8 @@ class Rover:
                 lat, lon = self.latlon()
                 self.set_home(lat, lon, self.alt_m)
             else:
-                self.set_home(item.x / 1e7, item.y / 1e7, item.z)
+                plain = from_item_int(item)
+                self.set_home(plain.lat_deg, plain.lon_deg, plain.alt_m)
 
     def _run_pending_do(self) -> None:
         """The DO commands after the running nav command, up to the next nav command."""
