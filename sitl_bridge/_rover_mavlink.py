@@ -54,7 +54,16 @@ from sitl_bridge._mission_server import (
     RequestOut,
     Stored,
 )
-from sitl_bridge._rover import SKID_STEER, Mode, Obstacles, Reached, Rover, RoverProfile, Text
+from sitl_bridge._rover import (
+    SKID_STEER,
+    Mode,
+    Obstacles,
+    Reached,
+    Rover,
+    RoverProfile,
+    Text,
+    VehicleEvent,
+)
 from sitl_bridge._rover_errors import RoverConfigError
 
 log = logging.getLogger(__name__)
@@ -316,9 +325,23 @@ class RoverSim:
         """Poll until ``stop`` is set, then close."""
         try:
             while not stop.is_set():
-                self.poll(TICK_S)
+                self.poll(self._wait_s())
         finally:
             self.close()
+
+    def _wait_s(self) -> float:
+        """Wall time until the next telemetry message is due (at most one tick)."""
+        now = self.clock.sim_s()
+        soonest = min(
+            (
+                link.next_due_s.get(msg_id, now)
+                for link in self._links.values()
+                for msg_id, interval in link.intervals_s.items()
+                if interval is not None
+            ),
+            default=now + TICK_S * self.clock.speedup,
+        )
+        return max(0.0, min(TICK_S, self.clock.wall_delay_s(soonest - now)))
 
     def poll(self, timeout_s: float) -> None:
         """Wait up to ``timeout_s`` for traffic, then advance the vehicle and send what is due."""
@@ -336,12 +359,7 @@ class RoverSim:
                     self._handle(link, msg)
         now = self.clock.sim_s()
         self._apply_world()
-        for event in self.rover.step(now):
-            if isinstance(event, Text):
-                self._statustext(event.severity, event.text)
-            elif isinstance(event, Reached):
-                self._broadcast(self._channel_msg("mission_item_reached", event.seq))
-                self._broadcast_mission_current()
+        self._emit(self.rover.step(now))
         if self.rover.home != self._announced_home:
             # Set by the estimate becoming ready, DO_SET_HOME, or a mission's DO_SET_HOME.
             self._home_changed()
@@ -426,13 +444,9 @@ class RoverSim:
         for link in list(self._links.values()):
             self._send(link, msg)
 
-    def _channel_msg(self, name: str, *args: Any) -> Any:
-        # Building a message needs no channel state; packing (per link) numbers it.
-        cls = getattr(mav, f"MAVLink_{name}_message")
-        return cls(*args)
-
     def _statustext(self, severity: int, text: str) -> None:
-        self._broadcast(self._channel_msg("statustext", severity, text.encode()[:50], 0, 0))
+        # Built once, packed per link (each link numbers its own frames).
+        self._broadcast(mav.MAVLink_statustext_message(severity, text.encode()[:50], 0, 0))
 
     # ---- the world over Zenoh ------------------------------------------------------------
 
@@ -781,9 +795,15 @@ class RoverSim:
                 link.next_due_s[msg_id] = now
 
     def _flush_events(self) -> None:
-        for event in self.rover.events():
+        self._emit(self.rover.events())
+
+    def _emit(self, events: list[VehicleEvent]) -> None:
+        for event in events:
             if isinstance(event, Text):
                 self._statustext(event.severity, event.text)
+            elif isinstance(event, Reached):
+                self._broadcast(mav.MAVLink_mission_item_reached_message(event.seq))
+                self._broadcast_mission_current()
 
     # ---- commands ------------------------------------------------------------------------
 

@@ -239,3 +239,18 @@ def test_udp_out_sends_telemetry_and_takes_commands() -> None:
                 acks = [m for m in parser.parse_buffer(data) or [] if m.get_type() == "COMMAND_ACK"]
             assert acks
             assert acks[0].result == mav.MAV_RESULT_UNSUPPORTED
+
+
+def test_a_stream_turned_off_costs_no_cpu(gcs: Client, rover: RoverSim) -> None:
+    for msg_id in (
+        mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+        mav.MAVLINK_MSG_ID_ATTITUDE,
+        mav.MAVLINK_MSG_ID_VFR_HUD,
+    ):
+        assert gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, -1).result == 0
+    began_cpu = time.thread_time()
+    began = time.process_time()
+    time.sleep(1.0)
+    # The rover's thread shares this process: with no busy loop it stays well under a core.
+    used = time.process_time() - began - (time.thread_time() - began_cpu)
+    assert used < 0.5
