@@ -303,6 +303,12 @@ class RoverSim:
         link.sock.close()
         self._links.pop(link.link_id, None)
 
+    def __enter__(self) -> RoverSim:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
     @property
     def link_count(self) -> int:
         return len(self._links)
