@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import os
 import selectors
+import signal
 import socket
 import subprocess
 import sys
@@ -68,9 +69,9 @@ def count_frames(rover: Rover, data: bytes) -> None:
         i = j + total
 
 
-def start(n: int, speedup: float, zenoh: bool) -> list[Rover]:
+def start(n: int, speedup: float, zenoh: bool, rovers: list[Rover]) -> None:
+    """Start ``n`` rovers into ``rovers`` (the caller stops them, even after a failure here)."""
     env = {**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
-    rovers = []
     for i in range(n):
         args = ["sitl", "-I", str(i % 250), "--port", "0", "--speedup", str(speedup)]
         if not zenoh:
@@ -90,7 +91,6 @@ def start(n: int, speedup: float, zenoh: bool) -> list[Rover]:
         if "tcp:127.0.0.1:" not in line:
             raise RuntimeError(f"rover did not start: {line!r}")
         r.port = int(line.rsplit(":", 1)[1])
-    return rovers
 
 
 def stop(rovers: list[Rover]) -> None:
@@ -110,8 +110,9 @@ def stop(rovers: list[Rover]) -> None:
 
 
 def measure(n: int, speedup: float, window_s: float, zenoh: bool) -> dict[str, float]:
-    rovers = start(n, speedup, zenoh)
+    rovers: list[Rover] = []
     try:
+        start(n, speedup, zenoh, rovers)
         sel = selectors.DefaultSelector()
         for r in rovers:
             r.sock = socket.create_connection(("127.0.0.1", r.port))
@@ -162,6 +163,8 @@ def main() -> int:
     parser.add_argument("--window", type=float, default=10.0, help="wall seconds per run")
     parser.add_argument("--zenoh", action="store_true", help="each rover joins Zenoh as a peer")
     args = parser.parse_args()
+    # SIGTERM unwinds like Ctrl-C, so every rover started is stopped.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(1))
     print(f"machine: {os.cpu_count()} CPUs, {cpu_model()}; load before: {os.getloadavg()[0]:.2f}")
     print("| speed-up | rovers | CPU per rover (mean / max, % of a core) | all rovers (% of a core)"
           " | frames delivered (worst rover) | keeps up |")  # fmt: skip

@@ -108,6 +108,7 @@ SUPPORTED_MESSAGES = frozenset(
 # More than this waiting for a slow client and telemetry is dropped (ArduPilot: no payload space).
 MAX_BACKLOG_BYTES = 256 * 1024
 TICK_S = 0.01
+CATCH_UP_INTERVALS = 3
 CAPABILITIES = (
     mav.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
     | mav.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
@@ -505,8 +506,10 @@ class RoverSim:
                     continue
                 due = link.next_due_s.get(msg_id, now)
                 if now >= due:
-                    # Catch up without bursts after a stall.
-                    link.next_due_s[msg_id] = max(due + interval, now)
+                    # Catch up after a short stall (the host was busy); after a long one, skip
+                    # what was missed rather than send a burst.
+                    late = now - due > CATCH_UP_INTERVALS * interval
+                    link.next_due_s[msg_id] = now if late else due + interval
                     msg = self._message(msg_id, now)
                     if msg is not None:
                         self._send(link, msg)
