@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 
-from gcs.cli import _admin, _bench, _compare, _drill, _log, _mission, _operator, _plan
+from gcs.cli import _admin, _bench, _compare, _drill, _log, _mission, _operator, _plan, _sitl
 
 _COMMANDS = (
     _plan,
@@ -23,6 +23,7 @@ _COMMANDS = (
     _drill,
     _compare,
     _bench,
+    _sitl,
 )
 
 
