@@ -70,6 +70,17 @@ WORLD: dict[str, Any] = {
         "height": {"type": "integer", "minimum": 1},
         "burning": _CELLS,
         "burnt_count": {"type": "integer", "minimum": 0},
+        "burning_count": {
+            "type": "integer",
+            "minimum": 0,
+            "description": "all burning cells, also when the list was truncated",
+        },
+        "burning_truncated": {"type": "boolean"},
+        "extinguished_count": {"type": "integer", "minimum": 0},
+        "cell_size_m": {"type": "number", "exclusiveMinimum": 0},
+        "nodes_alive": {"type": "integer", "minimum": 0},
+        "nodes_total": {"type": "integer", "minimum": 0},
+        "alerts_sent": {"type": "integer", "minimum": 0},
         "blocked_added": _CELLS,
         "wind": {
             "type": "object",
@@ -81,7 +92,77 @@ WORLD: dict[str, Any] = {
     },
 }
 
+
+def _request(verb: str, description: str, props: dict[str, Any], required: list[str]) -> Any:
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": f"fireline.sim.{verb.capitalize()}Request",
+        "description": description + " (a query on sim/cmd/" + verb + "; the reply is a "
+        "fireline.sim.CmdReply)",
+        "type": "object",
+        "required": ["version", *required],
+        "additionalProperties": False,
+        "properties": {"version": {"const": VERSION}, **props},
+    }
+
+
+_SOME_CELLS: dict[str, Any] = {**_CELLS, "minItems": 1, "maxItems": 1_000_000}
+
+IGNITE = _request("ignite", "Set cells on fire now.", {"cells": _SOME_CELLS}, ["cells"])
+BLOCK = _request(
+    "block",
+    "Add obstacles; with firebreak, also remove their fuel.",
+    {"cells": _SOME_CELLS, "firebreak": {"type": "boolean"}},
+    ["cells"],
+)
+WIND = _request(
+    "wind",
+    "Change the wind (from_deg: the compass direction it blows from, grid north 0).",
+    {"speed_m_s": {"type": "number", "minimum": 0}, "from_deg": {"type": "number"}},
+    ["speed_m_s", "from_deg"],
+)
+FAIL = _request(
+    "fail", "Fail sensor nodes (they drop their tokens).", {"cells": _SOME_CELLS}, ["cells"]
+)
+
+CMD_ERROR_KINDS = ("bad_request", "out_of_grid", "no_fuel")
+
+CMD_REPLY: dict[str, Any] = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "fireline.sim.CmdReply",
+    "description": "The simulator's answer to a sim/cmd/<verb> query: ok with a result "
+    "(a Zenoh reply) or a typed error (a Zenoh error reply). Replies travel on the query's key; "
+    "validate them as sim/cmd/<verb>/reply.",
+    "type": "object",
+    "required": ["version", "verb", "ok"],
+    "additionalProperties": False,
+    "properties": {
+        "version": {"const": VERSION},
+        "verb": {"enum": ["ignite", "block", "wind", "fail"]},
+        "ok": {"type": "boolean"},
+        "sim_s": {"type": "number"},
+        "result": {"type": "object"},
+        "error": {
+            "type": "object",
+            "required": ["kind", "message"],
+            "additionalProperties": False,
+            "properties": {
+                "kind": {"enum": list(CMD_ERROR_KINDS)},
+                "message": {"type": "string"},
+            },
+        },
+    },
+    "if": {"properties": {"ok": {"const": True}}},
+    "then": {"required": ["result"]},
+    "else": {"required": ["error"]},
+}
+
 SCHEMAS = (
     PayloadSchema(name="fireline.sim.Vehicle", pattern="sim/vehicles/*", schema=VEHICLE),
     PayloadSchema(name="fireline.sim.World", pattern="sim/world", schema=WORLD),
+    PayloadSchema(name="fireline.sim.IgniteRequest", pattern="sim/cmd/ignite", schema=IGNITE),
+    PayloadSchema(name="fireline.sim.BlockRequest", pattern="sim/cmd/block", schema=BLOCK),
+    PayloadSchema(name="fireline.sim.WindRequest", pattern="sim/cmd/wind", schema=WIND),
+    PayloadSchema(name="fireline.sim.FailRequest", pattern="sim/cmd/fail", schema=FAIL),
+    PayloadSchema(name="fireline.sim.CmdReply", pattern="sim/cmd/*/reply", schema=CMD_REPLY),
 )

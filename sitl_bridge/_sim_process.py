@@ -1,0 +1,396 @@
+"""The world and sensor simulator as a process: the fire, the nodes and their Zenoh traffic.
+
+One loop on the simulation clock (``logs.SimClock``). Every ``step_s`` of sim time it steps the
+fire, lets the pumps act and has every node sense; between steps it polls its Zenoh inputs
+(drill commands, vehicles' true state, ground control's incident list) and publishes:
+
+- alerts on ``wsan/alerts/<x>/<y>``, reliable, congestion control BLOCK (the default DROP
+  loses part of a burst), repeated every ``repeat_s`` of sim time until acknowledged;
+- readings on ``wsan/readings/<x>/<y>`` every ``readings_period_s`` (0, the default, is off;
+  congestion control DROP: a reading is superseded by the next one);
+- liveliness tokens on ``wsan/nodes/<x>/<y>``, per live node on a forest of at most
+  ``max_node_tokens`` nodes, else per live relay;
+- the ground truth on ``sim/world`` every ``world_period_s`` of wall time.
+
+Drill commands are queryables on ``sim/cmd/{ignite,block,wind,fail}``: a JSON request, and a
+JSON ``fireline.sim.CmdReply`` with the result (a Zenoh reply) or a typed error (an error
+reply). Every payload received is validated; a bad one is logged, counted and dropped.
+
+When the loop falls behind the clock (a step takes longer than its wall budget) it runs the
+late steps back to back and reports the lag in the summary.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+import logs
+from sitl_bridge._fire import FireParams, Wind
+from sitl_bridge._sensors import SensorNetwork, SensorParams
+from sitl_bridge._terrain import Terrain
+from sitl_bridge._world import CommandError, PumpParams, Sample, VehicleTruth, World
+
+_log = logging.getLogger("sitl_bridge.sim")
+
+VERBS = ("ignite", "block", "wind", "fail")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Ignition:
+    """A fire the scenario lights: a cell at a sim time."""
+
+    cell: tuple[int, int]
+    at_s: float = 0.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SimConfig:
+    """Everything the simulator process takes besides the terrain, the clock and Zenoh."""
+
+    seed: int = 0
+    fire: FireParams = field(default_factory=FireParams)
+    sensors: SensorParams = field(default_factory=SensorParams)
+    pump: PumpParams = field(default_factory=PumpParams)
+    wind: Wind = field(default_factory=Wind)
+    ignitions: tuple[Ignition, ...] = ()
+    duration_s: float | None = None
+    world_period_s: float = 0.5
+    readings_period_s: float = 0.0
+    snapshot_every_s: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.duration_s is not None and not self.duration_s > 0:
+            raise ValueError(f"duration {self.duration_s} s must be positive")
+        if not self.world_period_s > 0 or self.readings_period_s < 0:
+            raise ValueError("the world period must be positive and the readings period >= 0")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SimSummary:
+    """What a run did: the drill's measure (``history``) and the network's traffic."""
+
+    history: tuple[Sample, ...]
+    snapshots: tuple[tuple[float, npt.NDArray[np.uint8]], ...]
+    alerts_sent: int
+    alerts_undeliverable: int
+    readings_sent: int
+    nodes_alive: int
+    nodes_total: int
+    bad_payloads: int
+    step_ms_mean: float
+    step_ms_max: float
+    max_lag_s: float
+
+
+class SimProcess:
+    """The simulator with its Zenoh session; a context manager (closing twice is safe).
+
+    Parameters
+    ----------
+    terrain : Terrain
+        The forest.
+    config : SimConfig
+        Fire, sensors, pumps, scenario and rates.
+    options : logs.ZenohOptions
+        Site and endpoints of the Zenoh session.
+    clock : logs.SimClock
+        The drill's shared clock.
+    """
+
+    def __init__(
+        self,
+        terrain: Terrain,
+        *,
+        config: SimConfig,
+        options: logs.ZenohOptions,
+        clock: logs.SimClock,
+    ) -> None:
+        import zenoh
+
+        self.config, self.options, self.clock = config, options, clock
+        self.site = options.site
+        self.world = World.create(
+            terrain, seed=config.seed, fire=config.fire, wind=config.wind, pump=config.pump
+        )
+        # The network draws its own stream so that changing its settings leaves the fire alone.
+        self.network = SensorNetwork(
+            width=terrain.width,
+            height=terrain.height,
+            cell_size_m=terrain.grid.resolution_m,
+            rng=np.random.default_rng([config.seed, 1]),
+            params=config.sensors,
+        )
+        self._zenoh = zenoh
+        self._pending = sorted(config.ignitions, key=lambda i: i.at_s)
+        self._tokens: dict[tuple[int, int], Any] = {}
+        self._alive_seen = -1
+        self._snapshots: list[tuple[float, npt.NDArray[np.uint8]]] = []
+        self._step_ms: list[float] = []
+        self._max_lag_s = 0.0
+        self.bad_payloads = 0
+        self.readings_sent = 0
+        self._closed = False
+        self.session = logs.open_session(options)
+        try:
+            self._vehicles = self.session.declare_subscriber(
+                self._key("sim/vehicles/*"), zenoh.handlers.RingChannel(1024)
+            )
+            self._incidents = self.session.declare_subscriber(
+                self._key("gcs/incidents"), zenoh.handlers.RingChannel(16)
+            )
+            self._queryables = {
+                verb: self.session.declare_queryable(
+                    self._key(f"sim/cmd/{verb}"), zenoh.handlers.FifoChannel(256)
+                )
+                for verb in VERBS
+            }
+            self._update_tokens()
+        except BaseException:
+            self.close()
+            raise
+
+    def _key(self, suffix: str) -> str:
+        return logs.key(self.site, suffix)
+
+    def __enter__(self) -> SimProcess:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        for token in self._tokens.values():
+            token.undeclare()
+        self._tokens.clear()
+        self.session.close()
+
+    # -- the loop --------------------------------------------------------------------------
+
+    def run(self, stop: threading.Event | None = None) -> SimSummary:
+        """Run until ``duration_s`` of sim time has passed or ``stop`` is set."""
+        stop = stop or threading.Event()
+        step_s = self.world.fire.params.step_s
+        next_world = time.monotonic()
+        next_readings = self.config.readings_period_s
+        self._snapshot()
+        while not stop.is_set():
+            target_s = self.world.time_s + step_s
+            if self.config.duration_s is not None and target_s > self.config.duration_s + 1e-9:
+                break
+            self._poll()
+            self._send_due()
+            if time.monotonic() >= next_world:
+                self.publish_world()
+                next_world = time.monotonic() + self.config.world_period_s
+            now_s = self.clock.sim_s()
+            if now_s < target_s:
+                wait = min(self.clock.wall_delay_s(target_s - now_s), 0.01)
+                stop.wait(wait)
+                continue
+            self._max_lag_s = max(self._max_lag_s, now_s - target_s)
+            self._ignite_scheduled()
+            began = time.perf_counter()
+            self.world.step()
+            self.network.sense(
+                burning=self.world.fire.burning_flat(), now_s=self.world.time_s, dt_s=step_s
+            )
+            self._step_ms.append((time.perf_counter() - began) * 1e3)
+            self._send_due()
+            if self.network.alive_count() != self._alive_seen:
+                self._update_tokens()
+            if next_readings > 0 and self.world.time_s >= next_readings - 1e-9:
+                self._publish_readings()
+                next_readings += self.config.readings_period_s
+            self._snapshot()
+        self._poll()
+        self.publish_world()
+        return self.summary()
+
+    def summary(self) -> SimSummary:
+        steps = self._step_ms or [0.0]
+        return SimSummary(
+            history=tuple(self.world.history),
+            snapshots=tuple(self._snapshots),
+            alerts_sent=self.network.sent,
+            alerts_undeliverable=self.network.undeliverable,
+            readings_sent=self.readings_sent,
+            nodes_alive=self.network.alive_count(),
+            nodes_total=self.network.size,
+            bad_payloads=self.bad_payloads,
+            step_ms_mean=float(np.mean(steps)),
+            step_ms_max=float(np.max(steps)),
+            max_lag_s=self._max_lag_s,
+        )
+
+    def _snapshot(self) -> None:
+        every = self.config.snapshot_every_s
+        if every is None:
+            return
+        t = self.world.time_s
+        if not self._snapshots or t >= self._snapshots[-1][0] + every - 1e-9:
+            self._snapshots.append((t, self.world.fire.state.copy()))
+
+    def _ignite_scheduled(self) -> None:
+        while self._pending and self._pending[0].at_s <= self.world.time_s + 1e-9:
+            ignition = self._pending.pop(0)
+            try:
+                self.world.ignite([ignition.cell])
+            except CommandError as exc:
+                _log.warning("scheduled ignition at %s s: %s", ignition.at_s, exc)
+
+    # -- inputs ----------------------------------------------------------------------------
+
+    def _poll(self) -> None:
+        while (sample := self._vehicles.try_recv()) is not None:
+            msg = self._decode(sample)
+            if msg is not None:
+                self.world.update_vehicle(
+                    VehicleTruth(
+                        sysid=msg["sysid"],
+                        x_m=float(msg["x_m"]),
+                        y_m=float(msg["y_m"]),
+                        pump_on=bool(msg["pump_on"]),
+                        sim_s=float(msg["sim_s"]),
+                    )
+                )
+        latest = None
+        while (sample := self._incidents.try_recv()) is not None:
+            latest = self._decode(sample) or latest
+        if latest is not None:
+            cells = [c for inc in latest["incidents"] for c in (*inc["cells"], *inc["reported_by"])]
+            self.network.acknowledge(np.array(cells, dtype=np.intp).reshape(-1, 2))
+        for verb, queryable in self._queryables.items():
+            while (query := queryable.try_recv()) is not None:
+                self._answer(verb, query)
+
+    def _decode(self, sample: Any) -> dict[str, Any] | None:
+        suffix = logs.suffix_of(self.site, str(sample.key_expr))
+        try:
+            return logs.decode(suffix, sample.payload.to_bytes())
+        except logs.PayloadError as exc:
+            self.bad_payloads += 1
+            _log.warning("%s", exc)
+            return None
+
+    def _answer(self, verb: str, query: Any) -> None:
+        key = self._key(f"sim/cmd/{verb}")
+        try:
+            if query.payload is None:
+                raise CommandError(verb=verb, kind="bad_request", reason="the request is empty")
+            try:
+                request = logs.decode(f"sim/cmd/{verb}", query.payload.to_bytes())
+            except logs.PayloadError as exc:
+                raise CommandError(verb=verb, kind="bad_request", reason=exc.reason) from None
+            result = self.command(verb, request)
+        except CommandError as exc:
+            self.bad_payloads += exc.kind == "bad_request"
+            body = {"kind": exc.kind, "message": str(exc)}
+            query.reply_err(self._reply(verb, ok=False, error=body))
+            return
+        query.reply(key, self._reply(verb, ok=True, result=result))
+
+    def _reply(self, verb: str, *, ok: bool, **fields: Any) -> bytes:
+        obj = {"version": 1, "verb": verb, "ok": ok, "sim_s": self.world.time_s, **fields}
+        return logs.encode(f"sim/cmd/{verb}/reply", obj)
+
+    def command(self, verb: str, request: dict[str, Any]) -> dict[str, Any]:
+        """Apply one validated drill command; the result goes into the reply.
+
+        Raises
+        ------
+        CommandError
+            When the command cannot be applied; nothing has changed.
+        """
+        if verb == "ignite":
+            return {"ignited": self.world.ignite(request["cells"])}
+        if verb == "block":
+            added = self.world.block(request["cells"], firebreak=request.get("firebreak", False))
+            return {"blocked": added, "blocked_total": len(self.world.blocked_added)}
+        if verb == "wind":
+            wind = self.world.set_wind(request["speed_m_s"], request["from_deg"])
+            return {"speed_m_s": wind.speed_m_s, "from_deg": wind.from_deg}
+        if verb == "fail":
+            cells = self.world.check_cells("fail", request["cells"])
+            idx = self.network.index_of(cells)
+            before = self.network.alive_count()
+            self.network.fail_index(idx)
+            self._update_tokens()
+            return {"failed": before - self.network.alive_count()}
+        raise CommandError(verb=verb, kind="bad_request", reason=f"unknown verb {verb!r}")
+
+    # -- outputs ---------------------------------------------------------------------------
+
+    def _send_due(self) -> None:
+        net = self.network
+        now_s = self.world.time_s
+        due = net.due(now_s=now_s)
+        if not due.size:
+            return
+        block = self._zenoh.CongestionControl.BLOCK
+        high = self._zenoh.Priority.INTERACTIVE_HIGH
+        stamp_ns = self.clock.wall_ns(net.sensed_s)
+        for i in due.tolist():
+            payload = net.alert(i, stamp_ns=stamp_ns)
+            if payload is None:
+                net.mark_undeliverable(i, now_s=now_s)
+                continue
+            suffix = f"wsan/alerts/{payload['x']}/{payload['y']}"
+            data = logs.encode(suffix, payload, validate=False)
+            self.session.put(self._key(suffix), data, congestion_control=block, priority=high)
+            net.mark_sent(i, now_s=now_s, payload_bytes=len(data))
+        if net.alive_count() != self._alive_seen:
+            self._update_tokens()
+
+    def _publish_readings(self) -> None:
+        net = self.network
+        stamp_ns = self.clock.wall_ns(net.sensed_s)
+        for i in np.flatnonzero(net.alive).tolist():
+            x, y = net.cell_of(i)
+            suffix = f"wsan/readings/{x}/{y}"
+            obj = {
+                "version": 1,
+                "x": x,
+                "y": y,
+                "stamp_ns": stamp_ns,
+                "sim_s": net.sensed_s,
+                "temperature_c": round(float(net.temperature_c[i]), 2),
+                "battery_j": round(float(net.battery_j[i]), 6),
+            }
+            data = logs.encode(suffix, obj, validate=False)
+            self.session.put(self._key(suffix), data)
+            net.transmit(i, payload_bytes=len(data))
+            self.readings_sent += 1
+        self._update_tokens()
+
+    def _update_tokens(self) -> None:
+        want = self.network.token_cells()
+        for cell in [c for c in self._tokens if c not in want]:
+            self._tokens.pop(cell).undeclare()
+        liveliness = self.session.liveliness()
+        for cell in sorted(want - self._tokens.keys()):
+            self._tokens[cell] = liveliness.declare_token(
+                self._key(f"wsan/nodes/{cell[0]}/{cell[1]}")
+            )
+        self._alive_seen = self.network.alive_count()
+
+    def world_payload(self) -> dict[str, Any]:
+        now_ns = time.time_ns()
+        obj = self.world.payload(stamp_ns=now_ns, sim_s=self.world.time_s)
+        obj["nodes_alive"] = self.network.alive_count()
+        obj["nodes_total"] = self.network.size
+        obj["alerts_sent"] = self.network.sent
+        return obj
+
+    def publish_world(self) -> None:
+        data = logs.encode("sim/world", self.world_payload(), validate=False)
+        self.session.put(self._key("sim/world"), data)
