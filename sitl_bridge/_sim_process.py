@@ -214,6 +214,7 @@ class SimProcess:
             self._snapshot()
         self._poll()
         self.publish_world()
+        self._snapshot(final=True)
         return self.summary()
 
     def summary(self) -> SimSummary:
@@ -232,12 +233,14 @@ class SimProcess:
             max_lag_s=self._max_lag_s,
         )
 
-    def _snapshot(self) -> None:
+    def _snapshot(self, *, final: bool = False) -> None:
+        """Keep the fire's state at every multiple of ``snapshot_every_s`` (and at the end)."""
         every = self.config.snapshot_every_s
         if every is None:
             return
         t = self.world.time_s
-        if not self._snapshots or t >= self._snapshots[-1][0] + every - 1e-9:
+        due = t >= len(self._snapshots) * every - 1e-9
+        if due or (final and self._snapshots[-1][0] < t):
             self._snapshots.append((t, self.world.fire.state.copy()))
 
     def _ignite_scheduled(self) -> None:

@@ -12,9 +12,9 @@ import sys
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 
-from gcs.cli import _plan
+from gcs.cli import _plan, _sim
 
-_COMMANDS = (_plan,)
+_COMMANDS = (_plan, _sim)
 
 
 def _version() -> str:

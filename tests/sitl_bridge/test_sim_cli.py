@@ -1,0 +1,61 @@
+"""``fireline sim`` as a user runs it: a real process on loopback Zenoh, pictures, bad input."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import logs
+
+MAP = Path(__file__).parents[1] / "data" / "movingai" / "arena2.map"
+_RUN = "import sys; from gcs.cli import main; sys.exit(main())"
+
+
+def _fireline(*args: str, timeout_s: float = 60.0) -> subprocess.CompletedProcess[str]:
+    root = Path(__file__).parents[2]
+    return subprocess.run(
+        [sys.executable, "-c", _RUN, *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout_s,
+        cwd=root,
+        env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"},
+        check=False,
+    )
+
+
+def test_sim_runs_burns_and_draws(tmp_path: Path) -> None:
+    out = tmp_path / "plots"
+    done = _fireline(
+        "sim",
+        "--map", str(MAP),
+        "--wind", "5,270",
+        "--ignite", "150,100@0",
+        "--speedup", "400",
+        "--duration", "200",
+        "--plot", str(out),
+        "--listen", logs.free_tcp_endpoint(),
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert "281 x 209 cells, 58729 nodes" in done.stdout
+    last = [line for line in done.stdout.splitlines() if line.strip().startswith("200 ")]
+    burning, burnt = (int(v) for v in last[0].split()[1:3])
+    assert burning + burnt > 20
+    assert (out / "counts.png").stat().st_size > 0
+    assert len(list(out.glob("fire_*.png"))) >= 8
+
+
+def test_sim_refuses_bad_input_with_a_message(tmp_path: Path) -> None:
+    missing = _fireline("sim", "--map", str(tmp_path / "nope.map"))
+    assert missing.returncode == 1
+    assert "no such file" in missing.stderr
+    rock = _fireline("sim", "--map", str(MAP), "--ignite", "0,0")
+    assert rock.returncode == 1
+    assert "without fuel" in rock.stderr
+    outside = _fireline("sim", "--map", str(MAP), "--ignite", "999,0@5")
+    assert outside.returncode == 1
+    assert "outside" in outside.stderr
+    bad = _fireline("sim", "--map", str(MAP), "--ignite", "1,2@soon")
+    assert bad.returncode == 2
+    assert "X,Y@SECONDS" in bad.stderr
