@@ -85,7 +85,8 @@ def bench_step(n: int, steps: int) -> dict[str, Any]:
 
 
 class _Counter:
-    def __init__(self) -> None:
+    def __init__(self, work_s: float = 0.0) -> None:
+        self.work_s = work_s
         self.n = 0
         self.first = 0.0
         self.last = 0.0
@@ -93,6 +94,10 @@ class _Counter:
 
     def __call__(self, sample: Any) -> None:
         now = time.perf_counter()
+        # A subscriber that does work per alert (validating, logging, planning) is slower than
+        # the publisher: that is when congestion control decides what is lost.
+        while time.perf_counter() - now < self.work_s:
+            pass
         with self.lock:
             if self.n == 0:
                 self.first = now
@@ -108,8 +113,9 @@ def _pair() -> tuple[Any, Any, str]:
     return pub, sub, endpoint
 
 
-def bench_burst_raw(count: int) -> dict[str, Any]:
-    """The same alert payloads put back to back with congestion control DROP and BLOCK."""
+def bench_burst_raw(count: int, work_s: float = 0.0) -> dict[str, Any]:
+    """The same alert payloads put back to back with congestion control DROP and BLOCK, to a
+    subscriber that spends ``work_s`` on each."""
     out: dict[str, Any] = {}
     payload = json.dumps(
         {
@@ -131,7 +137,7 @@ def bench_burst_raw(count: int) -> dict[str, Any]:
         ("block", zenoh.CongestionControl.BLOCK),
     ):
         pub, sub, _ = _pair()
-        counter = _Counter()
+        counter = _Counter(work_s)
         try:
             subscriber = sub.declare_subscriber(logs.key(SITE, "wsan/alerts/**"), counter)
             time.sleep(0.3)
@@ -279,6 +285,7 @@ def main() -> None:
     steps, burst, raw, trials = (30, 30, 5000, 4) if args.quick else (150, 100, 20000, 12)
     step = bench_step(1000, steps)
     raw_burst = bench_burst_raw(raw)
+    slow_burst = bench_burst_raw(raw, work_s=100e-6)
     net = bench_network_burst(burst)
     delay = bench_delay(trials, 1.0)
     print("## Fire spread and the sensor network\n")
@@ -297,13 +304,17 @@ def main() -> None:
         f"{step['total_ms_max']:.2f} |\n"
     )
     print(f"**Alert burst, {raw:,} puts back to back** (one alert payload, loopback TCP):\n")
-    print("| congestion control | received | lost | puts/s | received/s |\n|---|---|---|---|---|")
-    for name in ("drop", "block"):
-        r = raw_burst[name]
-        print(
-            f"| {name.upper()} | {r['received']:,}/{r['sent']:,} | {r['lost_pct']:.1f} % | "
-            f"{r['put_per_s']:,.0f} | {r['received_per_s']:,.0f} |"
-        )
+    print(
+        "| subscriber | congestion control | received | lost | puts/s | received/s |\n"
+        "|---|---|---|---|---|---|"
+    )
+    for who, result in (("fast", raw_burst), ("100 us per alert", slow_burst)):
+        for name in ("drop", "block"):
+            r = result[name]
+            print(
+                f"| {who} | {name.upper()} | {r['received']:,}/{r['sent']:,} | "
+                f"{r['lost_pct']:.1f} % | {r['put_per_s']:,.0f} | {r['received_per_s']:,.0f} |"
+            )
     print(
         f"\n**The simulator's burst**: {net['nodes']:,} nodes alerting in one step, "
         f"{net['received']:,}/{net['sent']:,} alerts received, "
