@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 
-from gcs.cli import _admin, _bench, _compare, _drill, _log, _mission, _operator, _plan, _sitl
+from gcs.cli import _admin, _bench, _compare, _drill, _log, _mission, _operator, _plan, _sim, _sitl
 
 _COMMANDS = (
     _plan,
@@ -24,6 +24,7 @@ _COMMANDS = (
     _compare,
     _bench,
     _sitl,
+    _sim,
 )
 
 
