@@ -1,0 +1,448 @@
+"""The MAVLink mission protocol, client side, as explicit state machines without I/O.
+
+Source: the MAVLink Mission Protocol (https://mavlink.io/en/services/mission.html): upload
+(MISSION_COUNT, then MISSION_REQUEST_INT / MISSION_ITEM_INT per item, ended by the vehicle's
+MISSION_ACK), download (MISSION_REQUEST_LIST, MISSION_COUNT, requests, a final MISSION_ACK
+from ground control), clear (MISSION_CLEAR_ALL, MISSION_ACK) and set current
+(MISSION_SET_CURRENT, confirmed by MISSION_CURRENT), each for MISSION, FENCE and RALLY.
+
+Each machine is fed by a driver: ``start(now)``, then ``on_message(msg, now)`` for every
+mission message from the vehicle and ``on_timeout(now)`` once ``now >= deadline``; each call
+returns the messages to send. ``now`` is the loop's monotonic clock in seconds, passed in so
+tests control time. The machines hold the domain rules that MAVProxy scatters over its module
+(``mavproxy_wp.py``):
+
+- the vehicle may ask with the legacy MISSION_REQUEST (ArduPilot does), and may ask for any
+  item again, in any order (a duplicated or reordered request is answered, never an error);
+- MISSION_ACK ``INVALID_SEQUENCE`` is not final: ArduPilot sends it for an item it did not
+  expect, then asks again;
+- an upload is done only when the vehicle's MISSION_ACK ``ACCEPTED`` arrives after the last item
+  went out (MAVProxy counts an upload done when it sends the last item, and silently fails when
+  that item is lost);
+- messages of another ``mission_type`` are ignored.
+
+Timeouts come from a shared :class:`~gcs.link._rtt.RttEstimator`, so they follow the link's
+measured round trip. Retries count timeouts *without progress*: any new item requested or
+received resets the count. The spec recommends 5 retries; that figure is for a clean link. At
+30 % loss each way a round trip succeeds with probability 0.49, five misses in a row happen on
+0.51**5 = 3.5 % of items, and a 200-item upload would almost never finish. The default of 20
+(0.51**20 = 1.4e-6 per item) makes a 200-item upload at that loss fail about once in 3500.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Sequence
+
+from gcs._errors import MissionTransferError
+from gcs.link._messages import (
+    GotAck,
+    GotCount,
+    GotCurrent,
+    GotItem,
+    GotRequest,
+    Incoming,
+    MissionResult,
+    Outgoing,
+    SendAck,
+    SendClearAll,
+    SendCount,
+    SendItem,
+    SendRequest,
+    SendRequestList,
+    SendSetCurrent,
+    result_name,
+)
+from gcs.link._rtt import RttEstimator
+from missions import ItemInt, MissionType
+
+DEFAULT_MAX_RETRIES = 20
+
+
+class Phase(enum.Enum):
+    IDLE = "idle"
+    AWAIT_REQUEST = "await_request"  # upload: MISSION_COUNT sent
+    SENDING_ITEMS = "sending_items"  # upload: answering requests
+    AWAIT_ACK = "await_ack"  # upload: last item sent, waiting for the vehicle's verdict
+    AWAIT_COUNT = "await_count"  # download: MISSION_REQUEST_LIST sent
+    RECEIVING_ITEMS = "receiving_items"  # download: requesting items
+    CLEARING = "clearing"  # MISSION_CLEAR_ALL sent
+    SETTING_CURRENT = "setting_current"  # MISSION_SET_CURRENT sent
+    DONE = "done"
+    FAILED = "failed"
+
+
+_TRANSITIONS: dict[Phase, frozenset[Phase]] = {
+    Phase.IDLE: frozenset(
+        {
+            Phase.AWAIT_REQUEST,
+            Phase.AWAIT_ACK,  # an empty upload: MISSION_COUNT 0 is answered by the ACK
+            Phase.AWAIT_COUNT,
+            Phase.CLEARING,
+            Phase.SETTING_CURRENT,
+        }
+    ),
+    Phase.AWAIT_REQUEST: frozenset({Phase.SENDING_ITEMS, Phase.AWAIT_ACK, Phase.FAILED}),
+    Phase.SENDING_ITEMS: frozenset({Phase.SENDING_ITEMS, Phase.AWAIT_ACK, Phase.FAILED}),
+    Phase.AWAIT_ACK: frozenset({Phase.AWAIT_ACK, Phase.DONE, Phase.FAILED}),
+    Phase.AWAIT_COUNT: frozenset({Phase.RECEIVING_ITEMS, Phase.DONE, Phase.FAILED}),
+    Phase.RECEIVING_ITEMS: frozenset({Phase.DONE, Phase.FAILED}),
+    Phase.CLEARING: frozenset({Phase.DONE, Phase.FAILED}),
+    Phase.SETTING_CURRENT: frozenset({Phase.DONE, Phase.FAILED}),
+    Phase.DONE: frozenset(),
+    Phase.FAILED: frozenset(),
+}
+
+
+class _Transfer:
+    """What every machine shares: the phase, the deadline, retries and the RTT samples."""
+
+    operation = "transfer"
+
+    def __init__(
+        self,
+        mission_type: MissionType,
+        *,
+        rtt: RttEstimator | None = None,
+        max_retries: int = DEFAULT_MAX_RETRIES,
+    ) -> None:
+        if max_retries < 0:
+            raise ValueError(f"max_retries must be >= 0, got {max_retries}")
+        self.mission_type = MissionType(mission_type)
+        self.rtt = rtt if rtt is not None else RttEstimator()
+        self.max_retries = max_retries
+        self.phase = Phase.IDLE
+        self.deadline: float | None = None
+        self.error: MissionTransferError | None = None
+        self.retries = 0  # consecutive timeouts without progress
+        self.timeouts = 0  # all timeouts, for the statistics
+        self.sent = 0  # messages handed to the driver
+        self._probe: tuple[object, float, bool] | None = None  # (awaited key, sent at, resent)
+
+    # -- the driver's view ---------------------------------------------------------------------
+
+    @property
+    def finished(self) -> bool:
+        return self.phase in (Phase.DONE, Phase.FAILED)
+
+    def on_message(self, msg: Incoming, now: float) -> list[Outgoing]:
+        """Feed one mission message from the vehicle; returns what to send."""
+        self._check_running("on_message")
+        if isinstance(msg, GotCurrent):
+            return self._handle(msg, now)
+        kind = msg.item.mission_type if isinstance(msg, GotItem) else msg.mission_type
+        if kind != self.mission_type:
+            return []
+        return self._handle(msg, now)
+
+    def on_timeout(self, now: float) -> list[Outgoing]:
+        """Call when ``now >= deadline``; earlier calls change nothing."""
+        self._check_running("on_timeout")
+        if self.deadline is None or now < self.deadline:
+            return []
+        self.timeouts += 1
+        self.retries += 1
+        if self.retries > self.max_retries:
+            self._fail("TIMEOUT", f"no answer after {self.max_retries} retries in {self.phase}")
+            return []
+        if self._probe is not None:
+            key, sent_at, _ = self._probe
+            self._probe = (key, sent_at, True)
+        return self._out(self._resend(now), now)
+
+    # -- for the subclasses --------------------------------------------------------------------
+
+    def _handle(self, msg: Incoming, now: float) -> list[Outgoing]:
+        raise NotImplementedError
+
+    def _resend(self, now: float) -> list[Outgoing]:
+        raise NotImplementedError
+
+    def _begin(self, phase: Phase, out: list[Outgoing], now: float) -> list[Outgoing]:
+        if self.phase is not Phase.IDLE:
+            raise RuntimeError(f"cannot start a {self.operation} in phase {self.phase.name}")
+        self._go(phase)
+        return self._out(out, now)
+
+    def _go(self, phase: Phase) -> None:
+        if phase not in _TRANSITIONS[self.phase]:
+            raise RuntimeError(
+                f"{self.operation}: cannot go from {self.phase.name} to {phase.name}"
+            )
+        self.phase = phase
+        if self.finished:
+            self.deadline = None
+
+    def _check_running(self, what: str) -> None:
+        if self.phase is Phase.IDLE or self.finished:
+            raise RuntimeError(f"{self.operation}: {what} in phase {self.phase.name}")
+
+    def _out(self, out: list[Outgoing], now: float) -> list[Outgoing]:
+        if not self.finished:
+            self.deadline = now + self.rtt.rto_s
+        self.sent += len(out)
+        return out
+
+    def _await(self, key: object, now: float) -> None:
+        """The next reply that matches ``key`` measures the round trip (Karn's rule applies)."""
+        self._probe = (key, now, False)
+
+    def _answered(self, key: object, now: float) -> None:
+        if self._probe is not None and self._probe[0] == key:
+            _, sent_at, resent = self._probe
+            if not resent:
+                self.rtt.sample(now - sent_at)
+            self._probe = None
+
+    def _progress(self) -> None:
+        self.retries = 0
+
+    def _fail(self, result: str, detail: str = "") -> None:
+        self.error = MissionTransferError(
+            operation=self.operation,
+            result=result,
+            mission_type=self.mission_type.name.lower(),
+            detail=detail,
+        )
+        self._go(Phase.FAILED)
+
+
+class Upload(_Transfer):
+    """Send ``items`` (``ItemInt`` with ``seq`` 0..n-1, all of one mission type)."""
+
+    operation = "upload"
+
+    def __init__(
+        self,
+        items: Sequence[ItemInt],
+        mission_type: MissionType,
+        *,
+        rtt: RttEstimator | None = None,
+        max_retries: int = DEFAULT_MAX_RETRIES,
+    ) -> None:
+        super().__init__(mission_type, rtt=rtt, max_retries=max_retries)
+        for index, item in enumerate(items):
+            if item.seq != index:
+                raise ValueError(f"item {index} has seq {item.seq}: items must be numbered 0..n-1")
+            if item.mission_type != self.mission_type:
+                raise ValueError(f"item {index} is a {item.mission_type}, not {self.mission_type}")
+        self.items = tuple(items)
+        self._highest = -1  # highest seq requested so far
+        self._last_sent: int | None = None
+        self.requests = 0
+
+    def start(self, now: float) -> list[Outgoing]:
+        self._await(("request", 0) if self.items else "ack", now)
+        return self._begin(
+            Phase.AWAIT_REQUEST if self.items else Phase.AWAIT_ACK,
+            [SendCount(count=len(self.items), mission_type=self.mission_type)],
+            now,
+        )
+
+    def _handle(self, msg: Incoming, now: float) -> list[Outgoing]:
+        if isinstance(msg, GotRequest):
+            return self._on_request(msg, now)
+        if isinstance(msg, GotAck):
+            return self._on_ack(msg, now)
+        return []
+
+    def _on_request(self, msg: GotRequest, now: float) -> list[Outgoing]:
+        if not 0 <= msg.seq < len(self.items):
+            return []  # a request for an item we never announced: nothing sensible to send
+        self.requests += 1
+        self._answered(("request", msg.seq), now)
+        if msg.seq > self._highest:
+            self._highest = msg.seq
+            self._progress()
+        self._last_sent = msg.seq
+        if msg.seq == len(self.items) - 1:
+            self._await("ack", now)
+        else:
+            self._await(("request", msg.seq + 1), now)
+        # A stale, reordered request for an earlier item does not move us back: the vehicle
+        # decides what it still needs, so answer it and wait for the next.
+        phase = Phase.AWAIT_ACK if self._highest == len(self.items) - 1 else Phase.SENDING_ITEMS
+        self._go(phase)
+        return self._out([SendItem(item=self.items[msg.seq])], now)
+
+    def _on_ack(self, msg: GotAck, now: float) -> list[Outgoing]:
+        if msg.result == MissionResult.INVALID_SEQUENCE:
+            return []  # not final: the vehicle asks again for what it wants
+        if msg.result == MissionResult.ACCEPTED:
+            if self.phase is Phase.AWAIT_ACK:
+                self._answered("ack", now)
+                self._go(Phase.DONE)
+            # An ACCEPTED before the last item went out is a stale ACK of an earlier
+            # transfer (a duplicate arriving late): it says nothing about this one.
+            return []
+        self._fail(result_name(msg.result), f"the vehicle refused after {self._highest + 1} items")
+        return []
+
+    def _resend(self, now: float) -> list[Outgoing]:
+        if self._last_sent is None:
+            return [SendCount(count=len(self.items), mission_type=self.mission_type)]
+        return [SendItem(item=self.items[self._last_sent])]
+
+
+class Download(_Transfer):
+    """Read the vehicle's items of one mission type; ``items`` holds them when done.
+
+    Up to ``window`` requests are outstanding at once (each answered on its own, so a lost
+    one costs one timeout for the whole window instead of one per item); on a timeout every
+    outstanding request is sent again, as MAVProxy re-requests missing items in batches.
+    """
+
+    operation = "download"
+
+    def __init__(
+        self,
+        mission_type: MissionType,
+        *,
+        rtt: RttEstimator | None = None,
+        max_retries: int = DEFAULT_MAX_RETRIES,
+        window: int = 8,
+    ) -> None:
+        super().__init__(mission_type, rtt=rtt, max_retries=max_retries)
+        if window < 1:
+            raise ValueError(f"window must be >= 1, got {window}")
+        self.window = window
+        self.count: int | None = None
+        self._received: dict[int, ItemInt] = {}
+        self._outstanding: dict[int, tuple[float, bool]] = {}  # seq -> (asked at, resent)
+        self._next = 0  # lowest seq never asked for
+
+    @property
+    def items(self) -> list[ItemInt]:
+        if self.phase is not Phase.DONE:
+            raise RuntimeError(f"download: items read in phase {self.phase.name}")
+        return [self._received[seq] for seq in range(self.count or 0)]
+
+    def start(self, now: float) -> list[Outgoing]:
+        self._await("count", now)
+        return self._begin(
+            Phase.AWAIT_COUNT, [SendRequestList(mission_type=self.mission_type)], now
+        )
+
+    def _handle(self, msg: Incoming, now: float) -> list[Outgoing]:
+        if isinstance(msg, GotCount):
+            return self._on_count(msg, now)
+        if isinstance(msg, GotItem):
+            return self._on_item(msg, now)
+        if isinstance(msg, GotAck) and msg.result not in (
+            MissionResult.ACCEPTED,
+            MissionResult.INVALID_SEQUENCE,
+        ):
+            self._fail(result_name(msg.result), "the vehicle ended the download")
+        return []
+
+    def _on_count(self, msg: GotCount, now: float) -> list[Outgoing]:
+        if self.phase is not Phase.AWAIT_COUNT:
+            return []  # a duplicate of the count we already have
+        self._answered("count", now)
+        self._progress()
+        self.count = msg.count
+        if msg.count == 0:
+            self._go(Phase.DONE)
+            return self._out([self._ack()], now)
+        self._go(Phase.RECEIVING_ITEMS)
+        return self._out(self._fill(now), now)
+
+    def _on_item(self, msg: GotItem, now: float) -> list[Outgoing]:
+        if self.phase is not Phase.RECEIVING_ITEMS or self.count is None:
+            return []
+        seq = msg.item.seq
+        if not 0 <= seq < self.count or seq in self._received:
+            return []  # out of range, or a duplicate
+        asked = self._outstanding.pop(seq, None)
+        if asked is not None and not asked[1]:
+            self.rtt.sample(now - asked[0])  # Karn: only a request sent once measures
+        self._received[seq] = msg.item
+        self._progress()
+        if len(self._received) == self.count:
+            self._go(Phase.DONE)
+            return self._out([self._ack()], now)
+        return self._out(self._fill(now), now)
+
+    def _fill(self, now: float) -> list[Outgoing]:
+        """Ask for the next items never asked for, up to ``window`` outstanding."""
+        assert self.count is not None
+        out: list[Outgoing] = []
+        while len(self._outstanding) < self.window and self._next < self.count:
+            seq, self._next = self._next, self._next + 1
+            if seq in self._received:
+                continue  # arrived unasked (a vehicle may send items on its own)
+            self._outstanding[seq] = (now, False)
+            out.append(SendRequest(seq=seq, mission_type=self.mission_type))
+        return out
+
+    def _ack(self) -> SendAck:
+        return SendAck(result=MissionResult.ACCEPTED, mission_type=self.mission_type)
+
+    def _resend(self, now: float) -> list[Outgoing]:
+        if self.phase is Phase.AWAIT_COUNT:
+            return [SendRequestList(mission_type=self.mission_type)]
+        for seq in self._outstanding:
+            self._outstanding[seq] = (now, True)
+        return [SendRequest(seq=seq, mission_type=self.mission_type) for seq in self._outstanding]
+
+
+class Clear(_Transfer):
+    """Delete every item of one mission type on the vehicle."""
+
+    operation = "clear"
+
+    def start(self, now: float) -> list[Outgoing]:
+        self._await("ack", now)
+        return self._begin(Phase.CLEARING, [SendClearAll(mission_type=self.mission_type)], now)
+
+    def _handle(self, msg: Incoming, now: float) -> list[Outgoing]:
+        if not isinstance(msg, GotAck) or msg.result == MissionResult.INVALID_SEQUENCE:
+            return []
+        self._answered("ack", now)
+        if msg.result == MissionResult.ACCEPTED:
+            self._go(Phase.DONE)
+        else:
+            self._fail(result_name(msg.result))
+        return []
+
+    def _resend(self, now: float) -> list[Outgoing]:
+        return [SendClearAll(mission_type=self.mission_type)]
+
+
+class SetCurrent(_Transfer):
+    """Make item ``seq`` the one the vehicle runs next (MISSION type only)."""
+
+    operation = "set current"
+
+    def __init__(
+        self,
+        seq: int,
+        *,
+        rtt: RttEstimator | None = None,
+        max_retries: int = DEFAULT_MAX_RETRIES,
+    ) -> None:
+        super().__init__(MissionType.MISSION, rtt=rtt, max_retries=max_retries)
+        if seq < 0:
+            raise ValueError(f"seq must be >= 0, got {seq}")
+        self.seq = seq
+
+    def start(self, now: float) -> list[Outgoing]:
+        self._await("current", now)
+        return self._begin(Phase.SETTING_CURRENT, [SendSetCurrent(seq=self.seq)], now)
+
+    def _handle(self, msg: Incoming, now: float) -> list[Outgoing]:
+        if isinstance(msg, GotCurrent) and msg.seq == self.seq:
+            self._answered("current", now)
+            self._go(Phase.DONE)
+        elif isinstance(msg, GotAck) and msg.result not in (
+            MissionResult.ACCEPTED,
+            MissionResult.INVALID_SEQUENCE,
+        ):
+            self._fail(result_name(msg.result))
+        return []
+
+    def _resend(self, now: float) -> list[Outgoing]:
+        return [SendSetCurrent(seq=self.seq)]
+
+
+Transfer = Upload | Download | Clear | SetCurrent

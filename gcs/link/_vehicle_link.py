@@ -1,0 +1,590 @@
+"""One vehicle over one link: tracking, commands and mission transfers.
+
+:class:`MavlinkVehicle` implements :class:`gcs.VehicleControl`. It runs three tasks in an
+``asyncio.TaskGroup`` while open: the receiver (every message from the link updates the
+tracked :class:`~gcs.VehicleState` and reaches whoever waits for it), ground control's
+HEARTBEAT at 1 Hz, and the watchdog that marks the vehicle ``lost`` after 3 s of silence (it
+becomes ``ok`` again with the next message it sends).
+
+The ArduPilot habits it handles (Rover 4.7 SITL, as the issue measured them): SET_MODE is
+confirmed by the next HEARTBEAT showing the mode (a COMMAND_ACK for it is optional); arming is
+refused for tens of seconds after boot with the reason only in a STATUSTEXT, so :meth:`arm`
+retries while that reason is a transient one, until its deadline.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import dataclasses
+import math
+import re
+import struct
+from collections.abc import AsyncIterator, Callable, Iterator, Sequence
+from types import TracebackType
+from typing import Literal, Self
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from gcs._errors import CommandError, LinkError, MissionTransferError
+from gcs._vehicle import ItemReached, StateChanged, StatusText, VehicleEvent, VehicleState
+from gcs.link import _codec
+from gcs.link._codec import Message
+from gcs.link._link import Link, MavlinkLink
+from gcs.link._mission_protocol import (
+    DEFAULT_MAX_RETRIES,
+    Clear,
+    Download,
+    SetCurrent,
+    Transfer,
+    Upload,
+)
+from gcs.link._modes import mode_name, mode_number
+from gcs.link._rtt import RttEstimator
+from missions import ItemInt, MissionItem, MissionItemError, MissionType, from_item_int, to_item_int
+
+Direction = Literal["rx", "tx"]
+FrameCallback = Callable[[Direction, int, bytes], None]
+"""Called with every frame sent or received: direction, the vehicle's system id, the bytes."""
+
+LOST_AFTER_S = 3.0
+HEARTBEAT_PERIOD_S = 1.0
+COMMAND_RETRIES = 5
+MIN_COMMAND_TIMEOUT_S = 0.5
+# SET_MODE is confirmed by a HEARTBEAT, and those come at 1 Hz: wait a little longer.
+MODE_TIMEOUT_S = 1.5
+ARM_RETRY_S = 1.0
+
+_MAV_TYPE_GCS = 6
+_MAV_AUTOPILOT_INVALID = 8
+_MAV_MODE_FLAG_SAFETY_ARMED = 128
+_MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
+_MAV_CMD_DO_SET_RELAY = 181
+_MAV_CMD_DO_SET_SERVO = 183
+_MAV_CMD_MISSION_START = 300
+_MAV_CMD_COMPONENT_ARM_DISARM = 400
+_SET_MODE_MSG_ID = 11  # ArduPilot acknowledges SET_MODE with a COMMAND_ACK for this id
+
+MAV_RESULTS = {
+    0: "ACCEPTED",
+    1: "TEMPORARILY_REJECTED",
+    2: "DENIED",
+    3: "UNSUPPORTED",
+    4: "FAILED",
+    5: "IN_PROGRESS",
+    6: "CANCELLED",
+    7: "COMMAND_LONG_ONLY",
+    8: "COMMAND_INT_ONLY",
+    9: "COMMAND_UNSUPPORTED_MAV_FRAME",
+}
+# A refusal to arm that goes away by itself: the estimator, GPS or home are not ready yet.
+TRANSIENT_ARMING = re.compile(
+    r"position estimate|ekf|ahrs|gps|not ready|waiting|initialis|home|gyros|accels",
+    re.IGNORECASE,
+)
+
+
+@dataclasses.dataclass(frozen=True, slots=True, kw_only=True)
+class PumpConfig:
+    """How the pump is switched: a relay (DO_SET_RELAY) or, with ``servo`` set, a servo
+    output at ``pwm_on_us``/``pwm_off_us`` (DO_SET_SERVO)."""
+
+    relay: int = 0
+    servo: int | None = None
+    pwm_on_us: int = 1900
+    pwm_off_us: int = 1100
+
+
+def result_name(result: int) -> str:
+    """The MAV_RESULT name of a COMMAND_ACK result.
+
+    >>> result_name(4)
+    'FAILED'
+    """
+    return MAV_RESULTS.get(result, f"UNKNOWN_{result}")
+
+
+def _f32(value: float) -> float:
+    """``value`` as the wire carries it (a float32), so read-back comparisons are exact."""
+    return float(struct.unpack("<f", struct.pack("<f", value))[0])
+
+
+def _same(a: float, b: float) -> bool:
+    fa, fb = _f32(a), _f32(b)
+    return fa == fb or (math.isnan(fa) and math.isnan(fb))
+
+
+def compare_items(sent: Sequence[ItemInt], got: Sequence[ItemInt], *, skip_home: bool) -> str:
+    """The first difference between an uploaded mission and its read-back, or ``""``.
+
+    ``skip_home`` ignores item 0 of a MISSION: ArduPilot keeps its home position there and
+    reports its own, whatever was uploaded.
+    """
+    if len(sent) != len(got):
+        return f"the vehicle holds {len(got)} items, {len(sent)} were uploaded"
+    for a, b in zip(sent, got, strict=True):
+        if skip_home and a.seq == 0:
+            continue
+        for name in ("command", "frame", "x", "y", "autocontinue"):
+            if getattr(a, name) != getattr(b, name):
+                return f"item {a.seq}: {name} is {getattr(b, name)}, uploaded {getattr(a, name)}"
+        for name in ("param1", "param2", "param3", "param4", "z"):
+            if not _same(getattr(a, name), getattr(b, name)):
+                return f"item {a.seq}: {name} is {getattr(b, name)}, uploaded {getattr(a, name)}"
+    return ""
+
+
+class MavlinkVehicle:
+    """A vehicle reached over ``link`` (the first autopilot heard, or system ``sysid``).
+
+    Use as an async context manager; :func:`connect` opens the link and waits for the first
+    HEARTBEAT.
+    """
+
+    def __init__(
+        self,
+        link: Link,
+        *,
+        sysid: int | None = None,
+        on_frame: FrameCallback | None = None,
+        pump: PumpConfig | None = None,
+        rtt: RttEstimator | None = None,
+        max_retries: int = DEFAULT_MAX_RETRIES,
+        lost_after_s: float = LOST_AFTER_S,
+        heartbeat_period_s: float = HEARTBEAT_PERIOD_S,
+    ) -> None:
+        self.link = link
+        self._sysid = sysid
+        self._compid = 1
+        self._on_frame = on_frame
+        self._pump = pump if pump is not None else PumpConfig()
+        self.rtt = rtt if rtt is not None else RttEstimator()
+        self.max_retries = max_retries
+        self._lost_after_s = lost_after_s
+        self._heartbeat_period_s = heartbeat_period_s
+        self._state = VehicleState(sysid=sysid or 0)
+        self._custom_mode: int | None = None
+        self._subs: set[asyncio.Queue[Message]] = set()
+        self._event_subs: set[asyncio.Queue[VehicleEvent]] = set()
+        self._heard = asyncio.Event()
+        self._mission_lock = asyncio.Lock()
+        self._tasks: asyncio.TaskGroup | None = None
+        self._running: list[asyncio.Task[None]] = []
+        self.statustexts: list[StatusText] = []
+
+    # -- lifetime ------------------------------------------------------------------------------
+
+    async def __aenter__(self) -> Self:
+        self._tasks = asyncio.TaskGroup()
+        await self._tasks.__aenter__()
+        self._running = [
+            self._tasks.create_task(self._receive()),
+            self._tasks.create_task(self._heartbeat()),
+            self._tasks.create_task(self._watchdog()),
+        ]
+        return self
+
+    async def __aexit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        for task in self._running:
+            task.cancel()
+        if self._tasks is not None:
+            tasks, self._tasks = self._tasks, None
+            await tasks.__aexit__(exc_type, exc, tb)
+
+    async def wait_heartbeat(self, timeout_s: float) -> None:
+        """Wait until the vehicle has been heard; :class:`LinkError` after ``timeout_s``."""
+        try:
+            async with asyncio.timeout(timeout_s):
+                await self._heard.wait()
+        except TimeoutError:
+            raise LinkError(
+                connection=self.link.name, reason=f"no vehicle HEARTBEAT within {timeout_s:g} s"
+            ) from None
+
+    # -- what the caller sees ------------------------------------------------------------------
+
+    @property
+    def state(self) -> VehicleState:
+        return self._state
+
+    @property
+    def sysid(self) -> int | None:
+        return self._sysid
+
+    async def events(self) -> AsyncIterator[VehicleEvent]:
+        queue: asyncio.Queue[VehicleEvent] = asyncio.Queue()
+        self._event_subs.add(queue)
+        try:
+            while True:
+                yield await queue.get()
+        finally:
+            self._event_subs.discard(queue)
+
+    # -- the tasks -----------------------------------------------------------------------------
+
+    async def _receive(self) -> None:
+        loop = asyncio.get_running_loop()
+        while True:
+            try:
+                msg = await self.link.recv()
+            except LinkError:
+                return
+            src = msg.get_srcSystem()
+            if self._on_frame is not None:
+                self._on_frame("rx", src, bytes(msg.get_msgbuf()))
+            if self._sysid is None and self._is_autopilot_heartbeat(msg):
+                self._sysid, self._compid = src, msg.get_srcComponent()
+            if src != self._sysid:
+                continue
+            self._track(msg, loop.time())
+            for queue in self._subs:
+                queue.put_nowait(msg)
+
+    @staticmethod
+    def _is_autopilot_heartbeat(msg: Message) -> bool:
+        return bool(
+            msg.get_type() == "HEARTBEAT"
+            and msg.type != _MAV_TYPE_GCS
+            and msg.autopilot != _MAV_AUTOPILOT_INVALID
+        )
+
+    async def _heartbeat(self) -> None:
+        while True:
+            self._send(
+                mavlink2.MAVLink_heartbeat_message(
+                    _MAV_TYPE_GCS, _MAV_AUTOPILOT_INVALID, 0, 0, 0, 3
+                )
+            )
+            await asyncio.sleep(self._heartbeat_period_s)
+
+    async def _watchdog(self) -> None:
+        loop = asyncio.get_running_loop()
+        while True:
+            await asyncio.sleep(min(0.25, self._lost_after_s / 4))
+            heard = self._state.last_heard_s
+            if (
+                heard is not None
+                and self._state.link == "ok"
+                and loop.time() - heard > self._lost_after_s
+            ):
+                self._update(link="lost")
+
+    # -- tracking ------------------------------------------------------------------------------
+
+    def _track(self, msg: Message, now: float) -> None:
+        kind = msg.get_type()
+        changes: dict[str, object] = {"last_heard_s": now, "link": "ok", "sysid": self._sysid}
+        if kind == "HEARTBEAT" and msg.get_srcComponent() == self._compid:
+            self._custom_mode = msg.custom_mode
+            changes["mode"] = mode_name(msg.custom_mode)
+            changes["armed"] = bool(msg.base_mode & _MAV_MODE_FLAG_SAFETY_ARMED)
+            self._heard.set()
+        elif kind == "GLOBAL_POSITION_INT":
+            changes["lat_deg"] = msg.lat / 1e7
+            changes["lon_deg"] = msg.lon / 1e7
+            if msg.hdg != 65535:
+                changes["heading_deg"] = msg.hdg / 100.0
+            changes["speed_m_s"] = math.hypot(msg.vx, msg.vy) / 100.0
+        elif (kind == "SYS_STATUS" and msg.battery_remaining >= 0) or (
+            kind == "BATTERY_STATUS" and msg.battery_remaining >= 0
+        ):
+            changes["battery_pct"] = float(msg.battery_remaining)
+        elif kind == "MISSION_CURRENT":
+            changes["mission_seq"] = msg.seq
+            if msg.total not in (0, 65535):
+                changes["mission_total"] = msg.total
+        elif kind == "MISSION_ITEM_REACHED":
+            self._emit(ItemReached(sysid=msg.get_srcSystem(), seq=msg.seq))
+        elif kind == "STATUSTEXT":
+            text = StatusText(
+                sysid=msg.get_srcSystem(),
+                severity=msg.severity,
+                text=str(msg.text).rstrip("\x00"),
+            )
+            self.statustexts.append(text)
+            del self.statustexts[:-50]
+            self._emit(text)
+        self._update(**changes)
+
+    def _update(self, **changes: object) -> None:
+        new = dataclasses.replace(self._state, **changes)  # type: ignore[arg-type]
+        old = self._state
+        self._state = new
+        if dataclasses.replace(old, last_heard_s=None) != dataclasses.replace(
+            new, last_heard_s=None
+        ):
+            self._emit(StateChanged(state=new))
+
+    def _emit(self, event: VehicleEvent) -> None:
+        for queue in self._event_subs:
+            queue.put_nowait(event)
+
+    # -- sending -------------------------------------------------------------------------------
+
+    def _send(self, msg: Message) -> None:
+        data = self.link.send(msg)
+        if self._on_frame is not None:
+            self._on_frame("tx", self._sysid or 0, data)
+
+    def _target(self) -> tuple[int, int]:
+        if self._sysid is None:
+            raise LinkError(connection=self.link.name, reason="no vehicle heard yet")
+        return self._sysid, self._compid
+
+    @contextlib.contextmanager
+    def _subscription(self) -> Iterator[asyncio.Queue[Message]]:
+        queue: asyncio.Queue[Message] = asyncio.Queue()
+        self._subs.add(queue)
+        try:
+            yield queue
+        finally:
+            self._subs.discard(queue)
+
+    # -- mission transfers ---------------------------------------------------------------------
+
+    async def _run(self, machine: Transfer) -> None:
+        """Drive one state machine to its end over the link."""
+        loop = asyncio.get_running_loop()
+        target = self._target()
+        with self._subscription() as queue:
+            for out in machine.start(loop.time()):
+                self._send(_codec.encode(out, *target))
+            while not machine.finished:
+                assert machine.deadline is not None
+                try:
+                    async with asyncio.timeout_at(machine.deadline):
+                        msg = await queue.get()
+                except TimeoutError:
+                    outs = machine.on_timeout(loop.time())
+                else:
+                    incoming = _codec.decode(msg)
+                    if incoming is None:
+                        continue
+                    outs = machine.on_message(incoming, loop.time())
+                for out in outs:
+                    self._send(_codec.encode(out, *target))
+        if machine.error is not None:
+            raise machine.error
+
+    def _encode(self, items: Sequence[MissionItem], mission_type: MissionType) -> list[ItemInt]:
+        try:
+            return [
+                to_item_int(dataclasses.replace(item, mission_type=mission_type), seq)
+                for seq, item in enumerate(items)
+            ]
+        except MissionItemError as exc:
+            raise MissionTransferError(
+                operation="upload",
+                result="INVALID_ITEM",
+                mission_type=mission_type.name.lower(),
+                detail=str(exc),
+            ) from None
+
+    async def upload(
+        self, items: Sequence[MissionItem], mission_type: MissionType = MissionType.MISSION
+    ) -> None:
+        """Upload, then verify by reading the items back (see :func:`compare_items`)."""
+        mission_type = MissionType(mission_type)
+        wire = self._encode(items, mission_type)
+        async with self._mission_lock:
+            await self._run(Upload(wire, mission_type, rtt=self.rtt, max_retries=self.max_retries))
+            reader = Download(mission_type, rtt=self.rtt, max_retries=self.max_retries)
+            await self._run(reader)
+        difference = compare_items(
+            wire, reader.items, skip_home=mission_type is MissionType.MISSION
+        )
+        if difference:
+            raise MissionTransferError(
+                operation="verify",
+                result="MISMATCH",
+                mission_type=mission_type.name.lower(),
+                detail=difference,
+            )
+        if mission_type is MissionType.MISSION:
+            self._update(mission_total=len(wire))
+
+    async def upload_only(
+        self, items: Sequence[ItemInt], mission_type: MissionType = MissionType.MISSION
+    ) -> Upload:
+        """Upload already-encoded items without the read-back (benchmarks time this part)."""
+        machine = Upload(items, mission_type, rtt=self.rtt, max_retries=self.max_retries)
+        async with self._mission_lock:
+            await self._run(machine)
+        return machine
+
+    async def download(self, mission_type: MissionType = MissionType.MISSION) -> list[MissionItem]:
+        return [from_item_int(item) for item in await self.download_raw(mission_type)]
+
+    async def download_raw(self, mission_type: MissionType = MissionType.MISSION) -> list[ItemInt]:
+        machine = Download(MissionType(mission_type), rtt=self.rtt, max_retries=self.max_retries)
+        async with self._mission_lock:
+            await self._run(machine)
+        return machine.items
+
+    async def clear(self, mission_type: MissionType = MissionType.MISSION) -> None:
+        machine = Clear(MissionType(mission_type), rtt=self.rtt, max_retries=self.max_retries)
+        async with self._mission_lock:
+            await self._run(machine)
+
+    async def set_current(self, seq: int) -> None:
+        machine = SetCurrent(seq, rtt=self.rtt, max_retries=self.max_retries)
+        async with self._mission_lock:
+            await self._run(machine)
+
+    # -- commands ------------------------------------------------------------------------------
+
+    async def command(
+        self, name: str, command: int, *params: float, retries: int = COMMAND_RETRIES
+    ) -> None:
+        """Send COMMAND_LONG ``command`` until its COMMAND_ACK arrives (``confirmation``
+        counts the retries, as the command protocol asks). ACCEPTED returns, IN_PROGRESS keeps
+        waiting, any other result raises :class:`CommandError` with its name and the last
+        STATUSTEXT."""
+        loop = asyncio.get_running_loop()
+        target = self._target()
+        values = [float(p) for p in params] + [0.0] * (7 - len(params))
+        texts_before = len(self.statustexts)
+        with self._subscription() as queue:
+            for attempt in range(retries + 1):
+                self._send(
+                    mavlink2.MAVLink_command_long_message(*target, command, attempt, *values)
+                )
+                sent_at = loop.time()
+                deadline = sent_at + max(self.rtt.rto_s, MIN_COMMAND_TIMEOUT_S)
+                while True:
+                    try:
+                        async with asyncio.timeout_at(deadline):
+                            msg = await queue.get()
+                    except TimeoutError:
+                        break
+                    if msg.get_type() != "COMMAND_ACK" or msg.command != command:
+                        continue
+                    if attempt == 0:
+                        self.rtt.sample(loop.time() - sent_at)
+                    if msg.result == 0:
+                        return
+                    if msg.result == 5:  # IN_PROGRESS: the final ACK follows
+                        deadline = loop.time() + MODE_TIMEOUT_S * 4
+                        continue
+                    raise CommandError(
+                        command=name,
+                        result=result_name(msg.result),
+                        detail=self._texts_since(texts_before),
+                    )
+        raise CommandError(
+            command=name,
+            result="TIMEOUT",
+            detail=f"no COMMAND_ACK after {retries + 1} tries",
+        )
+
+    def _texts_since(self, index: int) -> str:
+        return "; ".join(t.text for t in self.statustexts[index:])
+
+    async def set_mode(self, mode: str) -> None:
+        try:
+            number = mode_number(mode)
+        except KeyError as exc:
+            raise CommandError(
+                command=f"set mode {mode}", result="UNKNOWN_MODE", detail=str(exc)
+            ) from None
+        loop = asyncio.get_running_loop()
+        target = self._target()
+        name = f"set mode {mode.upper()}"
+        texts_before = len(self.statustexts)
+        with self._subscription() as queue:
+            for _ in range(COMMAND_RETRIES + 1):
+                self._send(
+                    mavlink2.MAVLink_set_mode_message(
+                        target[0], _MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number
+                    )
+                )
+                deadline = loop.time() + max(self.rtt.rto_s, MODE_TIMEOUT_S)
+                while True:
+                    try:
+                        async with asyncio.timeout_at(deadline):
+                            msg = await queue.get()
+                    except TimeoutError:
+                        break
+                    kind = msg.get_type()
+                    if kind == "HEARTBEAT" and msg.get_srcComponent() == self._compid:
+                        if msg.custom_mode == number:
+                            return
+                    elif (
+                        kind == "COMMAND_ACK"
+                        and msg.command in (_SET_MODE_MSG_ID, 176)
+                        and msg.result not in (0, 5)
+                    ):
+                        raise CommandError(
+                            command=name,
+                            result=result_name(msg.result),
+                            detail=self._texts_since(texts_before),
+                        )
+        raise CommandError(
+            command=name,
+            result="TIMEOUT",
+            detail=f"no HEARTBEAT in {mode.upper()} after {COMMAND_RETRIES + 1} tries",
+        )
+
+    async def arm(self, *, deadline_s: float = 60.0) -> None:
+        loop = asyncio.get_running_loop()
+        give_up = loop.time() + deadline_s
+        while True:
+            texts_before = len(self.statustexts)
+            try:
+                await self.command("arm", _MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
+                return
+            except CommandError as exc:
+                reason = self._texts_since(texts_before) or exc.detail
+                transient = exc.result in ("FAILED", "TEMPORARILY_REJECTED", "DENIED") and bool(
+                    TRANSIENT_ARMING.search(reason)
+                )
+                if not transient or loop.time() + ARM_RETRY_S > give_up:
+                    raise CommandError(command="arm", result=exc.result, detail=reason) from None
+            await asyncio.sleep(ARM_RETRY_S)
+
+    async def disarm(self) -> None:
+        await self.command("disarm", _MAV_CMD_COMPONENT_ARM_DISARM, 0.0)
+
+    async def start_mission(self) -> None:
+        await self.command("mission start", _MAV_CMD_MISSION_START, 0.0, 0.0)
+
+    async def return_to_launch(self) -> None:
+        """Switch to RTL mode, as MAVProxy's ``rtl`` does (Rover has no RTL command)."""
+        await self.set_mode("RTL")
+
+    async def set_pump(self, on: bool) -> None:
+        pump = self._pump
+        name = f"pump {'on' if on else 'off'}"
+        if pump.servo is not None:
+            pwm = pump.pwm_on_us if on else pump.pwm_off_us
+            await self.command(name, _MAV_CMD_DO_SET_SERVO, float(pump.servo), float(pwm))
+        else:
+            await self.command(name, _MAV_CMD_DO_SET_RELAY, float(pump.relay), 1.0 if on else 0.0)
+
+
+@contextlib.asynccontextmanager
+async def connect(
+    connection: str,
+    *,
+    sysid: int | None = None,
+    signing_key: bytes | None = None,
+    on_frame: FrameCallback | None = None,
+    pump: PumpConfig | None = None,
+    timeout_s: float = 10.0,
+) -> AsyncIterator[MavlinkVehicle]:
+    """Open ``connection``, wait for the vehicle's HEARTBEAT, and yield the vehicle.
+
+    Raises :class:`LinkError` if the connection cannot be opened or no vehicle speaks within
+    ``timeout_s``.
+    """
+    async with (
+        MavlinkLink(connection, signing_key=signing_key) as link,
+        MavlinkVehicle(link, sysid=sysid, on_frame=on_frame, pump=pump) as vehicle,
+    ):
+        await vehicle.wait_heartbeat(timeout_s)
+        yield vehicle
