@@ -225,7 +225,10 @@ class Upload(_Transfer):
             if item.seq != index:
                 raise ValueError(f"item {index} has seq {item.seq}: items must be numbered 0..n-1")
             if item.mission_type != self.mission_type:
-                raise ValueError(f"item {index} is a {item.mission_type}, not {self.mission_type}")
+                raise ValueError(
+                    f"item {index} is of type {MissionType(item.mission_type).name}, "
+                    f"not {self.mission_type.name}"
+                )
         self.items = tuple(items)
         self._highest = -1  # highest seq requested so far
         self._last_sent: int | None = None

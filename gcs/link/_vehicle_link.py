@@ -194,7 +194,9 @@ class MavlinkVehicle:
             task.cancel()
         if self._tasks is not None:
             tasks, self._tasks = self._tasks, None
-            await tasks.__aexit__(exc_type, exc, tb)
+            # The body's own exception propagates as it is; handing it to the TaskGroup would
+            # wrap it in an ExceptionGroup that every caller would have to unpack.
+            await tasks.__aexit__(None, None, None)
 
     async def wait_heartbeat(self, timeout_s: float) -> None:
         """Wait until the vehicle has been heard; :class:`LinkError` after ``timeout_s``."""

@@ -36,7 +36,9 @@ class SimVehicle:
         arm_refusal_s: float = 0.0,
         reack_last_item: bool = True,
         drive: bool = False,
+        heartbeat_s: float = 1.0,
     ) -> None:
+        self.heartbeat_s = heartbeat_s
         self.sysid = sysid
         self.mav = m.MAVLink(None, srcSystem=sysid, srcComponent=1)
         self.rng = random.Random(seed)
@@ -84,15 +86,9 @@ class SimVehicle:
         beat = 0.0
         while True:
             now = loop.time()
-            if now - beat >= 1.0 or beat == 0.0:
+            if now - beat >= self.heartbeat_s or beat == 0.0:
                 beat = now
-                self.send(self._heartbeat())
-                self.send(m.MAVLink_sys_status_message(0, 0, 0, 0, 12000, 0, 87, 0, 0, 0, 0, 0, 0))
-                self.send(
-                    m.MAVLink_global_position_int_message(
-                        0, -353632621, 1491652374, 0, 0, 100, 0, 0, 9000
-                    )
-                )
+                self.telemetry()
             rx = self._rx
             if rx is not None:
                 if now - rx["last"] > self.upload_timeout_s:
@@ -103,6 +99,13 @@ class SimVehicle:
                 elif now - rx["asked"] > self.rerequest_s:
                     self._request(rx["next"], now)
             await asyncio.sleep(0.01)
+
+    def telemetry(self) -> None:
+        self.send(self._heartbeat())
+        self.send(m.MAVLink_sys_status_message(0, 0, 0, 0, 12000, 0, 87, 0, 0, 0, 0, 0, 0))
+        self.send(
+            m.MAVLink_global_position_int_message(0, -353632621, 1491652374, 0, 0, 100, 0, 0, 9000)
+        )
 
     def _heartbeat(self) -> Message:
         base = 1 | (128 if self.armed else 0)
@@ -285,6 +288,7 @@ async def on_tcp(sim: SimVehicle) -> AsyncIterator[int]:
 
     async def client(reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
         writers.append(writer)
+        sim.telemetry()  # a new client hears the vehicle at once
         try:
             while data := await reader.read(65536):
                 for msg in parser.parse_buffer(data) or []:
