@@ -21,7 +21,8 @@ from missions import Cmd, MissionItem, MissionType
 def _load_sim() -> object:
     path = Path(__file__).with_name("_link_vehicle.py")
     spec = importlib.util.spec_from_file_location("_link_vehicle", path)
-    assert spec is not None and spec.loader is not None
+    assert spec is not None
+    assert spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     sys.modules["_link_vehicle"] = module
     spec.loader.exec_module(module)
@@ -100,7 +101,8 @@ def test_two_hundred_items_upload_at_thirty_percent_loss_over_tcp() -> None:
             return took
 
     took = run(main())
-    assert isinstance(took, float) and took < 45
+    assert isinstance(took, float)
+    assert took < 45
 
 
 def test_tracking_mode_armed_position_battery_and_commands_over_tcp() -> None:
@@ -108,10 +110,13 @@ def test_tracking_mode_armed_position_battery_and_commands_over_tcp() -> None:
         sim = SimVehicle(drive=True)
         async with on_tcp(sim) as port, connect(f"tcp:127.0.0.1:{port}") as vehicle:
             state = vehicle.state
-            assert state.sysid == 1 and state.link == "ok" and state.mode == "MANUAL"
+            assert state.sysid == 1
+            assert state.link == "ok"
+            assert state.mode == "MANUAL"
             assert state.lat_deg == pytest.approx(-35.3632621)
             assert state.lon_deg == pytest.approx(149.1652374)
-            assert state.battery_pct == 87.0 and state.heading_deg == 90.0
+            assert state.battery_pct == 87.0
+            assert state.heading_deg == 90.0
             await vehicle.upload(waypoints(4))
             assert vehicle.state.mission_total == 4
             events = vehicle.events()
@@ -135,7 +140,8 @@ def test_tracking_mode_armed_position_battery_and_commands_over_tcp() -> None:
             await vehicle.set_pump(False)
             assert sim.relay == {0: 0}
             await vehicle.return_to_launch()
-            assert sim.mode == 11 and vehicle.state.mode == "RTL"
+            assert sim.mode == 11
+            assert vehicle.state.mode == "RTL"
             await vehicle.disarm()
             assert not sim.armed
             await vehicle.set_current(2)
@@ -188,7 +194,8 @@ def test_no_space_is_reported_by_name() -> None:
         try:
             with pytest.raises(MissionTransferError) as caught:
                 await vehicle.upload(waypoints(11))
-            assert caught.value.result == "NO_SPACE" and caught.value.operation == "upload"
+            assert caught.value.result == "NO_SPACE"
+            assert caught.value.operation == "upload"
         finally:
             await gen.aclose()
 
@@ -211,7 +218,8 @@ def test_a_read_back_that_differs_fails_the_verification() -> None:
         try:
             with pytest.raises(MissionTransferError) as caught:
                 await vehicle.upload(waypoints(4))
-            assert caught.value.result == "MISMATCH" and caught.value.operation == "verify"
+            assert caught.value.result == "MISMATCH"
+            assert caught.value.operation == "verify"
             assert "item 2: x" in caught.value.detail
         finally:
             await gen.aclose()
@@ -290,7 +298,8 @@ def test_refused_commands_name_the_result() -> None:
         try:
             with pytest.raises(CommandError) as caught:
                 await vehicle.start_mission()  # no mission, not armed
-            assert caught.value.result == "FAILED" and caught.value.command == "mission start"
+            assert caught.value.result == "FAILED"
+            assert caught.value.command == "mission start"
             with pytest.raises(CommandError) as caught:
                 await vehicle.set_mode("ACRO")  # the simulated vehicle refuses it
             assert caught.value.result == "FAILED"
@@ -339,7 +348,8 @@ def test_a_silent_vehicle_is_lost_and_comes_back_by_itself() -> None:
             await asyncio.sleep(0.2)  # the next HEARTBEAT
             assert vehicle.state.link == "ok"
             collector.cancel()
-            assert "lost" in seen and seen[-1] == "ok"
+            assert "lost" in seen
+            assert seen[-1] == "ok"
         finally:
             await gen.aclose()
 
@@ -357,9 +367,11 @@ def test_every_frame_reaches_the_callback() -> None:
             await gen.aclose()
         tx = [f for f in frames if f[0] == "tx"]
         rx = [f for f in frames if f[0] == "rx"]
-        assert tx and rx
+        assert tx
+        assert rx
         assert all(b[0] == 0xFD for _, _, b in frames)  # MAVLink 2 frames, raw
-        assert {s for _, s, _ in rx} == {1} and {s for _, s, _ in tx} <= {0, 1}
+        assert {s for _, s, _ in rx} == {1}
+        assert {s for _, s, _ in tx} <= {0, 1}
         assert any(b[7:10] == bytes([73, 0, 0]) for _, _, b in tx)  # MISSION_ITEM_INT (73)
 
     run(main())

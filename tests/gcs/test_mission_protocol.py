@@ -66,9 +66,11 @@ def test_upload_answers_legacy_requests_and_is_done_only_on_the_ack() -> None:
     assert up.on_message(req(1, legacy=False), 0.02) == [SendItem(item=items[1])]
     assert up.on_message(req(2), 0.03) == [SendItem(item=items[2])]
     # The last item went out: MAVProxy would call this done. It is not, until the ACK.
-    assert up.phase is Phase.AWAIT_ACK and not up.finished
+    assert up.phase is Phase.AWAIT_ACK
+    assert not up.finished
     assert up.on_message(ack(), 0.04) == []
-    assert up.phase is Phase.DONE and up.error is None
+    assert up.phase is Phase.DONE
+    assert up.error is None
 
 
 def test_upload_answers_duplicated_and_reordered_requests() -> None:
@@ -118,7 +120,8 @@ def test_a_refusal_fails_with_the_ack_result_by_name(result: MissionResult, name
     up.on_message(ack(result), 0.1)
     assert up.phase is Phase.FAILED
     assert isinstance(up.error, MissionTransferError)
-    assert up.error.result == name and up.error.operation == "upload"
+    assert up.error.result == name
+    assert up.error.operation == "upload"
     assert name in str(up.error)
 
 
@@ -146,7 +149,8 @@ def test_timeouts_resend_and_progress_resets_the_retry_count() -> None:
     up.on_timeout(20.0)
     up.on_timeout(30.0)
     assert up.phase is Phase.FAILED
-    assert up.error is not None and up.error.result == "TIMEOUT"
+    assert up.error is not None
+    assert up.error.result == "TIMEOUT"
 
 
 def test_the_timeout_follows_the_measured_round_trip() -> None:
@@ -249,7 +253,8 @@ def test_download_fails_when_the_vehicle_cancels() -> None:
     down.start(0.0)
     down.on_message(GotCount(count=3, mission_type=MISSION), 0.0)
     down.on_message(ack(MissionResult.OPERATION_CANCELLED), 0.0)
-    assert down.error is not None and down.error.result == "OPERATION_CANCELLED"
+    assert down.error is not None
+    assert down.error.result == "OPERATION_CANCELLED"
     with pytest.raises(RuntimeError):
         _ = down.items
 
@@ -266,7 +271,8 @@ def test_clear_resends_until_acked_and_reports_a_refusal() -> None:
     refused = Clear(MISSION)
     refused.start(0.0)
     refused.on_message(ack(MissionResult.DENIED), 0.0)
-    assert refused.error is not None and refused.error.result == "DENIED"
+    assert refused.error is not None
+    assert refused.error.result == "DENIED"
     assert refused.error.operation == "clear"
 
 
@@ -360,4 +366,5 @@ def test_two_hundred_items_arrive_intact_at_thirty_percent_loss_both_ways(seed: 
 
 def test_a_clean_link_needs_no_retry() -> None:
     ok, seconds, _ = _simulate_upload(100, 0.0, 0)
-    assert ok and seconds == pytest.approx(100 * 2 * 0.005 + 0.005, rel=0.01)
+    assert ok
+    assert seconds == pytest.approx(100 * 2 * 0.005 + 0.005, rel=0.01)
