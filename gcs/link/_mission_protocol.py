@@ -57,6 +57,7 @@ from gcs.link._rtt import RttEstimator
 from missions import ItemInt, MissionType
 
 DEFAULT_MAX_RETRIES = 20
+INITIAL_ITEM_TIMEOUT_S = 0.25
 
 
 class Phase(enum.Enum):
@@ -82,7 +83,9 @@ _TRANSITIONS: dict[Phase, frozenset[Phase]] = {
             Phase.SETTING_CURRENT,
         }
     ),
-    Phase.AWAIT_REQUEST: frozenset({Phase.SENDING_ITEMS, Phase.AWAIT_ACK, Phase.FAILED}),
+    Phase.AWAIT_REQUEST: frozenset(
+        {Phase.AWAIT_REQUEST, Phase.SENDING_ITEMS, Phase.AWAIT_ACK, Phase.FAILED}
+    ),
     Phase.SENDING_ITEMS: frozenset({Phase.SENDING_ITEMS, Phase.AWAIT_ACK, Phase.FAILED}),
     Phase.AWAIT_ACK: frozenset({Phase.AWAIT_ACK, Phase.DONE, Phase.FAILED}),
     Phase.AWAIT_COUNT: frozenset({Phase.RECEIVING_ITEMS, Phase.DONE, Phase.FAILED}),
@@ -177,9 +180,12 @@ class _Transfer:
         if self.phase is Phase.IDLE or self.finished:
             raise RuntimeError(f"{self.operation}: {what} in phase {self.phase.name}")
 
+    def _timeout_s(self) -> float:
+        return self.rtt.rto_s
+
     def _out(self, out: list[Outgoing], now: float) -> list[Outgoing]:
         if not self.finished:
-            self.deadline = now + self.rtt.rto_s
+            self.deadline = now + self._timeout_s()
         self.sent += len(out)
         return out
 
@@ -208,7 +214,23 @@ class _Transfer:
 
 
 class Upload(_Transfer):
-    """Send ``items`` (``ItemInt`` with ``seq`` 0..n-1, all of one mission type)."""
+    """Send ``items`` (``ItemInt`` with ``seq`` 0..n-1, all of one mission type).
+
+    Recovery on a timeout is go-back-N: every item from the one the vehicle asked for last up
+    to one past the furthest ever sent goes out again, in order. ArduPilot
+    (``MissionItemProtocol.cpp``) takes any item whose ``seq`` is the one it expects, asked for
+    or not, and answers any other with a non-final INVALID_SEQUENCE; so when the message lost
+    was the vehicle's request for the next item, the extra items move the upload on at once
+    instead of after ArduPilot's own 1 s re-request (which alone makes a 200-item upload at
+    30 % loss fail about one time in four against its 8 s cancel). Each timeout without
+    progress reaches one item further. On a clean link no timeout fires and nothing extra is
+    sent.
+
+    The final MISSION_ACK can be lost too. ArduPilot answers the repeated last item with
+    MISSION_ACK ERROR, since it is no longer receiving; that ERROR, after a repeat, ends the
+    upload as ``confirmed = False``: the vehicle's verdict was lost, and only reading the
+    mission back can tell (the driver always does).
+    """
 
     operation = "upload"
 
@@ -230,12 +252,25 @@ class Upload(_Transfer):
                     f"not {self.mission_type.name}"
                 )
         self.items = tuple(items)
-        self._highest = -1  # highest seq requested so far
-        self._last_sent: int | None = None
+        self.confirmed = False  # the vehicle's ACCEPTED arrived
         self.requests = 0
+        self._highest = -1  # highest seq requested so far
+        self._furthest = -1  # highest seq sent so far
+        self._last_out = False  # the last item has been sent at least once
+        self._repeated_last = False  # ... and then something was sent again
+
+    def _timeout_s(self) -> float:
+        # Until the link is measured: the spec's defaults, 1.5 s for the count and 250 ms per
+        # item. The item timeout must stay under the vehicle's own re-request period (1 s on
+        # ArduPilot): a request the vehicle repeats on its timer would otherwise pass for a
+        # slow reply and, measured, inflate every later timeout.
+        if self.rtt.samples:
+            return self.rtt.rto_s
+        return INITIAL_ITEM_TIMEOUT_S if self._highest >= 0 else self.rtt.rto_s
 
     def start(self, now: float) -> list[Outgoing]:
-        self._await(("request", 0) if self.items else "ack", now)
+        # The count's reply is not timed: ArduPilot may answer it from its re-request timer.
+        self._last_out = not self.items
         return self._begin(
             Phase.AWAIT_REQUEST if self.items else Phase.AWAIT_ACK,
             [SendCount(count=len(self.items), mission_type=self.mission_type)],
@@ -257,34 +292,43 @@ class Upload(_Transfer):
         if msg.seq > self._highest:
             self._highest = msg.seq
             self._progress()
-        self._last_sent = msg.seq
-        if msg.seq == len(self.items) - 1:
-            self._await("ack", now)
-        else:
-            self._await(("request", msg.seq + 1), now)
+        self._await(("request", msg.seq + 1) if msg.seq + 1 < len(self.items) else "ack", now)
         # A stale, reordered request for an earlier item does not move us back: the vehicle
         # decides what it still needs, so answer it and wait for the next.
-        phase = Phase.AWAIT_ACK if self._highest == len(self.items) - 1 else Phase.SENDING_ITEMS
-        self._go(phase)
-        return self._out([SendItem(item=self.items[msg.seq])], now)
+        return self._out(self._send([msg.seq]), now)
+
+    def _send(self, seqs: list[int]) -> list[Outgoing]:
+        last = len(self.items) - 1
+        if self._last_out:
+            self._repeated_last = True
+        if last in seqs:
+            self._last_out = True
+        self._furthest = max(self._furthest, *seqs)
+        self._go(Phase.AWAIT_ACK if self._last_out else Phase.SENDING_ITEMS)
+        return [SendItem(item=self.items[seq]) for seq in seqs]
 
     def _on_ack(self, msg: GotAck, now: float) -> list[Outgoing]:
         if msg.result == MissionResult.INVALID_SEQUENCE:
             return []  # not final: the vehicle asks again for what it wants
         if msg.result == MissionResult.ACCEPTED:
-            if self.phase is Phase.AWAIT_ACK:
+            if self._last_out:
                 self._answered("ack", now)
+                self.confirmed = True
                 self._go(Phase.DONE)
             # An ACCEPTED before the last item went out is a stale ACK of an earlier
             # transfer (a duplicate arriving late): it says nothing about this one.
+            return []
+        if msg.result == MissionResult.ERROR and self._repeated_last:
+            self._go(Phase.DONE)  # unconfirmed: the verdict was lost (see the class docstring)
             return []
         self._fail(result_name(msg.result), f"the vehicle refused after {self._highest + 1} items")
         return []
 
     def _resend(self, now: float) -> list[Outgoing]:
-        if self._last_sent is None:
+        if self._highest < 0:
             return [SendCount(count=len(self.items), mission_type=self.mission_type)]
-        return [SendItem(item=self.items[self._last_sent])]
+        end = min(self._furthest + 2, len(self.items))
+        return self._send(list(range(self._highest, end)))
 
 
 class Download(_Transfer):

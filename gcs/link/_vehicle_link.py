@@ -171,6 +171,7 @@ class MavlinkVehicle:
         self._tasks: asyncio.TaskGroup | None = None
         self._running: list[asyncio.Task[None]] = []
         self.statustexts: list[StatusText] = []
+        self._pings: dict[int, float] = {}  # TIMESYNC ts1 -> sent at (s)
 
     # -- lifetime ------------------------------------------------------------------------------
 
@@ -207,6 +208,18 @@ class MavlinkVehicle:
             raise LinkError(
                 connection=self.link.name, reason=f"no vehicle HEARTBEAT within {timeout_s:g} s"
             ) from None
+
+    async def measure_rtt(self, *, count: int = 3, timeout_s: float = 1.0) -> None:
+        """Time a few TIMESYNC round trips, so the first transfer already has a measured
+        timeout; a vehicle that does not answer leaves the spec's default in place."""
+        loop = asyncio.get_running_loop()
+        give_up = loop.time() + timeout_s
+        before = self.rtt.samples
+        for _ in range(count):
+            self.ping()
+            while self.rtt.samples == before and loop.time() < give_up:
+                await asyncio.sleep(0.005)
+            before = self.rtt.samples
 
     # -- what the caller sees ------------------------------------------------------------------
 
@@ -262,7 +275,18 @@ class MavlinkVehicle:
                     _MAV_TYPE_GCS, _MAV_AUTOPILOT_INVALID, 0, 0, 0, 3
                 )
             )
+            if self._sysid is not None:
+                self.ping()
             await asyncio.sleep(self._heartbeat_period_s)
+
+    def ping(self) -> None:
+        """Send a TIMESYNC request; its reply (ArduPilot answers every one) times the round
+        trip for :attr:`rtt`. ``ts1`` is our monotonic clock in ns, echoed back unchanged."""
+        now_ns = int(asyncio.get_running_loop().time() * 1e9)
+        self._pings[now_ns] = now_ns / 1e9
+        while len(self._pings) > 16:
+            del self._pings[next(iter(self._pings))]
+        self._send(mavlink2.MAVLink_timesync_message(0, now_ns))
 
     async def _watchdog(self) -> None:
         loop = asyncio.get_running_loop()
@@ -300,6 +324,10 @@ class MavlinkVehicle:
             changes["mission_seq"] = msg.seq
             if msg.total not in (0, 65535):
                 changes["mission_total"] = msg.total
+        elif kind == "TIMESYNC" and msg.tc1 != 0:
+            sent_at = self._pings.pop(msg.ts1, None)
+            if sent_at is not None:
+                self.rtt.sample(now - sent_at)
         elif kind == "MISSION_ITEM_REACHED":
             self._emit(ItemReached(sysid=msg.get_srcSystem(), seq=msg.seq))
         elif kind == "STATUSTEXT":
@@ -417,6 +445,20 @@ class MavlinkVehicle:
         machine = Upload(items, mission_type, rtt=self.rtt, max_retries=self.max_retries)
         async with self._mission_lock:
             await self._run(machine)
+            if not machine.confirmed:
+                # The vehicle's ACK was lost (see Upload): only the read-back can tell.
+                reader = Download(mission_type, rtt=self.rtt, max_retries=self.max_retries)
+                await self._run(reader)
+                difference = compare_items(
+                    items, reader.items, skip_home=mission_type is MissionType.MISSION
+                )
+                if difference:
+                    raise MissionTransferError(
+                        operation="upload",
+                        result="UNCONFIRMED",
+                        mission_type=mission_type.name.lower(),
+                        detail=f"the vehicle's MISSION_ACK was lost and {difference}",
+                    )
         return machine
 
     async def download(self, mission_type: MissionType = MissionType.MISSION) -> list[MissionItem]:
@@ -484,6 +526,12 @@ class MavlinkVehicle:
             detail=f"no COMMAND_ACK after {retries + 1} tries",
         )
 
+    async def _wait_statustext(self, index: int, timeout_s: float) -> None:
+        loop = asyncio.get_running_loop()
+        give_up = loop.time() + timeout_s
+        while len(self.statustexts) == index and loop.time() < give_up:
+            await asyncio.sleep(0.01)
+
     def _texts_since(self, index: int) -> str:
         return "; ".join(t.text for t in self.statustexts[index:])
 
@@ -541,6 +589,9 @@ class MavlinkVehicle:
                 await self.command("arm", _MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
                 return
             except CommandError as exc:
+                if exc.result != "TIMEOUT" and len(self.statustexts) == texts_before:
+                    # The reason may follow the COMMAND_ACK: give it a moment to arrive.
+                    await self._wait_statustext(texts_before, max(self.rtt.rto_s, 0.3))
                 reason = self._texts_since(texts_before) or exc.detail
                 transient = exc.result in ("FAILED", "TEMPORARILY_REJECTED", "DENIED") and bool(
                     TRANSIENT_ARMING.search(reason)
@@ -589,4 +640,5 @@ async def connect(
         MavlinkVehicle(link, sysid=sysid, on_frame=on_frame, pump=pump) as vehicle,
     ):
         await vehicle.wait_heartbeat(timeout_s)
+        await vehicle.measure_rtt()
         yield vehicle

@@ -30,11 +30,11 @@ class SimVehicle:
         loss: float = 0.0,
         seed: int = 0,
         legacy_requests: bool = True,
-        rerequest_s: float = 0.1,
+        rerequest_s: float = 1.0,
         upload_timeout_s: float = 8.0,
         capacity: int = 1000,
         arm_refusal_s: float = 0.0,
-        reack_last_item: bool = True,
+        reack_last_item: bool = False,
         drive: bool = False,
         heartbeat_s: float = 1.0,
     ) -> None:
@@ -151,6 +151,8 @@ class SimVehicle:
             done = self._last_done
             if self.reack_last_item and done == (msg.mission_type, msg.seq + 1):
                 self.send(m.MAVLink_mission_ack_message(255, 190, ACCEPTED, msg.mission_type))
+            else:  # ArduPilot: an item while not receiving is an ERROR
+                self.send(m.MAVLink_mission_ack_message(255, 190, 1, msg.mission_type))
             return
         if msg.seq != rx["next"]:
             self.send(m.MAVLink_mission_ack_message(255, 190, INVALID_SEQUENCE, msg.mission_type))

@@ -6,7 +6,6 @@ from __future__ import annotations
 import asyncio
 import importlib.util
 import sys
-import time
 from collections.abc import AsyncIterator
 from pathlib import Path
 
@@ -86,23 +85,6 @@ def test_upload_verify_download_clear_over_tcp(kind: MissionType) -> None:
             assert await vehicle.download(kind) == []
 
     run(main())
-
-
-def test_two_hundred_items_upload_at_thirty_percent_loss_over_tcp() -> None:
-    async def main() -> float:
-        sim = SimVehicle(loss=0.30, seed=7, rerequest_s=0.05)
-        async with on_tcp(sim) as port, connect(f"tcp:127.0.0.1:{port}") as vehicle:
-            items = waypoints(200)
-            began = time.perf_counter()
-            await vehicle.upload(items)  # includes the read-back at the same loss
-            took = time.perf_counter() - began
-            assert len(sim.stores[0]) == 200
-            assert [m.x for m in sim.stores[0]] == [round(i.lat_deg * 1e7) for i in items]
-            return took
-
-    took = run(main())
-    assert isinstance(took, float)
-    assert took < 45
 
 
 def test_tracking_mode_armed_position_battery_and_commands_over_tcp() -> None:

@@ -145,7 +145,7 @@ def test_timeouts_resend_and_progress_resets_the_retry_count() -> None:
     assert up.retries == 2
     up.on_message(req(0), 2.5)  # progress
     assert up.retries == 0
-    assert up.on_timeout(10.0) == [SendItem(item=items[0])]
+    assert up.on_timeout(10.0) == [SendItem(item=items[0]), SendItem(item=items[1])]
     up.on_timeout(20.0)
     up.on_timeout(30.0)
     assert up.phase is Phase.FAILED
@@ -155,28 +155,81 @@ def test_timeouts_resend_and_progress_resets_the_retry_count() -> None:
 
 def test_the_timeout_follows_the_measured_round_trip() -> None:
     rtt = RttEstimator(min_rto_s=0.05)
-    up = Upload(wire(50), MISSION, rtt=rtt)
-    up.start(0.0)
-    assert up.deadline == pytest.approx(1.5)  # the spec's default before any measurement
-    now = 0.0
-    for seq in range(50):
-        now += 0.02  # the vehicle answers every 20 ms
-        up.on_message(req(seq), now)
+    items = wire(50)
+    down = Download(MISSION, rtt=rtt, window=1)
+    down.start(0.0)
+    assert down.deadline == pytest.approx(1.5)  # the spec's default before any measurement
+    now = 0.02
+    down.on_message(GotCount(count=50, mission_type=MISSION), now)
+    for item in items[:-1]:
+        now += 0.02  # the vehicle answers every request in 20 ms
+        down.on_message(GotItem(item=item), now)
     assert rtt.samples == 50
     assert rtt.srtt_s == pytest.approx(0.02, rel=0.05)
-    assert up.deadline == pytest.approx(now + rtt.rto_s)
+    assert down.deadline == pytest.approx(now + rtt.rto_s)
     assert 0.05 <= rtt.rto_s < 0.2
+    # The upload that follows uses it.
+    up = Upload(wire(3), MISSION, rtt=rtt)
+    up.start(now)
+    assert up.deadline == pytest.approx(now + rtt.rto_s)
+
+
+def test_an_unmeasured_upload_uses_the_spec_timeouts_and_times_items_not_the_count() -> None:
+    rtt = RttEstimator()
+    up = Upload(wire(3), MISSION, rtt=rtt)
+    up.start(0.0)
+    assert up.deadline == pytest.approx(1.5)  # MISSION_COUNT
+    up.on_message(req(0), 1.01)  # maybe the vehicle's 1 s re-request: not a sample
+    assert rtt.samples == 0
+    assert up.deadline == pytest.approx(1.01 + 0.25)  # per item, under ArduPilot's 1 s timer
+    up.on_message(req(1), 1.03)
+    assert rtt.samples == 1
+    assert rtt.srtt_s == pytest.approx(0.02)
 
 
 def test_karn_a_resent_request_gives_no_sample() -> None:
     rtt = RttEstimator()
-    up = Upload(wire(2), MISSION, rtt=rtt)
-    up.start(0.0)
-    up.on_timeout(1.5)  # COUNT resent
-    up.on_message(req(0), 1.6)
+    clear = Clear(MISSION, rtt=rtt)
+    clear.start(0.0)
+    clear.on_timeout(1.5)  # CLEAR_ALL resent: the ACK cannot be matched to one copy
+    clear.on_message(ack(), 1.6)
     assert rtt.samples == 0
-    up.on_message(req(1), 1.7)
+    again = Clear(MISSION, rtt=rtt)
+    again.start(2.0)
+    again.on_message(ack(), 2.1)
     assert rtt.samples == 1
+
+
+def test_a_timeout_sends_the_requested_item_and_the_next() -> None:
+    items = wire(4)
+    up = Upload(items, MISSION, rtt=RttEstimator(initial_rto_s=1.0))
+    up.start(0.0)
+    up.on_message(req(0), 0.1)
+    up.on_message(req(1), 0.2)
+    # The request for item 2 is lost: item 1 again, and item 2 unasked.
+    assert up.on_timeout(5.0) == [SendItem(item=items[1]), SendItem(item=items[2])]
+    assert up.on_message(ack(MissionResult.INVALID_SEQUENCE), 5.1) == []
+    assert up.on_message(req(3), 5.2) == [SendItem(item=items[3])]
+    up.on_message(ack(), 5.3)
+    assert up.confirmed
+
+
+def test_error_for_a_repeated_last_item_means_the_ack_was_lost() -> None:
+    items = wire(2)
+    up = Upload(items, MISSION, rtt=RttEstimator(initial_rto_s=1.0))
+    up.start(0.0)
+    up.on_message(req(0), 0.1)
+    up.on_message(req(1), 0.2)  # last item out; the ACCEPTED that follows is lost
+    assert up.on_timeout(5.0) == [SendItem(item=items[1])]
+    up.on_message(ack(MissionResult.ERROR), 5.1)  # ArduPilot: "not receiving"
+    assert up.phase is Phase.DONE
+    assert not up.confirmed
+    fresh = Upload(items, MISSION)
+    fresh.start(0.0)
+    fresh.on_message(req(0), 0.1)
+    fresh.on_message(ack(MissionResult.ERROR), 0.2)  # a real refusal
+    assert fresh.error is not None
+    assert fresh.error.result == "ERROR"
 
 
 def test_an_empty_upload_is_done_on_the_ack() -> None:
@@ -289,40 +342,48 @@ def test_set_current_is_confirmed_by_mission_current() -> None:
 
 
 class _VirtualVehicle:
-    """The vehicle side, ArduPilot-like (re-requests every 0.1 s), for an event simulation."""
+    """The vehicle side as ArduPilot does it (MissionItemProtocol.cpp), for an event
+    simulation: re-requests after 1 s, cancels after 8 s without an item, takes any item whose
+    seq it expects, answers others with INVALID_SEQUENCE, and answers an item after the upload
+    ended with ERROR."""
 
     def __init__(self) -> None:
         self.expect = 0
         self.count = 0
         self.items: list[ItemInt] = []
-        self.done = False
+        self.receiving = False
+        self.last_item_s = 0.0
 
-    def on(self, out: object, kind: MissionType) -> list[object]:
+    def on(self, out: object, kind: MissionType, now: float) -> list[object]:
         if isinstance(out, SendCount):
             self.count, self.expect, self.items = out.count, 0, []
+            self.receiving, self.last_item_s = True, now
             return [req(0, kind)]
         if isinstance(out, SendItem):
-            if self.done and out.item.seq == self.count - 1:
-                return [ack(MissionResult.ACCEPTED, kind)]
+            if not self.receiving:
+                return [ack(MissionResult.ERROR, kind)]
             if out.item.seq != self.expect:
                 return [ack(MissionResult.INVALID_SEQUENCE, kind)]
             self.items.append(out.item)
             self.expect += 1
+            self.last_item_s = now
             if self.expect == self.count:
-                self.done = True
+                self.receiving = False
                 return [ack(MissionResult.ACCEPTED, kind)]
             return [req(self.expect, kind)]
         return []
 
 
-def _simulate_upload(n: int, loss: float, seed: int) -> tuple[bool, float, list[ItemInt]]:
+def _simulate_upload(n: int, loss: float, seed: int) -> tuple[bool, float, list[ItemInt], Upload]:
     """Upload ``n`` items through ``loss`` each way; returns (ok, seconds, what arrived)."""
     rng = random.Random(seed)
     kind = MISSION
     items = wire(n)
-    up = Upload(items, kind, rtt=RttEstimator(min_rto_s=0.05))
-    vehicle = _VirtualVehicle()
     one_way_s = 0.005
+    rtt = RttEstimator(min_rto_s=0.05)
+    rtt.sample(2 * one_way_s)  # what the link measured before (a command, a download)
+    up = Upload(items, kind, rtt=rtt)
+    vehicle = _VirtualVehicle()
     events: list[tuple[float, int, str, object]] = []
     tie = itertools.count()
 
@@ -336,35 +397,43 @@ def _simulate_upload(n: int, loss: float, seed: int) -> tuple[bool, float, list[
     last_request_s = now
     while not up.finished and now < 3600:
         next_event = events[0][0] if events else float("inf")
-        vehicle_timer = last_request_s + 0.1 if not vehicle.done and vehicle.count else 1e9
+        vehicle_timer = last_request_s + 1.0 if vehicle.receiving else float("inf")
         assert up.deadline is not None
         now = min(next_event, up.deadline, vehicle_timer)
         if now == vehicle_timer:
             last_request_s = now
-            transmit(now, [req(vehicle.expect, kind)], "ground")
+            if now - vehicle.last_item_s > 8.0:
+                vehicle.receiving = False
+                transmit(now, [ack(MissionResult.OPERATION_CANCELLED, kind)], "ground")
+            else:
+                transmit(now, [req(vehicle.expect, kind)], "ground")
         elif now == up.deadline and now < next_event:
             transmit(now, list(up.on_timeout(now)), "vehicle")
         else:
             _, _, to, msg = heapq.heappop(events)
             if to == "vehicle":
-                replies = vehicle.on(msg, kind)
+                replies = vehicle.on(msg, kind, now)
                 if replies and isinstance(replies[0], GotRequest):
                     last_request_s = now
                 transmit(now, replies, "ground")
             else:
                 assert isinstance(msg, GotRequest | GotAck)
                 transmit(now, list(up.on_message(msg, now)), "vehicle")
-    return up.phase is Phase.DONE, now, vehicle.items
+    return up.phase is Phase.DONE, now, vehicle.items, up
 
 
 @pytest.mark.parametrize("seed", range(100))
 def test_two_hundred_items_arrive_intact_at_thirty_percent_loss_both_ways(seed: int) -> None:
-    ok, seconds, arrived = _simulate_upload(200, 0.30, seed)
+    ok, seconds, arrived, _ = _simulate_upload(200, 0.30, seed)
     assert ok, f"seed {seed}: upload failed after {seconds:.1f} s"
     assert arrived == wire(200)
+    assert seconds < 60
 
 
 def test_a_clean_link_needs_no_retry() -> None:
-    ok, seconds, _ = _simulate_upload(100, 0.0, 0)
+    ok, seconds, _, up = _simulate_upload(100, 0.0, 0)
     assert ok
+    assert up.confirmed
+    assert up.timeouts == 0
+    assert up.sent == 101  # the count and each item once: nothing speculative on a clean link
     assert seconds == pytest.approx(100 * 2 * 0.005 + 0.005, rel=0.01)
