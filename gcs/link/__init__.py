@@ -25,13 +25,14 @@ from gcs.link._messages import (
     SendRequestList,
     SendSetCurrent,
 )
+from gcs.link._mirror import ZenohMirror, vehicle_payload
 from gcs.link._mission_protocol import Clear, Download, Phase, SetCurrent, Transfer, Upload
 from gcs.link._modes import ROVER_MODES, mode_name, mode_number
 from gcs.link._rtt import RttEstimator, RttStats
+from gcs.link._sequence import ResponseReport, last_driven, respond_to_fire
 from gcs.link._vehicle_link import (
     FrameCallback,
     MavlinkVehicle,
-    PumpConfig,
     compare_items,
     connect,
 )
@@ -57,7 +58,7 @@ __all__ = [
     "MissionResult",
     "Outgoing",
     "Phase",
-    "PumpConfig",
+    "ResponseReport",
     "RttEstimator",
     "RttStats",
     "SendAck",
@@ -70,10 +71,14 @@ __all__ = [
     "SetCurrent",
     "Transfer",
     "Upload",
+    "ZenohMirror",
     "compare_items",
     "connect",
+    "last_driven",
     "load_signing_key",
     "mode_name",
     "mode_number",
     "parse_connection",
+    "respond_to_fire",
+    "vehicle_payload",
 ]

@@ -41,7 +41,16 @@ from gcs.link._mission_protocol import (
 )
 from gcs.link._modes import mode_name, mode_number
 from gcs.link._rtt import RttEstimator
-from missions import ItemInt, MissionItem, MissionItemError, MissionType, from_item_int, to_item_int
+from missions import (
+    ItemInt,
+    MissionItem,
+    MissionItemError,
+    MissionType,
+    Pump,
+    RelayPump,
+    from_item_int,
+    to_item_int,
+)
 
 Direction = Literal["rx", "tx"]
 FrameCallback = Callable[[Direction, int, bytes], None]
@@ -59,8 +68,6 @@ _MAV_TYPE_GCS = 6
 _MAV_AUTOPILOT_INVALID = 8
 _MAV_MODE_FLAG_SAFETY_ARMED = 128
 _MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
-_MAV_CMD_DO_SET_RELAY = 181
-_MAV_CMD_DO_SET_SERVO = 183
 _MAV_CMD_MISSION_START = 300
 _MAV_CMD_COMPONENT_ARM_DISARM = 400
 _SET_MODE_MSG_ID = 11  # ArduPilot acknowledges SET_MODE with a COMMAND_ACK for this id
@@ -82,17 +89,6 @@ TRANSIENT_ARMING = re.compile(
     r"position estimate|ekf|ahrs|gps|not ready|waiting|initialis|home|gyros|accels",
     re.IGNORECASE,
 )
-
-
-@dataclasses.dataclass(frozen=True, slots=True, kw_only=True)
-class PumpConfig:
-    """How the pump is switched: a relay (DO_SET_RELAY) or, with ``servo`` set, a servo
-    output at ``pwm_on_us``/``pwm_off_us`` (DO_SET_SERVO)."""
-
-    relay: int = 0
-    servo: int | None = None
-    pwm_on_us: int = 1900
-    pwm_off_us: int = 1100
 
 
 def result_name(result: int) -> str:
@@ -147,7 +143,7 @@ class MavlinkVehicle:
         *,
         sysid: int | None = None,
         on_frame: FrameCallback | None = None,
-        pump: PumpConfig | None = None,
+        pump: Pump | None = None,
         rtt: RttEstimator | None = None,
         max_retries: int = DEFAULT_MAX_RETRIES,
         lost_after_s: float = LOST_AFTER_S,
@@ -157,7 +153,7 @@ class MavlinkVehicle:
         self._sysid = sysid
         self._compid = 1
         self._on_frame = on_frame
-        self._pump = pump if pump is not None else PumpConfig()
+        self._pump: Pump = pump if pump is not None else RelayPump()
         self.rtt = rtt if rtt is not None else RttEstimator()
         self.max_retries = max_retries
         self._lost_after_s = lost_after_s
@@ -611,13 +607,9 @@ class MavlinkVehicle:
         await self.set_mode("RTL")
 
     async def set_pump(self, on: bool) -> None:
-        pump = self._pump
-        name = f"pump {'on' if on else 'off'}"
-        if pump.servo is not None:
-            pwm = pump.pwm_on_us if on else pump.pwm_off_us
-            await self.command(name, _MAV_CMD_DO_SET_SERVO, float(pump.servo), float(pwm))
-        else:
-            await self.command(name, _MAV_CMD_DO_SET_RELAY, float(pump.relay), 1.0 if on else 0.0)
+        """Switch the pump now, with the command the mission would use (``missions.Pump``)."""
+        item = self._pump.item(on)
+        await self.command(f"pump {'on' if on else 'off'}", item.command, item.param1, item.param2)
 
 
 @contextlib.asynccontextmanager
@@ -627,7 +619,7 @@ async def connect(
     sysid: int | None = None,
     signing_key: bytes | None = None,
     on_frame: FrameCallback | None = None,
-    pump: PumpConfig | None = None,
+    pump: Pump | None = None,
     timeout_s: float = 10.0,
 ) -> AsyncIterator[MavlinkVehicle]:
     """Open ``connection``, wait for the vehicle's HEARTBEAT, and yield the vehicle.

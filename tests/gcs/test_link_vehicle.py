@@ -13,8 +13,8 @@ import pytest
 
 from gcs._errors import CommandError, LinkError, MissionTransferError
 from gcs._vehicle import ItemReached, StateChanged, StatusText
-from gcs.link import FakeLink, MavlinkVehicle, PumpConfig, connect
-from missions import Cmd, MissionItem, MissionType
+from gcs.link import FakeLink, MavlinkVehicle, connect
+from missions import Cmd, MissionItem, MissionType, ServoPump
 
 
 def _load_sim() -> object:
@@ -296,7 +296,7 @@ def test_refused_commands_name_the_result() -> None:
 
 def test_servo_pump() -> None:
     async def main() -> None:
-        gen = _fake(SimVehicle(), pump=PumpConfig(servo=9))
+        gen = _fake(SimVehicle(), pump=ServoPump(servo=9))
         vehicle = await anext(gen)
         try:
             with pytest.raises(CommandError) as caught:
