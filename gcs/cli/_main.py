@@ -12,9 +12,9 @@ import sys
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 
-from gcs.cli import _plan, _sitl
+from gcs.cli import _log, _plan, _sitl
 
-_COMMANDS = (_plan, _sitl)
+_COMMANDS = (_plan, _sitl, _log)
 
 
 def _version() -> str:
