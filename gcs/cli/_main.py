@@ -12,9 +12,9 @@ import sys
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 
-from gcs.cli import _log, _plan, _sitl
+from gcs.cli import _log, _mission_link, _plan, _sitl
 
-_COMMANDS = (_plan, _sitl, _log)
+_COMMANDS = (_plan, _sitl, _log, _mission_link)
 
 
 def _version() -> str:

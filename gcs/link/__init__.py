@@ -8,6 +8,7 @@
 from gcs.link._codec import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from gcs.link._connection import Connection, parse_connection
 from gcs.link._link import FakeLink, Link, MavlinkLink, load_signing_key
+from gcs.link._mavsdk import MavsdkMissionRaw, mavsdk_url
 from gcs.link._messages import (
     GotAck,
     GotCount,
@@ -55,6 +56,7 @@ __all__ = [
     "Link",
     "MavlinkLink",
     "MavlinkVehicle",
+    "MavsdkMissionRaw",
     "MissionResult",
     "Outgoing",
     "Phase",
@@ -76,6 +78,7 @@ __all__ = [
     "connect",
     "last_driven",
     "load_signing_key",
+    "mavsdk_url",
     "mode_name",
     "mode_number",
     "parse_connection",

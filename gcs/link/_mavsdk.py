@@ -97,8 +97,7 @@ class MavsdkMissionRaw:
         from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawError
 
         raw = [
-            MissionItem(**{**dataclasses.asdict(it), "current": int(it.seq == 0)})
-            for it in items
+            MissionItem(**{**dataclasses.asdict(it), "current": int(it.seq == 0)}) for it in items
         ]
         call = {
             MissionType.MISSION: self._plugin.upload_mission,
