@@ -219,9 +219,7 @@ def test_frames_are_mirrored_on_zenoh() -> None:
     listener = ZenohOptions(listen=(endpoint,), connect=())
     talker = ZenohOptions(listen=(), connect=(endpoint,))
 
-    async def main(
-        session: object, received: list[tuple[str, bytes]], ready: asyncio.Event
-    ) -> None:
+    async def main(session: object, received: list[tuple[str, bytes]]) -> None:
         mirror = ZenohMirror(session, site="t1")
         ground, vehicle_end = FakeLink.pair(vehicle_system=4)
         try:
