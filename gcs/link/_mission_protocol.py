@@ -32,6 +32,7 @@ received resets the count. The spec recommends 5 retries; that figure is for a c
 from __future__ import annotations
 
 import enum
+import math
 from collections.abc import Sequence
 
 from gcs._errors import MissionTransferError
@@ -108,12 +109,14 @@ class _Transfer:
         *,
         rtt: RttEstimator | None = None,
         max_retries: int = DEFAULT_MAX_RETRIES,
+        stale_until: float = -math.inf,
     ) -> None:
         if max_retries < 0:
             raise ValueError(f"max_retries must be >= 0, got {max_retries}")
         self.mission_type = MissionType(mission_type)
         self.rtt = rtt if rtt is not None else RttEstimator()
         self.max_retries = max_retries
+        self.stale_until = stale_until
         self.phase = Phase.IDLE
         self.deadline: float | None = None
         self.error: MissionTransferError | None = None
@@ -135,6 +138,10 @@ class _Transfer:
             return self._handle(msg, now)
         kind = msg.item.mission_type if isinstance(msg, GotItem) else msg.mission_type
         if kind != self.mission_type:
+            return []
+        if isinstance(msg, GotAck) and msg.result == MissionResult.ERROR and now < self.stale_until:
+            # ArduPilot answers each late copy of an item of the upload that just ended with
+            # ERROR ("not receiving"); those arrive for a moment after it, and judge nothing.
             return []
         return self._handle(msg, now)
 
@@ -241,8 +248,9 @@ class Upload(_Transfer):
         *,
         rtt: RttEstimator | None = None,
         max_retries: int = DEFAULT_MAX_RETRIES,
+        stale_until: float = -math.inf,
     ) -> None:
-        super().__init__(mission_type, rtt=rtt, max_retries=max_retries)
+        super().__init__(mission_type, rtt=rtt, max_retries=max_retries, stale_until=stale_until)
         for index, item in enumerate(items):
             if item.seq != index:
                 raise ValueError(f"item {index} has seq {item.seq}: items must be numbered 0..n-1")
@@ -348,8 +356,9 @@ class Download(_Transfer):
         rtt: RttEstimator | None = None,
         max_retries: int = DEFAULT_MAX_RETRIES,
         window: int = 8,
+        stale_until: float = -math.inf,
     ) -> None:
-        super().__init__(mission_type, rtt=rtt, max_retries=max_retries)
+        super().__init__(mission_type, rtt=rtt, max_retries=max_retries, stale_until=stale_until)
         if window < 1:
             raise ValueError(f"window must be >= 1, got {window}")
         self.window = window
@@ -467,8 +476,11 @@ class SetCurrent(_Transfer):
         *,
         rtt: RttEstimator | None = None,
         max_retries: int = DEFAULT_MAX_RETRIES,
+        stale_until: float = -math.inf,
     ) -> None:
-        super().__init__(MissionType.MISSION, rtt=rtt, max_retries=max_retries)
+        super().__init__(
+            MissionType.MISSION, rtt=rtt, max_retries=max_retries, stale_until=stale_until
+        )
         if seq < 0:
             raise ValueError(f"seq must be >= 0, got {seq}")
         self.seq = seq

@@ -22,7 +22,7 @@ import re
 import struct
 from collections.abc import AsyncIterator, Callable, Iterator, Sequence
 from types import TracebackType
-from typing import Literal, Self
+from typing import Any, Literal, Self
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
@@ -168,6 +168,7 @@ class MavlinkVehicle:
         self._running: list[asyncio.Task[None]] = []
         self.statustexts: list[StatusText] = []
         self._pings: dict[int, float] = {}  # TIMESYNC ts1 -> sent at (s)
+        self._settle: dict[MissionType, float] = {}  # see Upload and _Transfer.stale_until
 
     # -- lifetime ------------------------------------------------------------------------------
 
@@ -397,6 +398,30 @@ class MavlinkVehicle:
         if machine.error is not None:
             raise machine.error
 
+    def _kw(self, mission_type: MissionType) -> dict[str, Any]:
+        return {
+            "rtt": self.rtt,
+            "max_retries": self.max_retries,
+            "stale_until": self._settle.get(mission_type, -math.inf),
+        }
+
+    async def _upload(self, items: Sequence[ItemInt], mission_type: MissionType) -> Upload:
+        machine = Upload(items, mission_type, **self._kw(mission_type))
+        try:
+            await self._run(machine)
+        finally:
+            if machine.timeouts:
+                # Copies of items sent again may still be on their way; ArduPilot will answer
+                # each with ERROR. Let the next transfer of this type ignore those for a while.
+                loop = asyncio.get_running_loop()
+                self._settle[mission_type] = loop.time() + max(4 * self.rtt.rto_s, 0.5)
+        return machine
+
+    async def _download(self, mission_type: MissionType) -> list[ItemInt]:
+        machine = Download(mission_type, **self._kw(mission_type))
+        await self._run(machine)
+        return machine.items
+
     def _encode(self, items: Sequence[MissionItem], mission_type: MissionType) -> list[ItemInt]:
         try:
             return [
@@ -418,12 +443,9 @@ class MavlinkVehicle:
         mission_type = MissionType(mission_type)
         wire = self._encode(items, mission_type)
         async with self._mission_lock:
-            await self._run(Upload(wire, mission_type, rtt=self.rtt, max_retries=self.max_retries))
-            reader = Download(mission_type, rtt=self.rtt, max_retries=self.max_retries)
-            await self._run(reader)
-        difference = compare_items(
-            wire, reader.items, skip_home=mission_type is MissionType.MISSION
-        )
+            await self._upload(wire, mission_type)
+            back = await self._download(mission_type)
+        difference = compare_items(wire, back, skip_home=mission_type is MissionType.MISSION)
         if difference:
             raise MissionTransferError(
                 operation="verify",
@@ -438,15 +460,13 @@ class MavlinkVehicle:
         self, items: Sequence[ItemInt], mission_type: MissionType = MissionType.MISSION
     ) -> Upload:
         """Upload already-encoded items without the read-back (benchmarks time this part)."""
-        machine = Upload(items, mission_type, rtt=self.rtt, max_retries=self.max_retries)
         async with self._mission_lock:
-            await self._run(machine)
+            machine = await self._upload(items, mission_type)
             if not machine.confirmed:
                 # The vehicle's ACK was lost (see Upload): only the read-back can tell.
-                reader = Download(mission_type, rtt=self.rtt, max_retries=self.max_retries)
-                await self._run(reader)
+                back = await self._download(mission_type)
                 difference = compare_items(
-                    items, reader.items, skip_home=mission_type is MissionType.MISSION
+                    items, back, skip_home=mission_type is MissionType.MISSION
                 )
                 if difference:
                     raise MissionTransferError(
@@ -461,18 +481,17 @@ class MavlinkVehicle:
         return [from_item_int(item) for item in await self.download_raw(mission_type)]
 
     async def download_raw(self, mission_type: MissionType = MissionType.MISSION) -> list[ItemInt]:
-        machine = Download(MissionType(mission_type), rtt=self.rtt, max_retries=self.max_retries)
         async with self._mission_lock:
-            await self._run(machine)
-        return machine.items
+            return await self._download(MissionType(mission_type))
 
     async def clear(self, mission_type: MissionType = MissionType.MISSION) -> None:
-        machine = Clear(MissionType(mission_type), rtt=self.rtt, max_retries=self.max_retries)
+        mission_type = MissionType(mission_type)
+        machine = Clear(mission_type, **self._kw(mission_type))
         async with self._mission_lock:
             await self._run(machine)
 
     async def set_current(self, seq: int) -> None:
-        machine = SetCurrent(seq, rtt=self.rtt, max_retries=self.max_retries)
+        machine = SetCurrent(seq, **self._kw(MissionType.MISSION))
         async with self._mission_lock:
             await self._run(machine)
 

@@ -437,3 +437,17 @@ def test_a_clean_link_needs_no_retry() -> None:
     assert up.timeouts == 0
     assert up.sent == 101  # the count and each item once: nothing speculative on a clean link
     assert seconds == pytest.approx(100 * 2 * 0.005 + 0.005, rel=0.01)
+
+
+def test_a_late_error_from_the_previous_upload_is_ignored_for_a_moment() -> None:
+    down = Download(MISSION, stale_until=1.0)
+    down.start(0.5)
+    down.on_message(ack(MissionResult.ERROR), 0.6)  # a late item of the upload that just ended
+    assert not down.finished
+    down.on_message(GotCount(count=0, mission_type=MISSION), 0.7)
+    assert down.phase is Phase.DONE
+    clear = Clear(MISSION, stale_until=1.0)
+    clear.start(2.0)
+    clear.on_message(ack(MissionResult.ERROR), 2.1)  # later than that, it is a verdict
+    assert clear.error is not None
+    assert clear.error.result == "ERROR"

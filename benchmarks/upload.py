@@ -1,0 +1,150 @@
+"""Mission upload: Fireline's client against MAVSDK's ``mission_raw``, same rover, same run.
+
+For each mission size and loss rate, each trial starts a fresh simulated rover
+(``sitl_bridge``, the ArduPilot Rover SITL stand-in) whose link drops that share of MAVLink
+messages in both directions (its seeded ``Impairment``, seed = trial), then times:
+
+- ``fireline``: :meth:`MavlinkVehicle.upload_only`, done on the vehicle's MISSION_ACK (and, if
+  that ACK was lost, on the read-back that settles it);
+- ``fireline+verify``: the same upload followed by the full read-back (what ``upload`` and the
+  CLI do);
+- ``mavsdk``: MAVSDK 4 ``MissionRawAsync.upload_mission`` with its defaults.
+
+A trial succeeds when the call returns without error and the rover holds exactly the items
+sent. Times are medians over the successful trials. Run::
+
+    PYTHONPATH=$PWD python benchmarks/upload.py --trials 5 --markdown
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import statistics
+import sys
+import time
+from dataclasses import dataclass
+
+from gcs._errors import GcsError
+from gcs.link import MavsdkMissionRaw, connect
+from missions import Cmd, Frame, ItemInt, MissionItem, MissionType, to_item_int
+from sitl_bridge import Impairment, RoverConfig, running_rover
+
+HOME = (-35.363261, 149.165230)
+SIZES = (10, 100, 500)
+LOSSES = (0.0, 0.1, 0.2, 0.3)
+CLIENTS = ("fireline", "fireline+verify", "mavsdk")
+
+
+def wire(n: int) -> list[ItemInt]:
+    """Home as item 0, then ``n - 1`` waypoints 1 m apart."""
+    items = [MissionItem(command=Cmd.NAV_WAYPOINT, frame=Frame.GLOBAL, lat_deg=HOME[0],
+                         lon_deg=HOME[1])]
+    items += [
+        MissionItem(command=Cmd.NAV_WAYPOINT, lat_deg=HOME[0] + i * 1e-5, lon_deg=HOME[1])
+        for i in range(1, n)
+    ]
+    return [to_item_int(it, seq) for seq, it in enumerate(items)]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Trial:
+    client: str
+    items: int
+    loss: float
+    seed: int
+    ok: bool
+    seconds: float
+    error: str
+
+
+def _stored_matches(sim: object, sent: list[ItemInt]) -> bool:
+    stored = sim.missions.items(MissionType.MISSION)  # type: ignore[attr-defined]
+    return len(stored) == len(sent) and all(
+        (a.x, a.y, a.command) == (b.x, b.y, b.command) for a, b in zip(stored[1:], sent[1:], strict=True)
+    )
+
+
+async def _fireline(port: int, items: list[ItemInt], verify: bool) -> float:
+    async with connect(f"tcp:127.0.0.1:{port}", timeout_s=20) as vehicle:
+        began = time.perf_counter()
+        await vehicle.upload_only(items)
+        if verify:
+            await vehicle.download_raw()
+        return time.perf_counter() - began
+
+
+async def _mavsdk(port: int, items: list[ItemInt]) -> float:
+    async with MavsdkMissionRaw(f"tcp:127.0.0.1:{port}", timeout_s=20) as client:
+        began = time.perf_counter()
+        await client.upload(items, MissionType.MISSION)
+        return time.perf_counter() - began
+
+
+def run_trial(client: str, n: int, loss: float, seed: int, timeout_s: float) -> Trial:
+    items = wire(n)
+    config = RoverConfig(port=0, impairment=Impairment(drop=loss, seed=seed))
+    with running_rover(config) as sim:
+        if client == "mavsdk":
+            job = _mavsdk(sim.port, items)
+        else:
+            job = _fireline(sim.port, items, verify=client == "fireline+verify")
+        try:
+            seconds = asyncio.run(asyncio.wait_for(job, timeout_s))
+        except (GcsError, TimeoutError, Exception) as exc:  # MAVSDK raises its own MavsdkError
+            return Trial(client=client, items=n, loss=loss, seed=seed, ok=False,
+                         seconds=float("nan"), error=f"{type(exc).__name__}: {exc}")
+        ok = _stored_matches(sim, items)
+        return Trial(client=client, items=n, loss=loss, seed=seed, ok=ok, seconds=seconds,
+                     error="" if ok else "the rover holds other items")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--trials", type=int, default=5)
+    parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
+    parser.add_argument("--losses", type=float, nargs="+", default=list(LOSSES))
+    parser.add_argument("--clients", nargs="+", default=list(CLIENTS), choices=CLIENTS)
+    parser.add_argument("--timeout", type=float, default=180.0, help="per trial, seconds")
+    parser.add_argument("--json", metavar="FILE", help="also write every trial as JSON")
+    parser.add_argument("--markdown", action="store_true", help="print a Markdown table")
+    args = parser.parse_args(argv)
+
+    trials: list[Trial] = []
+    for n in args.sizes:
+        for loss in args.losses:
+            for seed in range(args.trials):
+                for client in args.clients:
+                    t = run_trial(client, n, loss, seed, args.timeout)
+                    trials.append(t)
+                    print(f"{client:16} {n:4} items {loss:4.0%} seed {seed}: "
+                          f"{'ok' if t.ok else 'FAIL'} {t.seconds:7.3f} s {t.error[:70]}",
+                          file=sys.stderr, flush=True)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump([t.__dict__ if hasattr(t, "__dict__") else {
+                s: getattr(t, s) for s in Trial.__slots__} for t in trials], f, indent=1)
+    if args.markdown:
+        print(table(trials, args.clients))
+    return 0
+
+
+def table(trials: list[Trial], clients: list[str]) -> str:
+    head = "| items | loss | " + " | ".join(f"{c} ok | {c} median s" for c in clients) + " |"
+    rule = "|---:|---:|" + "---:|---:|" * len(clients)
+    rows = [head, rule]
+    cells = sorted({(t.items, t.loss) for t in trials})
+    for n, loss in cells:
+        row = [f"{n}", f"{loss:.0%}"]
+        for c in clients:
+            mine = [t for t in trials if (t.client, t.items, t.loss) == (c, n, loss)]
+            good = [t.seconds for t in mine if t.ok]
+            row.append(f"{len(good)}/{len(mine)}")
+            row.append(f"{statistics.median(good):.3f}" if good else "-")
+        rows.append("| " + " | ".join(row) + " |")
+    return "\n".join(rows)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
