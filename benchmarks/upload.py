@@ -1,8 +1,9 @@
 """Mission upload: Fireline's client against MAVSDK's ``mission_raw``, same rover, same run.
 
 For each mission size and loss rate, each trial starts a fresh simulated rover
-(``sitl_bridge``, the ArduPilot Rover SITL stand-in) whose link drops that share of MAVLink
-messages in both directions (its seeded ``Impairment``, seed = trial), then times:
+(``fireline sitl``, the ArduPilot Rover SITL stand-in, in its own process so that neither
+client shares a Python interpreter with it) whose link drops that share of MAVLink messages in
+both directions (``--drop P --impair-seed trial``), then times:
 
 - ``fireline``: :meth:`MavlinkVehicle.upload_only`, done on the vehicle's MISSION_ACK (and, if
   that ACK was lost, on the read-back that settles it);
@@ -10,8 +11,8 @@ messages in both directions (its seeded ``Impairment``, seed = trial), then time
   CLI do);
 - ``mavsdk``: MAVSDK 4 ``MissionRawAsync.upload_mission`` with its defaults.
 
-A trial succeeds when the call returns without error and the rover holds exactly the items
-sent. Times are medians over the successful trials. Run::
+A trial succeeds when the call returns without error and a clean read-back (Fireline's
+client, after the timing) finds exactly the items sent. Times are medians over the successful trials. Run::
 
     PYTHONPATH=$PWD python benchmarks/upload.py --trials 5 --markdown
 """
@@ -20,16 +21,19 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import json
+import os
+import socket
 import statistics
+import subprocess
 import sys
 import time
-from dataclasses import dataclass
+from collections.abc import Iterator
+from dataclasses import asdict, dataclass
 
-from gcs._errors import GcsError
 from gcs.link import MavsdkMissionRaw, connect
 from missions import Cmd, Frame, ItemInt, MissionItem, MissionType, to_item_int
-from sitl_bridge import Impairment, RoverConfig, running_rover
 
 HOME = (-35.363261, 149.165230)
 SIZES = (10, 100, 500)
@@ -39,8 +43,9 @@ CLIENTS = ("fireline", "fireline+verify", "mavsdk")
 
 def wire(n: int) -> list[ItemInt]:
     """Home as item 0, then ``n - 1`` waypoints 1 m apart."""
-    items = [MissionItem(command=Cmd.NAV_WAYPOINT, frame=Frame.GLOBAL, lat_deg=HOME[0],
-                         lon_deg=HOME[1])]
+    items = [
+        MissionItem(command=Cmd.NAV_WAYPOINT, frame=Frame.GLOBAL, lat_deg=HOME[0], lon_deg=HOME[1])
+    ]
     items += [
         MissionItem(command=Cmd.NAV_WAYPOINT, lat_deg=HOME[0] + i * 1e-5, lon_deg=HOME[1])
         for i in range(1, n)
@@ -59,10 +64,60 @@ class Trial:
     error: str
 
 
-def _stored_matches(sim: object, sent: list[ItemInt]) -> bool:
-    stored = sim.missions.items(MissionType.MISSION)  # type: ignore[attr-defined]
+@contextlib.contextmanager
+def rover_process(loss: float, seed: int) -> Iterator[int]:
+    """``fireline sitl`` on a free loopback port; yields the port, ends the process by PID."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    argv = [
+        sys.executable,
+        "-c",
+        "from gcs.cli._main import main; raise SystemExit(main())",
+        "sitl",
+        "--port",
+        str(port),
+        "--no-zenoh",
+        "--drop",
+        str(loss),
+        "--impair-seed",
+        str(seed),
+    ]
+    proc = subprocess.Popen(
+        argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env={**os.environ}
+    )
+    try:
+        deadline = time.monotonic() + 20
+        while True:
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+                break
+            except OSError:
+                if proc.poll() is not None or time.monotonic() > deadline:
+                    err = proc.stderr.read().decode() if proc.stderr else ""
+                    raise RuntimeError(f"fireline sitl did not start: {err}") from None
+                time.sleep(0.05)
+        yield port
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        if proc.stderr:
+            proc.stderr.close()
+
+
+async def _read_back(port: int) -> list[ItemInt]:
+    async with connect(f"tcp:127.0.0.1:{port}", timeout_s=20) as vehicle:
+        return await vehicle.download_raw()
+
+
+def _matches(stored: list[ItemInt], sent: list[ItemInt]) -> bool:
     return len(stored) == len(sent) and all(
-        (a.x, a.y, a.command) == (b.x, b.y, b.command) for a, b in zip(stored[1:], sent[1:], strict=True)
+        (a.x, a.y, a.command) == (b.x, b.y, b.command)
+        for a, b in zip(stored[1:], sent[1:], strict=True)
     )
 
 
@@ -84,20 +139,36 @@ async def _mavsdk(port: int, items: list[ItemInt]) -> float:
 
 def run_trial(client: str, n: int, loss: float, seed: int, timeout_s: float) -> Trial:
     items = wire(n)
-    config = RoverConfig(port=0, impairment=Impairment(drop=loss, seed=seed))
-    with running_rover(config) as sim:
+    with rover_process(loss, seed) as port:
         if client == "mavsdk":
-            job = _mavsdk(sim.port, items)
+            job = _mavsdk(port, items)
         else:
-            job = _fireline(sim.port, items, verify=client == "fireline+verify")
+            job = _fireline(port, items, verify=client == "fireline+verify")
         try:
             seconds = asyncio.run(asyncio.wait_for(job, timeout_s))
-        except (GcsError, TimeoutError, Exception) as exc:  # MAVSDK raises its own MavsdkError
-            return Trial(client=client, items=n, loss=loss, seed=seed, ok=False,
-                         seconds=float("nan"), error=f"{type(exc).__name__}: {exc}")
-        ok = _stored_matches(sim, items)
-        return Trial(client=client, items=n, loss=loss, seed=seed, ok=ok, seconds=seconds,
-                     error="" if ok else "the rover holds other items")
+        except Exception as exc:  # GcsError, TimeoutError, or MAVSDK's own errors
+            return Trial(
+                client=client,
+                items=n,
+                loss=loss,
+                seed=seed,
+                ok=False,
+                seconds=float("nan"),
+                error=f"{type(exc).__name__}: {exc}"[:200],
+            )
+        # What the rover now holds, read with Fireline's client (untimed; it copes with the
+        # same loss): a client that reports success must have delivered every item.
+        stored = asyncio.run(asyncio.wait_for(_read_back(port), timeout_s))
+    ok = _matches(stored, items)
+    return Trial(
+        client=client,
+        items=n,
+        loss=loss,
+        seed=seed,
+        ok=ok,
+        seconds=seconds,
+        error="" if ok else "reported success, but the rover holds other items",
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -118,13 +189,15 @@ def main(argv: list[str] | None = None) -> int:
                 for client in args.clients:
                     t = run_trial(client, n, loss, seed, args.timeout)
                     trials.append(t)
-                    print(f"{client:16} {n:4} items {loss:4.0%} seed {seed}: "
-                          f"{'ok' if t.ok else 'FAIL'} {t.seconds:7.3f} s {t.error[:70]}",
-                          file=sys.stderr, flush=True)
+                    print(
+                        f"{client:16} {n:4} items {loss:4.0%} seed {seed}: "
+                        f"{'ok' if t.ok else 'FAIL'} {t.seconds:7.3f} s {t.error[:70]}",
+                        file=sys.stderr,
+                        flush=True,
+                    )
     if args.json:
         with open(args.json, "w") as f:
-            json.dump([t.__dict__ if hasattr(t, "__dict__") else {
-                s: getattr(t, s) for s in Trial.__slots__} for t in trials], f, indent=1)
+            json.dump([asdict(t) for t in trials], f, indent=1)
     if args.markdown:
         print(table(trials, args.clients))
     return 0

@@ -31,6 +31,7 @@ from gcs._vehicle import ItemReached, StateChanged, StatusText, VehicleEvent, Ve
 from gcs.link import _codec
 from gcs.link._codec import Message
 from gcs.link._link import Link, MavlinkLink
+from gcs.link._messages import Outgoing
 from gcs.link._mission_protocol import (
     DEFAULT_MAX_RETRIES,
     Clear,
@@ -159,8 +160,10 @@ class MavlinkVehicle:
         self._lost_after_s = lost_after_s
         self._heartbeat_period_s = heartbeat_period_s
         self._state = VehicleState(sysid=sysid or 0)
+        self._last_heard_s: float | None = None
         self._custom_mode: int | None = None
         self._subs: set[asyncio.Queue[Message]] = set()
+        self._handlers: set[Callable[[Message], None]] = set()  # running transfers
         self._event_subs: set[asyncio.Queue[VehicleEvent]] = set()
         self._heard = asyncio.Event()
         self._mission_lock = asyncio.Lock()
@@ -222,6 +225,8 @@ class MavlinkVehicle:
 
     @property
     def state(self) -> VehicleState:
+        if self._state.last_heard_s != self._last_heard_s:
+            self._state = dataclasses.replace(self._state, last_heard_s=self._last_heard_s)
         return self._state
 
     @property
@@ -254,6 +259,8 @@ class MavlinkVehicle:
             if src != self._sysid:
                 continue
             self._track(msg, loop.time())
+            for handler in list(self._handlers):
+                handler(msg)
             for queue in self._subs:
                 queue.put_nowait(msg)
 
@@ -289,7 +296,7 @@ class MavlinkVehicle:
         loop = asyncio.get_running_loop()
         while True:
             await asyncio.sleep(min(0.25, self._lost_after_s / 4))
-            heard = self._state.last_heard_s
+            heard = self._last_heard_s
             if (
                 heard is not None
                 and self._state.link == "ok"
@@ -339,13 +346,15 @@ class MavlinkVehicle:
         self._update(**changes)
 
     def _update(self, **changes: object) -> None:
-        new = dataclasses.replace(self._state, **changes)  # type: ignore[arg-type]
+        # Every message passes here: build a new state only when something but the time
+        # changed (the time alone is kept aside and folded in when the state is read).
+        heard = changes.pop("last_heard_s", None)
+        if heard is not None:
+            self._last_heard_s = heard  # type: ignore[assignment]
         old = self._state
-        self._state = new
-        if dataclasses.replace(old, last_heard_s=None) != dataclasses.replace(
-            new, last_heard_s=None
-        ):
-            self._emit(StateChanged(state=new))
+        if any(getattr(old, name) != value for name, value in changes.items()):
+            self._state = dataclasses.replace(old, **changes)  # type: ignore[arg-type]
+            self._emit(StateChanged(state=self.state))
 
     def _emit(self, event: VehicleEvent) -> None:
         for queue in self._event_subs:
@@ -375,26 +384,54 @@ class MavlinkVehicle:
     # -- mission transfers ---------------------------------------------------------------------
 
     async def _run(self, machine: Transfer) -> None:
-        """Drive one state machine to its end over the link."""
+        """Drive one state machine to its end over the link.
+
+        The receiver hands each message straight to the machine (:meth:`_receive` calls the
+        handler in the same loop iteration) and the machine's deadline is a loop timer, so a
+        reply goes out one loop iteration after its request arrived, with no queue between.
+        """
         loop = asyncio.get_running_loop()
         target = self._target()
-        with self._subscription() as queue:
-            for out in machine.start(loop.time()):
+        done: asyncio.Future[None] = loop.create_future()
+        timer: asyncio.TimerHandle | None = None
+        armed_for: float | None = None
+
+        def send_and_rearm(outs: list[Outgoing]) -> None:
+            nonlocal timer, armed_for
+            for out in outs:
                 self._send(_codec.encode(out, *target))
-            while not machine.finished:
-                assert machine.deadline is not None
-                try:
-                    async with asyncio.timeout_at(machine.deadline):
-                        msg = await queue.get()
-                except TimeoutError:
-                    outs = machine.on_timeout(loop.time())
-                else:
-                    incoming = _codec.decode(msg)
-                    if incoming is None:
-                        continue
-                    outs = machine.on_message(incoming, loop.time())
-                for out in outs:
-                    self._send(_codec.encode(out, *target))
+            if machine.finished:
+                if not done.done():
+                    done.set_result(None)
+                return
+            if machine.deadline != armed_for:
+                if timer is not None:
+                    timer.cancel()
+                armed_for = machine.deadline
+                assert armed_for is not None
+                timer = loop.call_at(armed_for, on_timer)
+
+        def on_timer() -> None:
+            nonlocal armed_for
+            armed_for = None
+            if not machine.finished:
+                send_and_rearm(machine.on_timeout(loop.time()))
+
+        def on_message(msg: Message) -> None:
+            if machine.finished:
+                return
+            incoming = _codec.decode(msg)
+            if incoming is not None:
+                send_and_rearm(machine.on_message(incoming, loop.time()))
+
+        self._handlers.add(on_message)
+        try:
+            send_and_rearm(machine.start(loop.time()))
+            await done
+        finally:
+            self._handlers.discard(on_message)
+            if timer is not None:
+                timer.cancel()
         if machine.error is not None:
             raise machine.error
 
