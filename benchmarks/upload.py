@@ -11,8 +11,9 @@ both directions (``--drop P --impair-seed trial``), then times:
   CLI do);
 - ``mavsdk``: MAVSDK 4 ``MissionRawAsync.upload_mission`` with its defaults.
 
-A trial succeeds when the call returns without error and a clean read-back (Fireline's
-client, after the timing) finds exactly the items sent. Times are medians over the successful trials. Run::
+A trial succeeds when the call returns without error and a read-back afterwards (Fireline's
+client, untimed, over the same lossy link) finds exactly the items sent. Times are medians
+over the successful trials. Run::
 
     PYTHONPATH=$PWD python benchmarks/upload.py --trials 5 --markdown
 """
