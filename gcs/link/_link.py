@@ -187,7 +187,9 @@ class MavlinkLink:
         c = self.connection
         try:
             if self._serial is not None:
-                return bytes(self._serial.read(4096))
+                # read(n) would wait for n bytes or the timeout: take one, then what is there.
+                first = self._serial.read(1)
+                return bytes(first + self._serial.read(self._serial.in_waiting)) if first else b""
             sock = self._sock
             if sock is None:
                 self._reconnect()

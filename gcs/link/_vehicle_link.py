@@ -22,12 +22,19 @@ import re
 import struct
 from collections.abc import AsyncIterator, Callable, Iterator, Sequence
 from types import TracebackType
-from typing import Any, Literal, Self
+from typing import TYPE_CHECKING, Any, Literal, Self
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from gcs._errors import CommandError, LinkError, MissionTransferError
-from gcs._vehicle import ItemReached, StateChanged, StatusText, VehicleEvent, VehicleState
+from gcs._vehicle import (
+    ItemReached,
+    StateChanged,
+    StatusText,
+    VehicleControl,
+    VehicleEvent,
+    VehicleState,
+)
 from gcs.link import _codec
 from gcs.link._codec import Message
 from gcs.link._link import Link, MavlinkLink
@@ -690,3 +697,9 @@ async def connect(
         await vehicle.wait_heartbeat(timeout_s)
         await vehicle.measure_rtt()
         yield vehicle
+
+
+if TYPE_CHECKING:
+
+    def _implements_vehicle_control(vehicle: MavlinkVehicle) -> VehicleControl:
+        return vehicle  # mypy fails here if MavlinkVehicle drifts from gcs.VehicleControl
