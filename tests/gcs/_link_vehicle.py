@@ -37,7 +37,9 @@ class SimVehicle:
         reack_last_item: bool = False,
         drive: bool = False,
         heartbeat_s: float = 1.0,
+        stop_after: int | None = None,
     ) -> None:
+        self.stop_after = stop_after
         self.heartbeat_s = heartbeat_s
         self.sysid = sysid
         self.mav = m.MAVLink(None, srcSystem=sysid, srcComponent=1)
@@ -250,7 +252,10 @@ class SimVehicle:
             self.current = seq
             self.send(m.MAVLink_mission_current_message(seq, len(self.stores[0])))
             self.send(m.MAVLink_mission_item_reached_message(seq))
+            if seq == self.stop_after:
+                break  # an operator took over: HOLD before the end
         self.mode = 4
+        self.send(self._heartbeat())
 
 
 @contextlib.asynccontextmanager

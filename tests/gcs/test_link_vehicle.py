@@ -13,7 +13,7 @@ import pytest
 
 from gcs._errors import CommandError, LinkError, MissionTransferError
 from gcs._vehicle import ItemReached, StateChanged, StatusText
-from gcs.link import FakeLink, MavlinkVehicle, connect
+from gcs.link import FakeLink, MavlinkVehicle, connect, respond_to_fire
 from missions import Cmd, MissionItem, MissionType, ServoPump
 
 
@@ -355,5 +355,36 @@ def test_every_frame_reaches_the_callback() -> None:
         assert {s for _, s, _ in rx} == {1}
         assert {s for _, s, _ in tx} <= {0, 1}
         assert any(b[7:10] == bytes([73, 0, 0]) for _, _, b in tx)  # MISSION_ITEM_INT (73)
+
+    run(main())
+
+
+def test_fire_response_reports_a_mission_stopped_short() -> None:
+    async def main() -> None:
+        gen = _fake(SimVehicle(drive=True, stop_after=2, heartbeat_s=0.1))
+        vehicle = await anext(gen)
+        try:
+            report = await respond_to_fire(vehicle, waypoints(6), drive_timeout_s=10)
+            assert not report.completed
+            assert not report.returned  # no RTL for a mission someone else stopped
+            assert report.reached == (1, 2)
+            assert "HOLD" in report.end_reason
+        finally:
+            await gen.aclose()
+
+    run(main())
+
+
+def test_fire_response_fails_with_the_arming_refusal() -> None:
+    async def main() -> None:
+        gen = _fake(SimVehicle(drive=True, arm_refusal_s=100))
+        vehicle = await anext(gen)
+        try:
+            with pytest.raises(CommandError) as caught:
+                await respond_to_fire(vehicle, waypoints(3), arm_deadline_s=1.0)
+            assert caught.value.command == "arm"
+            assert "Need Position Estimate" in caught.value.detail
+        finally:
+            await gen.aclose()
 
     run(main())
