@@ -203,7 +203,7 @@ def _parts(mission: Any, only: str | None) -> list[tuple[Any, list[Any]]]:
         items = wire_items(mission, kind, autopilot="ardupilot")
         if kind is MissionType.MISSION and mission.home is None and only is None:
             continue
-        if items or only is not None:
+        if items:  # an empty part is never sent: uploading nothing would clear the vehicle's
             out.append((kind, items))
     return out
 

@@ -84,6 +84,13 @@ def test_bad_input_and_no_vehicle(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert main(["mission", "upload", str(src), "--connect", "tcp:127.0.0.1:9"]) == 4
     assert "no link" in capsys.readouterr().err
     assert main(["mission", "clear", "--connect", "nonsense"]) == 4
+    # A part the file does not hold is refused, not sent empty (which would clear the vehicle's).
+    capsys.readouterr()
+    assert (
+        main(["mission", "upload", str(src), "--connect", "tcp:127.0.0.1:9", "--type", "fence"])
+        == 1
+    )
+    assert "nothing to upload of type fence" in capsys.readouterr().err
 
 
 def test_start_runs_the_mission_to_the_end(
