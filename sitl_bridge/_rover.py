@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Literal
 
-from missions import ItemInt, grid_m_to_latlon, latlon_to_grid_m
+from missions import ItemInt, from_item_int, grid_m_to_latlon, latlon_to_grid_m
 from planners import Cell, Georef, Grid
 from sitl_bridge._rover_errors import RoverConfigError
 
@@ -171,7 +171,8 @@ class Rover:
     yaw_rate_deg_s: float = 0.0
     mode: Mode = Mode.HOLD
     armed: bool = False
-    pump_on: bool = False
+    pump_servo_pwm: int = 1100  # SERVO9, the pump's PWM output
+    relays: int = 0  # bit n: RELAY n+1 on
     blocked: bool = False
     home: tuple[float, float, float] | None = None  # lat, lon, alt once the estimate is ready
     mission: list[ItemInt] = field(default_factory=list)
@@ -189,6 +190,7 @@ class Rover:
     _events: list[VehicleEvent] = field(default_factory=list)
     _rtl_done: bool = False
     _blocked_cell: Cell | None = None
+    _steps: int = 0
 
     # ---- state -----------------------------------------------------------------------------
 
@@ -255,6 +257,7 @@ class Rover:
             self.guided_target = None
         self.mode = new
         self._rtl_done = False
+        self.blocked = False
         if new == Mode.AUTO:
             self._resume_mission()
         return True
@@ -266,6 +269,7 @@ class Rover:
             return False
         self.current_seq = max(1, first_seq)
         self.mission_complete = False
+        self.blocked = False
         self._nav = None
         self._jump_counts.clear()
         if self.mode != Mode.AUTO:
@@ -279,6 +283,7 @@ class Rover:
             return False
         self.current_seq = max(1, seq)
         self.mission_complete = False
+        self.blocked = False
         self._nav = None
         if self.mode == Mode.AUTO:
             self._resume_mission()
@@ -287,6 +292,7 @@ class Rover:
     def load_mission(self, items: list[ItemInt]) -> None:
         """A new mission was stored: AUTO goes on at the current index if it still exists."""
         self.mission = list(items)
+        self.blocked = False
         self._jump_counts.clear()
         self._nav = None
         if self.current_seq >= len(self.mission) or self.current_seq < 1:
@@ -310,18 +316,27 @@ class Rover:
         if speed_m_s >= 0:
             self.speed_override_m_s = min(speed_m_s, self.profile.max_speed_m_s)
 
+    @property
+    def pump_on(self) -> bool:
+        """The pump runs while its servo output is high or its relay is on."""
+        return self.pump_servo_pwm >= PUMP_PWM_ON or bool(self.relays & (1 << PUMP_RELAY))
+
     def set_relay(self, relay: int, on: bool) -> None:
-        if relay == PUMP_RELAY:
-            self._set_pump(on)
+        if not 0 <= relay < 16:
+            return
+        was = self.pump_on
+        self.relays = self.relays | (1 << relay) if on else self.relays & ~(1 << relay)
+        self._pump_changed(was)
 
     def set_servo(self, servo: int, pwm: int) -> None:
         if servo == PUMP_SERVO:
-            self._set_pump(pwm >= PUMP_PWM_ON)
+            was = self.pump_on
+            self.pump_servo_pwm = pwm
+            self._pump_changed(was)
 
-    def _set_pump(self, on: bool) -> None:
-        if on != self.pump_on:
-            self._say(INFO, "Pump on" if on else "Pump off")
-        self.pump_on = on
+    def _pump_changed(self, was: bool) -> None:
+        if self.pump_on != was:
+            self._say(INFO, "Pump on" if self.pump_on else "Pump off")
 
     # ---- mission execution ------------------------------------------------------------
 
@@ -339,7 +354,8 @@ class Rover:
         if item.x == 0 and item.y == 0:
             # ArduPilot: a waypoint at 0,0 means "here".
             return None
-        return latlon_to_grid_m(self.georef, item.x / 1e7, item.y / 1e7)
+        plain = from_item_int(item)
+        return latlon_to_grid_m(self.georef, plain.lat_deg, plain.lon_deg)
 
     def _start_nav(self, seq: int, now_s: float) -> bool:
         """Find the next navigation command from ``seq`` on (following DO_JUMPs) and start it;
@@ -399,7 +415,8 @@ class Rover:
                 lat, lon = self.latlon()
                 self.set_home(lat, lon, self.alt_m)
             else:
-                self.set_home(item.x / 1e7, item.y / 1e7, item.z)
+                plain = from_item_int(item)
+                self.set_home(plain.lat_deg, plain.lon_deg, plain.alt_m)
 
     def _run_pending_do(self) -> None:
         """The DO commands after the running nav command, up to the next nav command."""
@@ -479,9 +496,13 @@ class Rover:
             lat, lon = self.latlon()
             self.set_home(lat, lon, self.alt_m)
             self._say(INFO, "EKF3 IMU0 is using GPS")
-        assert self.last_s is not None
-        while now_s - self.last_s >= _SIM_STEP_S:
-            self.last_s += _SIM_STEP_S
+        assert self.boot_s is not None
+        # Whole sub-steps since boot, counted in integers so float sums cannot skip or
+        # double one.
+        due = math.floor((now_s - self.boot_s) / _SIM_STEP_S + 1e-6)
+        while self._steps < due:
+            self._steps += 1
+            self.last_s = self.boot_s + self._steps * _SIM_STEP_S
             self._substep(_SIM_STEP_S, self.last_s)
         return self.events()
 
@@ -525,7 +546,10 @@ class Rover:
         self.yaw_rate_deg_s = max(-max_rate, min(max_rate, yaw_des))
         # Look ahead as far as the rover needs to stop: brake before an obstacle cell.
         stopping_m = self.speed_m_s**2 / (2.0 * p.accel_m_s2) + 0.5
-        if v_des > 0 and self._obstacle_within(stopping_m + v_des * dt):
+        if self.blocked:
+            # Stopped at an obstacle: it stays until given somewhere else to go.
+            v_des = 0.0
+        elif v_des > 0 and self._obstacle_within(stopping_m + v_des * dt):
             v_des = 0.0
             self._on_blocked()
         dv = max(-p.accel_m_s2 * dt, min(p.accel_m_s2 * dt, v_des - self.speed_m_s))
@@ -542,8 +566,6 @@ class Rover:
             self._blocked_cell = there
             self._on_blocked()
             return
-        if self.speed_m_s > 0.05 and self.blocked and not self._obstacle_within(0.5):
-            self.blocked = False
         self.distance_m += math.hypot(nx - self.x_m, ny - self.y_m)
         self.x_m, self.y_m = nx, ny
         drain = (0.02 if self.armed else 0.0) + 0.05 * self.speed_m_s

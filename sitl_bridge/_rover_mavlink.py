@@ -18,6 +18,7 @@ ArduPilot SITL's ``--speedup``; the impairment delays are wall time (``time.mono
 from __future__ import annotations
 
 import contextlib
+import logging
 import math
 import queue
 import random
@@ -56,6 +57,8 @@ from sitl_bridge._mission_server import (
 from sitl_bridge._rover import SKID_STEER, Mode, Obstacles, Reached, Rover, RoverProfile, Text
 from sitl_bridge._rover_errors import RoverConfigError
 
+log = logging.getLogger(__name__)
+
 BASE_PORT = 5760
 # ArduPilot SITL's default home (CMAC, Canberra), used when neither --home nor a map says.
 DEFAULT_HOME = (-35.363261, 149.165230, 584.0, 353.0)
@@ -81,6 +84,7 @@ DATA_STREAMS: dict[int, tuple[int, ...]] = {
     mav.MAV_DATA_STREAM_EXTRA1: (mav.MAVLINK_MSG_ID_ATTITUDE,),
     mav.MAV_DATA_STREAM_EXTRA2: (mav.MAVLINK_MSG_ID_VFR_HUD,),
     mav.MAV_DATA_STREAM_EXTRA3: (mav.MAVLINK_MSG_ID_SYSTEM_TIME,),
+    mav.MAV_DATA_STREAM_RC_CHANNELS: (mav.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,),
 }
 # What REQUEST_MESSAGE and SET_MESSAGE_INTERVAL may name.
 SUPPORTED_MESSAGES = frozenset(
@@ -88,6 +92,8 @@ SUPPORTED_MESSAGES = frozenset(
         *DEFAULT_RATES_HZ,
         mav.MAVLINK_MSG_ID_HOME_POSITION,
         mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
+        mav.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
+        mav.MAVLINK_MSG_ID_RELAY_STATUS,
     }
 )
 # More than this waiting for a slow client and telemetry is dropped (ArduPilot: no payload space).
@@ -248,7 +254,7 @@ class RoverSim:
             udp.bind(("127.0.0.1", 0))
             udp.setblocking(False)
             self._add_link(udp, udp_peer=config.out_udp)
-        self._sent_home = False
+        self._announced_home: tuple[float, float, float] | None = None
         self._closed = False
 
     # ---- links ---------------------------------------------------------------------------
@@ -336,12 +342,13 @@ class RoverSim:
             elif isinstance(event, Reached):
                 self._broadcast(self._channel_msg("mission_item_reached", event.seq))
                 self._broadcast_mission_current()
-        if self.rover.home is not None and not self._sent_home:
-            self._sent_home = True
+        if self.rover.home != self._announced_home:
+            # Set by the estimate becoming ready, DO_SET_HOME, or a mission's DO_SET_HOME.
             self._home_changed()
         self._dispatch(self.missions.on_timeout(now_s=now))
         self._telemetry(now)
         self._publish_truth(wall)
+        wall = time.monotonic()  # what was sent during this poll is due now, not next poll
         for link in list(self._links.values()):
             if link.tx is not None:
                 for frame in link.tx.pop_due(now_s=wall):
@@ -407,6 +414,9 @@ class RoverSim:
         if link.closed or len(link.outbuf) > MAX_BACKLOG_BYTES:
             return
         frame = msg.pack(link.channel)
+        # pymavlink numbers frames in MAVLink.send(), not in pack(): a GCS counts lost frames
+        # by this sequence.
+        link.channel.seq = (link.channel.seq + 1) % 256
         if link.tx is not None:
             link.tx.push(frame, now_s=time.monotonic())
         else:
@@ -576,6 +586,16 @@ class RoverSim:
             return mav.MAVLink_system_time_message(time.time_ns() // 1000, boot_ms)
         if msg_id == mav.MAVLINK_MSG_ID_HOME_POSITION:
             return self._home_position()
+        if msg_id == mav.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW:
+            # Throttle and steering on 1 and 3 (ArduPilot Rover's defaults), the pump on 9.
+            throttle = 1500 + round(500 * r.speed_m_s / r.profile.max_speed_m_s)
+            steering = 1500 + round(500 * r.yaw_rate_deg_s / r.profile.max_turn_rate_deg_s)
+            return mav.MAVLink_servo_output_raw_message(
+                int(now * 1e6) & 0xFFFFFFFF, 0, throttle, 0, steering, 0, 0, 0, 0, 0,
+                r.pump_servo_pwm,
+            )  # fmt: skip
+        if msg_id == mav.MAVLINK_MSG_ID_RELAY_STATUS:
+            return mav.MAVLink_relay_status_message(boot_ms, r.relays, 0xFFFF)
         if msg_id == mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
             return mav.MAVLink_autopilot_version_message(
                 CAPABILITIES, (4 << 24) | (7 << 16) | (0 << 8) | 255, 0, 0, 0,
@@ -594,6 +614,7 @@ class RoverSim:
 
     def _home_changed(self) -> None:
         home = self.rover.home
+        self._announced_home = home
         if home is None:
             return
         self.missions.set_home(
@@ -612,9 +633,24 @@ class RoverSim:
         return target in (0, self.sysid)
 
     def _handle(self, link: _Link, msg: Any) -> None:
-        kind = msg.get_type()
         if not self._for_us(msg):
             return
+        try:
+            self._handle_one(link, msg)
+        except (ValueError, OverflowError) as exc:
+            # A field no autopilot could use (NaN, infinity, out of range): refuse, keep going.
+            log.warning("refused %s: %s", msg.get_type(), exc)
+            src = Peer(link=link.link_id, sysid=msg.get_srcSystem(), compid=msg.get_srcComponent())
+            if msg.get_type() in ("COMMAND_LONG", "COMMAND_INT"):
+                self._ack(link, src, msg.command, mav.MAV_RESULT_DENIED)
+            elif msg.get_type() in ("MISSION_ITEM", "MISSION_ITEM_INT"):
+                reply = mav.MAVLink_mission_ack_message(
+                    src.sysid, src.compid, mav.MAV_MISSION_INVALID, msg.mission_type
+                )
+                self._send(link, reply)
+
+    def _handle_one(self, link: _Link, msg: Any) -> None:
+        kind = msg.get_type()
         src = Peer(link=link.link_id, sysid=msg.get_srcSystem(), compid=msg.get_srcComponent())
         incoming = self._mission_incoming(kind, msg, src)
         if incoming is not None:
@@ -842,7 +878,6 @@ class RoverSim:
             if not (-90 <= lat <= 90 and -180 <= lon <= 180) or (lat == 0 and lon == 0):
                 return int(mav.MAV_RESULT_DENIED)
             r.set_home(lat, lon, p7)
-        self._home_changed()
         return int(mav.MAV_RESULT_ACCEPTED)
 
     def _set_interval(self, link: _Link, msg_id: int, interval_us: float, now: float) -> int:
