@@ -29,8 +29,12 @@ PLAN_SUFFIXES = (".plan",)
 MAX_FILE_BYTES = 16 * 1024 * 1024
 
 
-def read_mission(path: str | os.PathLike[str]) -> Mission:
+def read_mission(path: str | os.PathLike[str], *, companions: bool = True) -> Mission:
     """Read a ``.waypoints``/``.txt`` (QGC WPL 110) or ``.plan`` file, whatever its suffix.
+
+    With ``companions``, a WPL mission also takes the fence and rally points from
+    ``name.fence.waypoints`` and ``name.rally.waypoints`` beside it when they exist (what
+    :func:`write_mission` writes), so a write and a read give back the same mission.
 
     Raises
     ------
@@ -39,13 +43,26 @@ def read_mission(path: str | os.PathLike[str]) -> Mission:
         (with its number).
     """
     p = FsPath(path)
+    mission = _read_one(p)
+    if not companions or p.suffix.lower() not in WPL_SUFFIXES:
+        return mission
+    fence, rally = mission.fence, mission.rally
+    fence_path, rally_path = _companion(p, "fence"), _companion(p, "rally")
+    if fence.empty and fence_path.is_file():
+        fence = _read_one(fence_path).fence
+    if not rally and rally_path.is_file():
+        rally = _read_one(rally_path).rally
+    return Mission(home=mission.home, items=mission.items, fence=fence, rally=rally)
+
+
+def _read_one(p: FsPath) -> Mission:
     try:
         size = p.stat().st_size
         if size > MAX_FILE_BYTES:
             raise MissionFileError(
                 source=str(p), reason=f"{size} bytes is more than a mission file holds"
             )
-        text = p.read_text(encoding="utf-8")
+        text = p.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise MissionFileError(source=str(p), reason="no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
@@ -85,6 +102,9 @@ def write_mission(
 ) -> list[FsPath]:
     """Write a mission in the format its suffix names; return every file written.
 
+    For a WPL mission, ``name.fence<suffix>`` and ``name.rally<suffix>`` hold its fence and rally
+    points; a companion the mission no longer has is removed.
+
     Raises
     ------
     MissionFileError
@@ -121,6 +141,12 @@ def write_mission(
             raise MissionFileError(source=str(target), reason="the directory does not exist")
     for target, text in outputs:
         _atomic_write(target, text)
+    if suffix in WPL_SUFFIXES:
+        # A companion left from an earlier write would be read back as this mission's fence.
+        for kind in ("fence", "rally"):
+            stale = _companion(p, kind)
+            if stale not in {t for t, _ in outputs} and stale.is_file():
+                stale.unlink()
     return [target for target, _ in outputs]
 
 

@@ -25,13 +25,21 @@ _TYPES = ("mission", "fence", "rally")
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    """A ``mission`` group holding only the link commands (see the module docstring)."""
-    p = sub.add_parser(
-        "mission",
-        help="upload, download and clear missions on a vehicle",
-        description="Mission files and vehicles.",
+    """Add the link commands to the ``mission`` group, creating the group if no other module
+    has (listed after ``gcs.cli._mission`` in ``_COMMANDS``, this extends its group)."""
+    group = sub.choices.get("mission")
+    if group is None:
+        group = sub.add_parser(
+            "mission",
+            help="upload, download and clear missions on a vehicle",
+            description="Mission files and vehicles.",
+        )
+    existing = [a for a in group._actions if isinstance(a, argparse._SubParsersAction)]
+    msub = (
+        existing[0]
+        if existing
+        else group.add_subparsers(dest="mission_command", metavar="SUBCOMMAND", required=True)
     )
-    msub = p.add_subparsers(dest="mission_command", metavar="SUBCOMMAND", required=True)
     add_link_commands(msub)
 
 
@@ -106,6 +114,11 @@ def add_link_commands(msub: argparse._SubParsersAction[argparse.ArgumentParser])
     clear.add_argument("--via", choices=("fireline", "mavsdk"), default="fireline")
     _connect_args(clear)
     clear.set_defaults(run=run_clear)
+
+
+# The name the ``fireline mission`` group's extension hook (``gcs.cli._mission.EXTENSIONS``)
+# calls: listing this module there instead of in ``_COMMANDS`` does the same as register().
+add_subcommands = add_link_commands
 
 
 # -- plumbing ----------------------------------------------------------------------------------
