@@ -86,7 +86,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         epilog="example: fireline log cat drill.mcap --topic '*/wsan/alerts/*'",
     )
     c.add_argument("file")
-    c.add_argument("--topic", action="append", default=[], metavar="GLOB", help="(repeatable)")
+    c.add_argument(
+        "--topic",
+        action="append",
+        default=[],
+        metavar="GLOB",
+        help="only topics matching GLOB, e.g. '*/gcs/incidents' (repeatable)",
+    )
     c.add_argument("--start", type=float, metavar="S", help="seconds from the first message")
     c.add_argument("--end", type=float, metavar="S", help="seconds from the first message")
     c.set_defaults(run=run_cat)
@@ -114,11 +120,20 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         epilog="example: fireline replay drill.mcap --topic '*/wsan/alerts/*' --site whatif "
         "--connect tcp/127.0.0.1:7447",
     )
-    p.add_argument("file")
+    p.add_argument("file", help="an MCAP recording")
     add_zenoh_arguments(p)
-    p.set_defaults(site=None)
+    # Here --site is where the replay goes, not what was recorded.
+    site = next(a for a in p._actions if a.dest == "site")
+    site.default, site.metavar = None, "NEW"
+    site.help = "publish under fireline/NEW/... instead of the recorded site"
     p.add_argument("--rate", type=float, default=1.0, help="speed factor; 0 = as fast as possible")
-    p.add_argument("--topic", action="append", default=[], metavar="GLOB", help="(repeatable)")
+    p.add_argument(
+        "--topic",
+        action="append",
+        default=[],
+        metavar="GLOB",
+        help="only keys matching GLOB, e.g. '*/wsan/alerts/*' (repeatable)",
+    )
     p.add_argument("--start", type=float, default=0.0, metavar="S", help="skip the first S seconds")
     p.add_argument("--loop", action="store_true", help="start again at the end, until Ctrl-C")
     p.add_argument(
@@ -129,6 +144,18 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="wait up to S seconds for a subscriber before starting (default 2)",
     )
     p.set_defaults(run=run_replay)
+
+
+def _default_endpoint(options: ZenohOptions) -> ZenohOptions:
+    """With no --connect and no --listen, join the drill's documented endpoint (as the
+    operator commands do) rather than sit alone on a random port."""
+    import dataclasses
+
+    from logs import DEFAULT_ENDPOINT
+
+    if options.connect or options.listen or options.config_file:
+        return options
+    return dataclasses.replace(options, connect=(DEFAULT_ENDPOINT,))
 
 
 @contextlib.contextmanager
@@ -151,7 +178,7 @@ def run_record(args: argparse.Namespace) -> int:
     from logs import options_from_args
 
     try:
-        options = options_from_args(args)
+        options = _default_endpoint(options_from_args(args))
     except ValueError as exc:
         return fail(str(exc))
     with _stop_on_signals() as stop:
@@ -308,7 +335,7 @@ def run_replay(args: argparse.Namespace) -> int:
     new_site = args.site
     args.site = args.site or DEFAULT_SITE
     try:
-        options = options_from_args(args)
+        options = _default_endpoint(options_from_args(args))
     except ValueError as exc:
         return fail(str(exc))
     with _stop_on_signals() as stop:
@@ -328,7 +355,10 @@ def _replay(
         bar = _progress_bar()
         assert callable(bar)
         progress = bar
+    from logs._inspect import start_time_ns
+
     try:
+        start_time_ns(args.file)  # a missing or foreign file fails here, before joining Zenoh
         with open_session(options) as session:
             report = replay(
                 args.file,
