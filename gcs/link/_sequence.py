@@ -10,7 +10,6 @@ saw.
 from __future__ import annotations
 
 import asyncio
-import contextlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -86,10 +85,12 @@ async def respond_to_fire(
     uploaded = loop.time()
     last = last_driven(items)
     reached: list[int] = []
-    events = vehicle.events()
     end_reason = "the last item was reached"
+    await vehicle.set_mode("AUTO")
+    # Subscribed once in AUTO: every later mode change is the vehicle leaving it, and the
+    # STATUSTEXTs of arming are still seen.
+    events = vehicle.events()
     try:
-        await vehicle.set_mode("AUTO")
         await vehicle.arm(deadline_s=arm_deadline_s)
         await vehicle.start_mission()
         started = loop.time()
@@ -107,13 +108,13 @@ async def respond_to_fire(
                     if event.seq >= last:
                         break
                 elif isinstance(event, StateChanged) and event.state.mode != "AUTO":
-                    # Rover switches to HOLD at the end of a mission (or an operator took over).
+                    # Rover holds at the end of a mission (or an operator took over).
                     left_auto = True
                     end_reason = f"the vehicle left AUTO for {event.state.mode}"
                     break
     finally:
-        with contextlib.suppress(Exception):
-            await events.aclose()  # type: ignore[attr-defined]
+        if hasattr(events, "aclose"):
+            await events.aclose()
     completed = bool(reached) and max(reached) >= last
     if left_auto and completed:
         end_reason = "the last item was reached"

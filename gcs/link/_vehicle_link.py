@@ -138,6 +138,27 @@ def compare_items(sent: Sequence[ItemInt], got: Sequence[ItemInt], *, skip_home:
     return ""
 
 
+class EventStream:
+    """An async iterator over a vehicle's events, subscribed from its creation."""
+
+    def __init__(self, subscribers: set[asyncio.Queue[VehicleEvent]]) -> None:
+        self._subscribers = subscribers
+        self._queue: asyncio.Queue[VehicleEvent] = asyncio.Queue()
+        subscribers.add(self._queue)
+
+    def __aiter__(self) -> Self:
+        return self
+
+    async def __anext__(self) -> VehicleEvent:
+        if self._queue not in self._subscribers:
+            raise StopAsyncIteration
+        return await self._queue.get()
+
+    async def aclose(self) -> None:
+        """Stop receiving; safe to call more than once."""
+        self._subscribers.discard(self._queue)
+
+
 class MavlinkVehicle:
     """A vehicle reached over ``link`` (the first autopilot heard, or system ``sysid``).
 
@@ -168,7 +189,6 @@ class MavlinkVehicle:
         self._heartbeat_period_s = heartbeat_period_s
         self._state = VehicleState(sysid=sysid or 0)
         self._last_heard_s: float | None = None
-        self._custom_mode: int | None = None
         self._subs: set[asyncio.Queue[Message]] = set()
         self._handlers: set[Callable[[Message], None]] = set()  # running transfers
         self._event_subs: set[asyncio.Queue[VehicleEvent]] = set()
@@ -240,14 +260,10 @@ class MavlinkVehicle:
     def sysid(self) -> int | None:
         return self._sysid
 
-    async def events(self) -> AsyncIterator[VehicleEvent]:
-        queue: asyncio.Queue[VehicleEvent] = asyncio.Queue()
-        self._event_subs.add(queue)
-        try:
-            while True:
-                yield await queue.get()
-        finally:
-            self._event_subs.discard(queue)
+    def events(self) -> EventStream:
+        """Events from now on (the subscription starts with this call, not with the first
+        ``__anext__``, so nothing between the two is missed); ``aclose()`` ends it."""
+        return EventStream(self._event_subs)
 
     # -- the tasks -----------------------------------------------------------------------------
 
@@ -317,7 +333,6 @@ class MavlinkVehicle:
         kind = msg.get_type()
         changes: dict[str, object] = {"last_heard_s": now, "link": "ok", "sysid": self._sysid}
         if kind == "HEARTBEAT" and msg.get_srcComponent() == self._compid:
-            self._custom_mode = msg.custom_mode
             changes["mode"] = mode_name(msg.custom_mode)
             changes["armed"] = bool(msg.base_mode & _MAV_MODE_FLAG_SAFETY_ARMED)
             self._heard.set()
