@@ -12,7 +12,19 @@ import sys
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 
-from gcs.cli import _admin, _bench, _compare, _drill, _log, _mission, _operator, _plan, _sim, _sitl
+from gcs.cli import (
+    _admin,
+    _bench,
+    _compare,
+    _drill,
+    _log,
+    _mission,
+    _mission_link,
+    _operator,
+    _plan,
+    _sim,
+    _sitl,
+)
 
 _COMMANDS = (
     _plan,
@@ -25,6 +37,7 @@ _COMMANDS = (
     _bench,
     _sitl,
     _sim,
+    _mission_link,
 )
 
 

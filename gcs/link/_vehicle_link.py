@@ -1,0 +1,720 @@
+"""One vehicle over one link: tracking, commands and mission transfers.
+
+:class:`MavlinkVehicle` implements :class:`gcs.VehicleControl`. It runs three tasks in an
+``asyncio.TaskGroup`` while open: the receiver (every message from the link updates the
+tracked :class:`~gcs.VehicleState` and reaches whoever waits for it), ground control's
+HEARTBEAT at 1 Hz, and the watchdog that marks the vehicle ``lost`` after 3 s of silence (it
+becomes ``ok`` again with the next message it sends).
+
+The ArduPilot habits it handles (Rover 4.7 SITL, as the issue measured them): SET_MODE is
+confirmed by the next HEARTBEAT showing the mode (a COMMAND_ACK for it is optional); arming is
+refused for tens of seconds after boot with the reason only in a STATUSTEXT, so :meth:`arm`
+retries while that reason is a transient one, until its deadline.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import dataclasses
+import math
+import re
+import struct
+from collections.abc import AsyncIterator, Callable, Iterator, Sequence
+from types import TracebackType
+from typing import TYPE_CHECKING, Any, Literal, Self
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from gcs._errors import CommandError, LinkError, MissionTransferError
+from gcs._vehicle import (
+    ItemReached,
+    StateChanged,
+    StatusText,
+    VehicleControl,
+    VehicleEvent,
+    VehicleState,
+)
+from gcs.link import _codec
+from gcs.link._codec import Message
+from gcs.link._link import Link, MavlinkLink
+from gcs.link._messages import Outgoing
+from gcs.link._mission_protocol import (
+    DEFAULT_MAX_RETRIES,
+    Clear,
+    Download,
+    SetCurrent,
+    Transfer,
+    Upload,
+)
+from gcs.link._modes import mode_name, mode_number
+from gcs.link._rtt import RttEstimator
+from missions import (
+    ItemInt,
+    MissionItem,
+    MissionItemError,
+    MissionType,
+    Pump,
+    RelayPump,
+    from_item_int,
+    to_item_int,
+)
+
+Direction = Literal["rx", "tx"]
+FrameCallback = Callable[[Direction, int, bytes], None]
+"""Called with every frame sent or received: direction, the vehicle's system id, the bytes."""
+
+LOST_AFTER_S = 3.0
+HEARTBEAT_PERIOD_S = 1.0
+COMMAND_RETRIES = 5
+MIN_COMMAND_TIMEOUT_S = 0.5
+# SET_MODE is confirmed by a HEARTBEAT, and those come at 1 Hz: wait a little longer.
+MODE_TIMEOUT_S = 1.5
+ARM_RETRY_S = 1.0
+
+_MAV_TYPE_GCS = 6
+_MAV_AUTOPILOT_INVALID = 8
+_MAV_MODE_FLAG_SAFETY_ARMED = 128
+_MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
+_MAV_CMD_MISSION_START = 300
+_MAV_CMD_COMPONENT_ARM_DISARM = 400
+_SET_MODE_MSG_ID = 11  # ArduPilot acknowledges SET_MODE with a COMMAND_ACK for this id
+
+MAV_RESULTS = {
+    0: "ACCEPTED",
+    1: "TEMPORARILY_REJECTED",
+    2: "DENIED",
+    3: "UNSUPPORTED",
+    4: "FAILED",
+    5: "IN_PROGRESS",
+    6: "CANCELLED",
+    7: "COMMAND_LONG_ONLY",
+    8: "COMMAND_INT_ONLY",
+    9: "COMMAND_UNSUPPORTED_MAV_FRAME",
+}
+# A refusal to arm that goes away by itself: the estimator, GPS or home are not ready yet.
+TRANSIENT_ARMING = re.compile(
+    r"position estimate|ekf|ahrs|gps|not ready|waiting|initialis|home|gyros|accels",
+    re.IGNORECASE,
+)
+
+
+def result_name(result: int) -> str:
+    """The MAV_RESULT name of a COMMAND_ACK result.
+
+    >>> result_name(4)
+    'FAILED'
+    """
+    return MAV_RESULTS.get(result, f"UNKNOWN_{result}")
+
+
+def _f32(value: float) -> float:
+    """``value`` as the wire carries it (a float32), so read-back comparisons are exact."""
+    return float(struct.unpack("<f", struct.pack("<f", value))[0])
+
+
+def _same(a: float, b: float) -> bool:
+    fa, fb = _f32(a), _f32(b)
+    return fa == fb or (math.isnan(fa) and math.isnan(fb))
+
+
+def compare_items(sent: Sequence[ItemInt], got: Sequence[ItemInt], *, skip_home: bool) -> str:
+    """The first difference between an uploaded mission and its read-back, or ``""``.
+
+    ``skip_home`` ignores item 0 of a MISSION: ArduPilot keeps its home position there and
+    reports its own, whatever was uploaded.
+    """
+    if len(sent) != len(got):
+        return f"the vehicle holds {len(got)} items, {len(sent)} were uploaded"
+    for a, b in zip(sent, got, strict=True):
+        if skip_home and a.seq == 0:
+            continue
+        for name in ("command", "frame", "x", "y", "autocontinue"):
+            if getattr(a, name) != getattr(b, name):
+                return f"item {a.seq}: {name} is {getattr(b, name)}, uploaded {getattr(a, name)}"
+        for name in ("param1", "param2", "param3", "param4", "z"):
+            if not _same(getattr(a, name), getattr(b, name)):
+                return f"item {a.seq}: {name} is {getattr(b, name)}, uploaded {getattr(a, name)}"
+    return ""
+
+
+class EventStream:
+    """An async iterator over a vehicle's events, subscribed from its creation."""
+
+    def __init__(self, subscribers: set[asyncio.Queue[VehicleEvent]]) -> None:
+        self._subscribers = subscribers
+        self._queue: asyncio.Queue[VehicleEvent] = asyncio.Queue()
+        subscribers.add(self._queue)
+
+    def __aiter__(self) -> Self:
+        return self
+
+    async def __anext__(self) -> VehicleEvent:
+        if self._queue not in self._subscribers:
+            raise StopAsyncIteration
+        return await self._queue.get()
+
+    async def aclose(self) -> None:
+        """Stop receiving; safe to call more than once."""
+        self._subscribers.discard(self._queue)
+
+
+class MavlinkVehicle:
+    """A vehicle reached over ``link`` (the first autopilot heard, or system ``sysid``).
+
+    Use as an async context manager; :func:`connect` opens the link and waits for the first
+    HEARTBEAT.
+    """
+
+    def __init__(
+        self,
+        link: Link,
+        *,
+        sysid: int | None = None,
+        on_frame: FrameCallback | None = None,
+        pump: Pump | None = None,
+        rtt: RttEstimator | None = None,
+        max_retries: int = DEFAULT_MAX_RETRIES,
+        lost_after_s: float = LOST_AFTER_S,
+        heartbeat_period_s: float = HEARTBEAT_PERIOD_S,
+    ) -> None:
+        self.link = link
+        self._sysid = sysid
+        self._compid = 1
+        self._on_frame = on_frame
+        self._pump: Pump = pump if pump is not None else RelayPump()
+        self.rtt = rtt if rtt is not None else RttEstimator()
+        self.max_retries = max_retries
+        self._lost_after_s = lost_after_s
+        self._heartbeat_period_s = heartbeat_period_s
+        self._state = VehicleState(sysid=sysid or 0)
+        self._last_heard_s: float | None = None
+        self._subs: set[asyncio.Queue[Message]] = set()
+        self._handlers: set[Callable[[Message], None]] = set()  # running transfers
+        self._event_subs: set[asyncio.Queue[VehicleEvent]] = set()
+        self._heard = asyncio.Event()
+        self._mission_lock = asyncio.Lock()
+        self._tasks: asyncio.TaskGroup | None = None
+        self._running: list[asyncio.Task[None]] = []
+        self.statustexts: list[StatusText] = []
+        self._pings: dict[int, float] = {}  # TIMESYNC ts1 -> sent at (s)
+        self._settle: dict[MissionType, float] = {}  # see Upload and _Transfer.stale_until
+
+    # -- lifetime ------------------------------------------------------------------------------
+
+    async def __aenter__(self) -> Self:
+        self._tasks = asyncio.TaskGroup()
+        await self._tasks.__aenter__()
+        self._running = [
+            self._tasks.create_task(self._receive()),
+            self._tasks.create_task(self._heartbeat()),
+            self._tasks.create_task(self._watchdog()),
+        ]
+        return self
+
+    async def __aexit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        for task in self._running:
+            task.cancel()
+        if self._tasks is not None:
+            tasks, self._tasks = self._tasks, None
+            # The body's own exception propagates as it is; handing it to the TaskGroup would
+            # wrap it in an ExceptionGroup that every caller would have to unpack.
+            await tasks.__aexit__(None, None, None)
+
+    async def wait_heartbeat(self, timeout_s: float) -> None:
+        """Wait until the vehicle has been heard; :class:`LinkError` after ``timeout_s``."""
+        try:
+            async with asyncio.timeout(timeout_s):
+                await self._heard.wait()
+        except TimeoutError:
+            raise LinkError(
+                connection=self.link.name, reason=f"no vehicle HEARTBEAT within {timeout_s:g} s"
+            ) from None
+
+    async def measure_rtt(self, *, count: int = 3, timeout_s: float = 1.0) -> None:
+        """Time a few TIMESYNC round trips, so the first transfer already has a measured
+        timeout; a vehicle that does not answer leaves the spec's default in place."""
+        loop = asyncio.get_running_loop()
+        give_up = loop.time() + timeout_s
+        before = self.rtt.samples
+        for _ in range(count):
+            self.ping()
+            while self.rtt.samples == before and loop.time() < give_up:
+                await asyncio.sleep(0.005)
+            before = self.rtt.samples
+
+    # -- what the caller sees ------------------------------------------------------------------
+
+    @property
+    def state(self) -> VehicleState:
+        if self._state.last_heard_s != self._last_heard_s:
+            self._state = dataclasses.replace(self._state, last_heard_s=self._last_heard_s)
+        return self._state
+
+    @property
+    def sysid(self) -> int | None:
+        return self._sysid
+
+    def events(self) -> EventStream:
+        """Events from now on (the subscription starts with this call, not with the first
+        ``__anext__``, so nothing between the two is missed); ``aclose()`` ends it."""
+        return EventStream(self._event_subs)
+
+    # -- the tasks -----------------------------------------------------------------------------
+
+    async def _receive(self) -> None:
+        loop = asyncio.get_running_loop()
+        while True:
+            try:
+                msg = await self.link.recv()
+            except LinkError:
+                return
+            src = msg.get_srcSystem()
+            if self._on_frame is not None:
+                self._on_frame("rx", src, bytes(msg.get_msgbuf()))
+            if self._sysid is None and self._is_autopilot_heartbeat(msg):
+                self._sysid, self._compid = src, msg.get_srcComponent()
+            if src != self._sysid:
+                continue
+            self._track(msg, loop.time())
+            for handler in list(self._handlers):
+                handler(msg)
+            for queue in self._subs:
+                queue.put_nowait(msg)
+
+    @staticmethod
+    def _is_autopilot_heartbeat(msg: Message) -> bool:
+        return bool(
+            msg.get_type() == "HEARTBEAT"
+            and msg.type != _MAV_TYPE_GCS
+            and msg.autopilot != _MAV_AUTOPILOT_INVALID
+        )
+
+    async def _heartbeat(self) -> None:
+        while True:
+            self._send(
+                mavlink2.MAVLink_heartbeat_message(
+                    _MAV_TYPE_GCS, _MAV_AUTOPILOT_INVALID, 0, 0, 0, 3
+                )
+            )
+            if self._sysid is not None:
+                self.ping()
+            await asyncio.sleep(self._heartbeat_period_s)
+
+    def ping(self) -> None:
+        """Send a TIMESYNC request; its reply (ArduPilot answers every one) times the round
+        trip for :attr:`rtt`. ``ts1`` is our monotonic clock in ns, echoed back unchanged."""
+        now_ns = int(asyncio.get_running_loop().time() * 1e9)
+        self._pings[now_ns] = now_ns / 1e9
+        while len(self._pings) > 16:
+            del self._pings[next(iter(self._pings))]
+        self._send(mavlink2.MAVLink_timesync_message(0, now_ns))
+
+    async def _watchdog(self) -> None:
+        loop = asyncio.get_running_loop()
+        while True:
+            await asyncio.sleep(min(0.25, self._lost_after_s / 4))
+            heard = self._last_heard_s
+            if (
+                heard is not None
+                and self._state.link == "ok"
+                and loop.time() - heard > self._lost_after_s
+            ):
+                self._update(link="lost")
+
+    # -- tracking ------------------------------------------------------------------------------
+
+    def _track(self, msg: Message, now: float) -> None:
+        kind = msg.get_type()
+        changes: dict[str, object] = {"last_heard_s": now, "link": "ok", "sysid": self._sysid}
+        if kind == "HEARTBEAT" and msg.get_srcComponent() == self._compid:
+            changes["mode"] = mode_name(msg.custom_mode)
+            changes["armed"] = bool(msg.base_mode & _MAV_MODE_FLAG_SAFETY_ARMED)
+            self._heard.set()
+        elif kind == "GLOBAL_POSITION_INT":
+            changes["lat_deg"] = msg.lat / 1e7
+            changes["lon_deg"] = msg.lon / 1e7
+            if msg.hdg != 65535:
+                changes["heading_deg"] = msg.hdg / 100.0
+            changes["speed_m_s"] = math.hypot(msg.vx, msg.vy) / 100.0
+        elif (kind == "SYS_STATUS" and msg.battery_remaining >= 0) or (
+            kind == "BATTERY_STATUS" and msg.battery_remaining >= 0
+        ):
+            changes["battery_pct"] = float(msg.battery_remaining)
+        elif kind == "MISSION_CURRENT":
+            changes["mission_seq"] = msg.seq
+            if msg.total not in (0, 65535):
+                changes["mission_total"] = msg.total
+        elif kind == "TIMESYNC" and msg.tc1 != 0:
+            sent_at = self._pings.pop(msg.ts1, None)
+            if sent_at is not None:
+                self.rtt.sample(now - sent_at)
+        elif kind == "MISSION_ITEM_REACHED":
+            self._emit(ItemReached(sysid=msg.get_srcSystem(), seq=msg.seq))
+        elif kind == "STATUSTEXT":
+            text = StatusText(
+                sysid=msg.get_srcSystem(),
+                severity=msg.severity,
+                text=str(msg.text).rstrip("\x00"),
+            )
+            self.statustexts.append(text)
+            del self.statustexts[:-50]
+            self._emit(text)
+        self._update(**changes)
+
+    def _update(self, **changes: object) -> None:
+        # Every message passes here: build a new state only when something but the time
+        # changed (the time alone is kept aside and folded in when the state is read).
+        heard = changes.pop("last_heard_s", None)
+        if heard is not None:
+            self._last_heard_s = heard  # type: ignore[assignment]
+        old = self._state
+        if any(getattr(old, name) != value for name, value in changes.items()):
+            self._state = dataclasses.replace(old, **changes)  # type: ignore[arg-type]
+            self._emit(StateChanged(state=self.state))
+
+    def _emit(self, event: VehicleEvent) -> None:
+        for queue in self._event_subs:
+            queue.put_nowait(event)
+
+    # -- sending -------------------------------------------------------------------------------
+
+    def _send(self, msg: Message) -> None:
+        data = self.link.send(msg)
+        if self._on_frame is not None:
+            self._on_frame("tx", self._sysid or 0, data)
+
+    def _target(self) -> tuple[int, int]:
+        if self._sysid is None:
+            raise LinkError(connection=self.link.name, reason="no vehicle heard yet")
+        return self._sysid, self._compid
+
+    @contextlib.contextmanager
+    def _subscription(self) -> Iterator[asyncio.Queue[Message]]:
+        queue: asyncio.Queue[Message] = asyncio.Queue()
+        self._subs.add(queue)
+        try:
+            yield queue
+        finally:
+            self._subs.discard(queue)
+
+    # -- mission transfers ---------------------------------------------------------------------
+
+    async def _run(self, machine: Transfer) -> None:
+        """Drive one state machine to its end over the link.
+
+        The receiver hands each message straight to the machine (:meth:`_receive` calls the
+        handler in the same loop iteration) and the machine's deadline is a loop timer, so a
+        reply goes out one loop iteration after its request arrived, with no queue between.
+        """
+        loop = asyncio.get_running_loop()
+        target = self._target()
+        done: asyncio.Future[None] = loop.create_future()
+        timer: asyncio.TimerHandle | None = None
+        armed_for: float | None = None
+
+        def send_and_rearm(outs: list[Outgoing]) -> None:
+            nonlocal timer, armed_for
+            for out in outs:
+                self._send(_codec.encode(out, *target))
+            if machine.finished:
+                if not done.done():
+                    done.set_result(None)
+                return
+            if machine.deadline != armed_for:
+                if timer is not None:
+                    timer.cancel()
+                armed_for = machine.deadline
+                assert armed_for is not None
+                timer = loop.call_at(armed_for, on_timer)
+
+        def on_timer() -> None:
+            nonlocal armed_for
+            armed_for = None
+            if not machine.finished:
+                send_and_rearm(machine.on_timeout(loop.time()))
+
+        def on_message(msg: Message) -> None:
+            if machine.finished:
+                return
+            incoming = _codec.decode(msg)
+            if incoming is not None:
+                send_and_rearm(machine.on_message(incoming, loop.time()))
+
+        self._handlers.add(on_message)
+        try:
+            send_and_rearm(machine.start(loop.time()))
+            await done
+        finally:
+            self._handlers.discard(on_message)
+            if timer is not None:
+                timer.cancel()
+        if machine.error is not None:
+            raise machine.error
+
+    def _kw(self, mission_type: MissionType) -> dict[str, Any]:
+        return {
+            "rtt": self.rtt,
+            "max_retries": self.max_retries,
+            "stale_until": self._settle.get(mission_type, -math.inf),
+        }
+
+    async def _upload(self, items: Sequence[ItemInt], mission_type: MissionType) -> Upload:
+        machine = Upload(items, mission_type, **self._kw(mission_type))
+        try:
+            await self._run(machine)
+        finally:
+            if machine.timeouts:
+                # Copies of items sent again may still be on their way; ArduPilot will answer
+                # each with ERROR. Let the next transfer of this type ignore those for a while.
+                loop = asyncio.get_running_loop()
+                self._settle[mission_type] = loop.time() + max(4 * self.rtt.rto_s, 0.5)
+        return machine
+
+    async def _download(self, mission_type: MissionType) -> list[ItemInt]:
+        machine = Download(mission_type, **self._kw(mission_type))
+        await self._run(machine)
+        return machine.items
+
+    def _encode(self, items: Sequence[MissionItem], mission_type: MissionType) -> list[ItemInt]:
+        try:
+            return [
+                to_item_int(dataclasses.replace(item, mission_type=mission_type), seq)
+                for seq, item in enumerate(items)
+            ]
+        except MissionItemError as exc:
+            raise MissionTransferError(
+                operation="upload",
+                result="INVALID_ITEM",
+                mission_type=mission_type.name.lower(),
+                detail=str(exc),
+            ) from None
+
+    async def upload(
+        self, items: Sequence[MissionItem], mission_type: MissionType = MissionType.MISSION
+    ) -> None:
+        """Upload, then verify by reading the items back (see :func:`compare_items`)."""
+        mission_type = MissionType(mission_type)
+        wire = self._encode(items, mission_type)
+        async with self._mission_lock:
+            await self._upload(wire, mission_type)
+            back = await self._download(mission_type)
+        difference = compare_items(wire, back, skip_home=mission_type is MissionType.MISSION)
+        if difference:
+            raise MissionTransferError(
+                operation="verify",
+                result="MISMATCH",
+                mission_type=mission_type.name.lower(),
+                detail=difference,
+            )
+        if mission_type is MissionType.MISSION:
+            self._update(mission_total=len(wire))
+
+    async def upload_only(
+        self, items: Sequence[ItemInt], mission_type: MissionType = MissionType.MISSION
+    ) -> Upload:
+        """Upload already-encoded items without the read-back (benchmarks time this part)."""
+        async with self._mission_lock:
+            machine = await self._upload(items, mission_type)
+            if not machine.confirmed:
+                # The vehicle's ACK was lost (see Upload): only the read-back can tell.
+                back = await self._download(mission_type)
+                difference = compare_items(
+                    items, back, skip_home=mission_type is MissionType.MISSION
+                )
+                if difference:
+                    raise MissionTransferError(
+                        operation="upload",
+                        result="UNCONFIRMED",
+                        mission_type=mission_type.name.lower(),
+                        detail=f"the vehicle's MISSION_ACK was lost and {difference}",
+                    )
+        return machine
+
+    async def download(self, mission_type: MissionType = MissionType.MISSION) -> list[MissionItem]:
+        return [from_item_int(item) for item in await self.download_raw(mission_type)]
+
+    async def download_raw(self, mission_type: MissionType = MissionType.MISSION) -> list[ItemInt]:
+        async with self._mission_lock:
+            return await self._download(MissionType(mission_type))
+
+    async def clear(self, mission_type: MissionType = MissionType.MISSION) -> None:
+        mission_type = MissionType(mission_type)
+        machine = Clear(mission_type, **self._kw(mission_type))
+        async with self._mission_lock:
+            await self._run(machine)
+
+    async def set_current(self, seq: int) -> None:
+        machine = SetCurrent(seq, **self._kw(MissionType.MISSION))
+        async with self._mission_lock:
+            await self._run(machine)
+
+    # -- commands ------------------------------------------------------------------------------
+
+    async def command(
+        self, name: str, command: int, *params: float, retries: int = COMMAND_RETRIES
+    ) -> None:
+        """Send COMMAND_LONG ``command`` until its COMMAND_ACK arrives (``confirmation``
+        counts the retries, as the command protocol asks). ACCEPTED returns, IN_PROGRESS keeps
+        waiting, any other result raises :class:`CommandError` with its name and the last
+        STATUSTEXT."""
+        loop = asyncio.get_running_loop()
+        target = self._target()
+        values = [float(p) for p in params] + [0.0] * (7 - len(params))
+        texts_before = len(self.statustexts)
+        with self._subscription() as queue:
+            for attempt in range(retries + 1):
+                self._send(
+                    mavlink2.MAVLink_command_long_message(*target, command, attempt, *values)
+                )
+                sent_at = loop.time()
+                deadline = sent_at + max(self.rtt.rto_s, MIN_COMMAND_TIMEOUT_S)
+                while True:
+                    try:
+                        async with asyncio.timeout_at(deadline):
+                            msg = await queue.get()
+                    except TimeoutError:
+                        break
+                    if msg.get_type() != "COMMAND_ACK" or msg.command != command:
+                        continue
+                    if attempt == 0:
+                        self.rtt.sample(loop.time() - sent_at)
+                    if msg.result == 0:
+                        return
+                    if msg.result == 5:  # IN_PROGRESS: the final ACK follows
+                        deadline = loop.time() + MODE_TIMEOUT_S * 4
+                        continue
+                    raise CommandError(
+                        command=name,
+                        result=result_name(msg.result),
+                        detail=self._texts_since(texts_before),
+                    )
+        raise CommandError(
+            command=name,
+            result="TIMEOUT",
+            detail=f"no COMMAND_ACK after {retries + 1} tries",
+        )
+
+    async def _wait_statustext(self, index: int, timeout_s: float) -> None:
+        loop = asyncio.get_running_loop()
+        give_up = loop.time() + timeout_s
+        while len(self.statustexts) == index and loop.time() < give_up:
+            await asyncio.sleep(0.01)
+
+    def _texts_since(self, index: int) -> str:
+        return "; ".join(t.text for t in self.statustexts[index:])
+
+    async def set_mode(self, mode: str) -> None:
+        try:
+            number = mode_number(mode)
+        except KeyError as exc:
+            raise CommandError(
+                command=f"set mode {mode}", result="UNKNOWN_MODE", detail=str(exc)
+            ) from None
+        loop = asyncio.get_running_loop()
+        target = self._target()
+        name = f"set mode {mode.upper()}"
+        texts_before = len(self.statustexts)
+        with self._subscription() as queue:
+            for _ in range(COMMAND_RETRIES + 1):
+                self._send(
+                    mavlink2.MAVLink_set_mode_message(
+                        target[0], _MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number
+                    )
+                )
+                deadline = loop.time() + max(self.rtt.rto_s, MODE_TIMEOUT_S)
+                while True:
+                    try:
+                        async with asyncio.timeout_at(deadline):
+                            msg = await queue.get()
+                    except TimeoutError:
+                        break
+                    kind = msg.get_type()
+                    if kind == "HEARTBEAT" and msg.get_srcComponent() == self._compid:
+                        if msg.custom_mode == number:
+                            return
+                    elif (
+                        kind == "COMMAND_ACK"
+                        and msg.command in (_SET_MODE_MSG_ID, 176)
+                        and msg.result not in (0, 5)
+                    ):
+                        raise CommandError(
+                            command=name,
+                            result=result_name(msg.result),
+                            detail=self._texts_since(texts_before),
+                        )
+        raise CommandError(
+            command=name,
+            result="TIMEOUT",
+            detail=f"no HEARTBEAT in {mode.upper()} after {COMMAND_RETRIES + 1} tries",
+        )
+
+    async def arm(self, *, deadline_s: float = 60.0) -> None:
+        loop = asyncio.get_running_loop()
+        give_up = loop.time() + deadline_s
+        while True:
+            texts_before = len(self.statustexts)
+            try:
+                await self.command("arm", _MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
+                return
+            except CommandError as exc:
+                if exc.result != "TIMEOUT" and len(self.statustexts) == texts_before:
+                    # The reason may follow the COMMAND_ACK: give it a moment to arrive.
+                    await self._wait_statustext(texts_before, max(self.rtt.rto_s, 0.3))
+                reason = self._texts_since(texts_before) or exc.detail
+                transient = exc.result in ("FAILED", "TEMPORARILY_REJECTED", "DENIED") and bool(
+                    TRANSIENT_ARMING.search(reason)
+                )
+                if not transient or loop.time() + ARM_RETRY_S > give_up:
+                    raise CommandError(command="arm", result=exc.result, detail=reason) from None
+            await asyncio.sleep(ARM_RETRY_S)
+
+    async def disarm(self) -> None:
+        await self.command("disarm", _MAV_CMD_COMPONENT_ARM_DISARM, 0.0)
+
+    async def start_mission(self) -> None:
+        await self.command("mission start", _MAV_CMD_MISSION_START, 0.0, 0.0)
+
+    async def return_to_launch(self) -> None:
+        """Switch to RTL mode, as MAVProxy's ``rtl`` does (Rover has no RTL command)."""
+        await self.set_mode("RTL")
+
+    async def set_pump(self, on: bool) -> None:
+        """Switch the pump now, with the command the mission would use (``missions.Pump``)."""
+        item = self._pump.item(on)
+        await self.command(f"pump {'on' if on else 'off'}", item.command, item.param1, item.param2)
+
+
+@contextlib.asynccontextmanager
+async def connect(
+    connection: str,
+    *,
+    sysid: int | None = None,
+    signing_key: bytes | None = None,
+    on_frame: FrameCallback | None = None,
+    pump: Pump | None = None,
+    timeout_s: float = 10.0,
+) -> AsyncIterator[MavlinkVehicle]:
+    """Open ``connection``, wait for the vehicle's HEARTBEAT, and yield the vehicle.
+
+    Raises :class:`LinkError` if the connection cannot be opened or no vehicle speaks within
+    ``timeout_s``.
+    """
+    async with (
+        MavlinkLink(connection, signing_key=signing_key) as link,
+        MavlinkVehicle(link, sysid=sysid, on_frame=on_frame, pump=pump) as vehicle,
+    ):
+        await vehicle.wait_heartbeat(timeout_s)
+        await vehicle.measure_rtt()
+        yield vehicle
+
+
+if TYPE_CHECKING:
+
+    def _implements_vehicle_control(vehicle: MavlinkVehicle) -> VehicleControl:
+        return vehicle  # mypy fails here if MavlinkVehicle drifts from gcs.VehicleControl
