@@ -7,6 +7,8 @@ The tree (the vehicle-link and ground-control modules add their leaves here)::
      +-- CommandError         a COMMAND_LONG/INT was refused or never acknowledged
      +-- MissionTransferError an upload, download or clear failed (carries the MISSION_ACK)
      +-- AlertError           an alert payload was rejected (malformed, stale, forged...)
+     +-- IncidentStateError   an incident cannot make that move in its life cycle
+     +-- OperatorError        an operator command cannot be carried out (``code`` says why)
 """
 
 from __future__ import annotations
@@ -49,3 +51,19 @@ class AlertError(GcsError):
     def __init__(self, *, key: str, reason: str) -> None:
         self.key, self.reason = key, reason
         super().__init__(f"alert on {key} rejected: {reason}")
+
+
+class IncidentStateError(GcsError):
+    def __init__(self, *, incident: str, reason: str) -> None:
+        self.incident, self.reason = incident, reason
+        super().__init__(f"incident {incident}: {reason}")
+
+
+class OperatorError(GcsError):
+    """``code`` is the typed error an operator command replies with: ``"bad_request"``,
+    ``"unknown_vehicle"``, ``"unknown_incident"``, ``"outside_grid"``, ``"unknown_planner"``,
+    ``"vehicle_busy"``, ``"no_path"``, ``"vehicle_refused"``."""
+
+    def __init__(self, *, code: str, detail: str) -> None:
+        self.code, self.detail = code, detail
+        super().__init__(f"{code}: {detail}")

@@ -72,7 +72,72 @@ VEHICLE: dict[str, Any] = {
     },
 }
 
+COMMAND_ERRORS = (
+    "bad_request",
+    "unknown_vehicle",
+    "unknown_incident",
+    "outside_grid",
+    "unknown_planner",
+    "vehicle_unavailable",
+    "no_path",
+    "vehicle_refused",
+    "timeout",
+    "internal",
+)
+
+COMMAND: dict[str, Any] = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "fireline.gcs.Command",
+    "description": "An operator command, the payload of a query on gcs/cmd/<verb> (status, "
+    "incidents, vehicles, dispatch, recall, hold, resume, replan, planner). An empty payload "
+    'means {"version": 1}. Which fields a verb needs is checked by ground control.',
+    "type": "object",
+    "required": ["version"],
+    "additionalProperties": False,
+    "properties": {
+        "version": {"const": VERSION},
+        "vehicle": {"type": "integer", "minimum": 1, "maximum": 255},
+        "incident": {"type": "string", "maxLength": 64},
+        "cell": _CELL,
+        "planner": {"type": "string", "maxLength": 64},
+        "blocked": {"type": "array", "items": _CELL, "maxItems": 100000},
+    },
+}
+
+COMMAND_REPLY: dict[str, Any] = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "fireline.gcs.CommandReply",
+    "description": "Ground control's reply to a query on gcs/cmd/<verb>: a result, or a typed "
+    "error. It travels on the query's own key; validate it as gcs/cmd/<verb>/reply.",
+    "type": "object",
+    "required": ["version", "verb", "ok"],
+    "additionalProperties": False,
+    "properties": {
+        "version": {"const": VERSION},
+        "verb": {"type": "string"},
+        "ok": {"type": "boolean"},
+        "result": {"type": "object"},
+        "error": {
+            "type": "object",
+            "required": ["code", "message"],
+            "additionalProperties": False,
+            "properties": {
+                "code": {"enum": list(COMMAND_ERRORS)},
+                "message": {"type": "string"},
+            },
+        },
+    },
+    "oneOf": [
+        {"properties": {"ok": {"const": True}}, "required": ["result"]},
+        {"properties": {"ok": {"const": False}}, "required": ["error"]},
+    ],
+}
+
 SCHEMAS = (
     PayloadSchema(name="fireline.gcs.Incidents", pattern="gcs/incidents", schema=INCIDENTS),
     PayloadSchema(name="fireline.gcs.Vehicle", pattern="gcs/vehicles/*", schema=VEHICLE),
+    PayloadSchema(name="fireline.gcs.Command", pattern="gcs/cmd/*", schema=COMMAND),
+    PayloadSchema(
+        name="fireline.gcs.CommandReply", pattern="gcs/cmd/*/reply", schema=COMMAND_REPLY
+    ),
 )

@@ -1,0 +1,795 @@
+"""The ground-control process: alerts in, decisions, missions out, vehicles watched.
+
+One event loop, one :class:`asyncio.TaskGroup`. Zenoh delivers samples and queries on its own
+threads; each callback only hands the object to the loop (``loop.call_soon_threadsafe``), so
+every decision is taken on the loop, one at a time, and needs no lock. Planning is pure and
+CPU-bound: a decision round plans on a worker thread (``asyncio.to_thread``) over frozen grids
+and checks, back on the loop, that what it decided still holds.
+
+Tasks: alert intake, the decision loop (woken by any change, and once a second for the
+timers), the operator queryables under ``gcs/cmd/``, one watcher per vehicle (its events), and
+one short task per mission upload. A vehicle's failure is caught in its own task and becomes an
+incident state with a reason; nothing a vehicle or a payload does ends the process.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+import logging
+import math
+import time
+from collections import deque
+from collections.abc import AsyncIterator, Callable, Sequence
+from contextlib import AbstractAsyncContextManager, AsyncExitStack
+from dataclasses import dataclass, field
+from typing import Any
+
+from gcs._alerts import MAX_AGE_S, MAX_SKEW_S, Alert, AlertIntake, Refused, Verifier
+from gcs._dispatch import (
+    NEAR_FIRE_COST,
+    AssignmentRule,
+    NoApproach,
+    approach,
+    dispatch,
+    nearest_by_path_cost,
+    planning_grid,
+)
+from gcs._errors import GcsError, OperatorError
+from gcs._fire_mission import FireMission, MissionBuilder, interim_fire_mission
+from gcs._incidents import LIVE, WITH_VEHICLE, Incident, IncidentBook, IncidentState
+from gcs._replan import cell_ahead, path_cut, progress_index, reports_blocked
+from gcs._state import SavedState, load_state, save_state
+from gcs._vehicle import ItemReached, StateChanged, StatusText, VehicleControl, VehicleState
+from logs import ZenohOptions, encode, key, open_session, suffix_of
+from missions import MissionType, latlon_to_cell
+from planners import PLANNERS, Grid, Path
+
+log = logging.getLogger("gcs")
+Cell = tuple[int, int]
+VehicleFactory = Callable[[str], AbstractAsyncContextManager[VehicleControl]]
+"""Opens the link named by a connection string (``tcp:127.0.0.1:5760``) as a context manager.
+The CLI passes ``gcs.link``'s; tests pass an in-process vehicle."""
+
+S = IncidentState
+VERBS = ("status", "incidents", "vehicles", "dispatch", "recall", "hold", "resume", "replan",
+         "planner")  # fmt: skip
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class GcsConfig:
+    """Everything ``fireline gcs`` is told. ``grid`` carries the georeference."""
+
+    grid: Grid
+    connections: tuple[str, ...]
+    zenoh: ZenohOptions = field(default_factory=ZenohOptions)
+    planner: str = "astar"
+    state_file: str | None = None
+    extinguish_s: float = 30.0
+    max_alert_age_s: float = MAX_AGE_S
+    max_alert_skew_s: float = MAX_SKEW_S
+    near_fire_cost: float = NEAR_FIRE_COST
+    lost_grace_s: float = 30.0
+    command_timeout_s: float = 20.0
+    arm_deadline_s: float = 60.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DecisionTiming:
+    """One dispatch, timed: from the alert's arrival to the start of the mission upload."""
+
+    incident: str
+    sysid: int
+    received_perf_ns: int
+    upload_started_perf_ns: int
+    plan_s: float
+
+    @property
+    def latency_s(self) -> float:
+        return (self.upload_started_perf_ns - self.received_perf_ns) / 1e9
+
+
+@dataclass(slots=True)
+class _Tracked:
+    """What ground control keeps about one vehicle (loop-owned, never shared)."""
+
+    control: VehicleControl
+    connection: str
+    incident: str | None = None
+    mission: FireMission | None = None
+    task: asyncio.Task[None] | None = None
+    held: bool = False
+    recalled: bool = False
+    needs_home: bool = False
+    lost_since_s: float | None = None
+    texts: deque[str] = field(default_factory=lambda: deque(maxlen=10))
+
+    @property
+    def state(self) -> VehicleState:
+        return self.control.state
+
+
+class GroundControl:
+    """The ground-control process over an open Zenoh session and its vehicles.
+
+    Use :func:`run_ground_control` (or ``fireline gcs``); the class is public so tests and the
+    benchmark can read its book and timings while it runs.
+    """
+
+    def __init__(
+        self,
+        config: GcsConfig,
+        session: Any,
+        *,
+        rule: AssignmentRule = nearest_by_path_cost,
+        builder: MissionBuilder = interim_fire_mission,
+        verify: Verifier | None = None,
+        clock_ns: Callable[[], int] = time.time_ns,
+    ) -> None:
+        if config.planner not in PLANNERS:
+            raise OperatorError(code="unknown_planner", detail=f"no planner {config.planner!r}")
+        self.config = config
+        self.site = config.zenoh.site
+        self.grid = config.grid
+        self.session = session
+        self.rule = rule
+        self.builder = builder
+        self.clock_ns = clock_ns
+        self.planner = config.planner
+        self.intake = AlertIntake(
+            width=self.grid.width,
+            height=self.grid.height,
+            max_age_s=config.max_alert_age_s,
+            max_skew_s=config.max_alert_skew_s,
+            verify=verify,
+        )
+        self.book = IncidentBook()
+        self.obstacles: set[Cell] = set()
+        self.vehicles: dict[int, _Tracked] = {}
+        self.timings: list[DecisionTiming] = []
+        self.auto_held = False
+        self.started_s = 0.0
+        self._received_perf: dict[str, int] = {}
+        self._refused: dict[str, set[int]] = {}  # incident -> vehicles that failed it
+        self._unreachable_gen: dict[str, int] = {}
+        self._generation = 0
+        self._world_dirty = True
+        self._dispatch_dirty = True
+        self._book_dirty = True
+        self._last_ack_s = -math.inf
+        self._wake = asyncio.Event()
+        self._alerts: asyncio.Queue[tuple[str, bytes, int]] = asyncio.Queue()
+        self._queries: asyncio.Queue[Any] = asyncio.Queue()
+        self._tg: asyncio.TaskGroup | None = None
+        self._pending_resync: dict[int, dict[str, Any]] = {}
+        self.ready = asyncio.Event()
+
+    # -- the process -----------------------------------------------------------------------
+
+    async def run(self, factory: VehicleFactory) -> None:
+        """Run until cancelled: open every vehicle, subscribe, serve, decide."""
+        loop = asyncio.get_running_loop()
+        self.started_s = loop.time()
+        self._restore()
+
+        def on_sample(sample: Any) -> None:
+            item = (str(sample.key_expr), sample.payload.to_bytes(), time.perf_counter_ns())
+            with contextlib.suppress(RuntimeError):  # the loop closed while Zenoh delivered
+                loop.call_soon_threadsafe(self._alerts.put_nowait, item)
+
+        def on_query(query: Any) -> None:
+            with contextlib.suppress(RuntimeError):
+                loop.call_soon_threadsafe(self._queries.put_nowait, query)
+
+        async with AsyncExitStack() as stack:
+            sub = self.session.declare_subscriber(key(self.site, "wsan/alerts/**"), on_sample)
+            stack.callback(sub.undeclare)
+            queryable = self.session.declare_queryable(key(self.site, "gcs/cmd/*"), on_query)
+            stack.callback(queryable.undeclare)
+            for connection in self.config.connections:
+                control = await stack.enter_async_context(factory(connection))
+                sysid = control.state.sysid
+                if sysid in self.vehicles:
+                    raise OperatorError(
+                        code="bad_request",
+                        detail=f"{connection} and {self.vehicles[sysid].connection} are both "
+                        f"system {sysid}",
+                    )
+                self.vehicles[sysid] = _Tracked(control=control, connection=connection)
+            async with asyncio.TaskGroup() as tg:
+                self._tg = tg
+                tg.create_task(self._intake_loop())
+                tg.create_task(self._query_loop())
+                tg.create_task(self._ticker())
+                for sysid in sorted(self.vehicles):
+                    tg.create_task(self._watch(sysid))
+                    self._publish_vehicle(sysid)
+                self._publish_incidents()
+                self.ready.set()
+                log.info(
+                    "ground control up: site %s, %d vehicle(s), %d x %d grid, planner %s",
+                    self.site,
+                    len(self.vehicles),
+                    self.grid.width,
+                    self.grid.height,
+                    self.planner,
+                )
+                await self._decide_loop()
+
+    async def _ticker(self) -> None:
+        while True:
+            await asyncio.sleep(1.0)
+            self._wake.set()
+
+    # -- alerts ----------------------------------------------------------------------------
+
+    async def _intake_loop(self) -> None:
+        while True:
+            full_key, payload, received_perf = await self._alerts.get()
+            suffix = suffix_of(self.site, full_key)
+            result = self.intake.accept(suffix, payload, now_ns=self.clock_ns())
+            if isinstance(result, Refused):
+                if result.error.reason.startswith("the cell is already reported"):
+                    self._reacknowledge()
+                continue
+            self._file(result, received_perf)
+
+    def _file(self, alert: Alert, received_perf: int) -> Incident:
+        added = self.book.add(alert)
+        incident = added.incident
+        for other in added.absorbed:
+            self._release_absorbed(other, incident)
+        if added.created:
+            self._received_perf[incident.id] = received_perf
+            log.info("incident %s: fire at %d,%d", incident.id, *alert.cell)
+        elif incident.state is S.UNREACHABLE:
+            # The fire grew: a new edge cell may be reachable where the old ones were not.
+            incident = self.book.move(incident.id, S.NEW, reason=None)
+        self._world_dirty = self._dispatch_dirty = self._book_dirty = True
+        self._wake.set()
+        return incident
+
+    def _release_absorbed(self, other: Incident, into: Incident) -> None:
+        self._received_perf.setdefault(into.id, self._received_perf.pop(other.id, 0))
+        if other.vehicle is not None and other.vehicle != into.vehicle:
+            t = self.vehicles.get(other.vehicle)
+            if t is not None and t.incident == other.id:
+                log.info("incident %s merged into %s: vehicle %d freed", other.id, into.id,
+                         other.vehicle)  # fmt: skip
+                self._free(other.vehicle, needs_home=True)
+
+    def _reacknowledge(self) -> None:
+        # A repeated alert means its node missed the incident list: send it again, at most
+        # once a second however many nodes repeat.
+        now = asyncio.get_running_loop().time()
+        if now - self._last_ack_s >= 1.0:
+            self._book_dirty = True
+            self._wake.set()
+
+    # -- the decision loop -----------------------------------------------------------------
+
+    async def _decide_loop(self) -> None:
+        while True:
+            await self._wake.wait()
+            self._wake.clear()
+            try:
+                await self._round()
+            except GcsError as exc:  # a bad decision input must not stop ground control
+                log.error("decision round failed: %s", exc)
+            if self._book_dirty:
+                self._publish_incidents()
+                self._save()
+
+    def _planning_grid(self) -> Grid:
+        return planning_grid(
+            self.grid,
+            self.book.burning(),
+            frozenset(self.obstacles),
+            near_fire_cost=self.config.near_fire_cost,
+        )
+
+    def vehicle_cell(self, sysid: int) -> Cell | None:
+        s = self.vehicles[sysid].state
+        if s.lat_deg is None or s.lon_deg is None:
+            return None
+        return latlon_to_cell(self.grid.georef, s.lat_deg, s.lon_deg)
+
+    def _available(self, sysid: int) -> bool:
+        t = self.vehicles[sysid]
+        cell = self.vehicle_cell(sysid)
+        return (
+            t.incident is None
+            and t.task is None
+            and not t.held
+            and not t.recalled
+            and t.state.link == "ok"
+            and cell is not None
+            and self.grid.in_bounds(cell)
+        )
+
+    async def _round(self) -> None:
+        now = asyncio.get_running_loop().time()
+        self._release_lost(now)
+        if self._world_dirty:
+            self._world_dirty = False
+            await self._check_paths()
+        if self._dispatch_dirty and not self.auto_held:
+            self._dispatch_dirty = False
+            await self._assign()
+        for sysid, t in self.vehicles.items():
+            if t.needs_home and self._available(sysid) and not self._waiting():
+                t.needs_home = False
+                self._spawn(sysid, self._go_home(sysid))
+
+    def _waiting(self) -> list[Incident]:
+        out = []
+        for incident in self.book.live():
+            if incident.state is S.NEW or (
+                incident.state is S.UNREACHABLE
+                and self._unreachable_gen.get(incident.id, -1) < self._generation
+            ):
+                out.append(incident)
+        return sorted(out, key=lambda i: (i.first_seen_ns, int(i.id[1:])))
+
+    async def _assign(self) -> None:
+        waiting = self._waiting()
+        idle = {s: self.vehicle_cell(s) for s in sorted(self.vehicles) if self._available(s)}
+        if not waiting or not idle:
+            return
+        grid = self._planning_grid()
+        cells = {i.id: i.cells for i in waiting}
+        # A vehicle that failed an incident is not offered it again: it would fail again.
+        exclude = {(v, i) for i, vs in self._refused.items() for v in vs}
+        vehicles = {s: c for s, c in idle.items() if c is not None}
+        decision = await asyncio.to_thread(
+            dispatch, grid, vehicles, cells, planner=self.planner, rule=self.rule, exclude=exclude
+        )
+        for a, path in decision.assignments:
+            incident = self.book.get(a.incident)
+            if (
+                incident is None
+                or incident.state not in (S.NEW, S.UNREACHABLE)
+                or not self._available(a.sysid)
+                or a.sysid in self._refused.get(a.incident, set())
+            ):
+                self._dispatch_dirty = True  # the world moved while we planned: decide again
+                continue
+            self._start_mission(a.sysid, incident, path, decision.plan_s)
+        for incident_id, reason in decision.unreachable.items():
+            incident = self.book.get(incident_id)
+            if incident is None or incident.state not in (S.NEW, S.UNREACHABLE):
+                continue
+            self._unreachable_gen[incident_id] = self._generation
+            if incident.state is S.NEW:
+                self.book.move(incident_id, S.UNREACHABLE, reason=reason)
+            else:
+                self.book.update(incident_id, reason=reason)
+            self._book_dirty = True
+            log.warning("incident %s unreachable: %s", incident_id, reason)
+
+    def _start_mission(self, sysid: int, incident: Incident, path: Path, plan_s: float) -> None:
+        t = self.vehicles[sysid]
+        mission = self.builder(self.grid, path, self.config.extinguish_s)
+        t.incident, t.mission, t.needs_home = incident.id, mission, False
+        self.book.move(
+            incident.id, S.ASSIGNED, vehicle=sysid, reason=None, dispatched_ns=self.clock_ns()
+        )
+        self._book_dirty = True
+        self.timings.append(
+            DecisionTiming(
+                incident=incident.id,
+                sysid=sysid,
+                received_perf_ns=self._received_perf.get(incident.id, 0),
+                upload_started_perf_ns=time.perf_counter_ns(),
+                plan_s=plan_s,
+            )
+        )
+        log.info("incident %s -> vehicle %d (%d cells, cost %.1f)", incident.id, sysid,
+                 len(path.cells), path.cost)  # fmt: skip
+        self._spawn(sysid, self._fly(sysid, incident.id, mission, replace=False))
+
+    def _spawn(self, sysid: int, coro: Any) -> None:
+        assert self._tg is not None
+        t = self.vehicles[sysid]
+        task = self._tg.create_task(coro)
+        t.task = task
+
+        def done(_: asyncio.Task[None]) -> None:
+            if t.task is task:
+                t.task = None
+                self._dispatch_dirty = True
+                self._wake.set()
+
+        task.add_done_callback(done)
+
+    async def _fly(
+        self, sysid: int, incident_id: str, mission: FireMission, *, replace: bool
+    ) -> None:
+        """Upload, then start (or, replacing a mission on a moving vehicle, re-point it)."""
+        t = self.vehicles[sysid]
+        control = t.control
+        try:
+            async with asyncio.timeout(self.config.command_timeout_s + self.config.arm_deadline_s):
+                await control.upload(list(mission.items), MissionType.MISSION)
+                if t.incident != incident_id:
+                    return
+                self.book.update(incident_id, accepted_ns=self.clock_ns())
+                if replace and control.state.mode == "AUTO" and control.state.armed:
+                    await control.set_current(1)
+                else:
+                    if control.state.mode != "AUTO":
+                        await control.set_mode("AUTO")
+                    if not control.state.armed:
+                        await control.arm(deadline_s=self.config.arm_deadline_s)
+                    await control.start_mission()
+        except (GcsError, TimeoutError) as exc:
+            reason = f"vehicle {sysid} failed the mission: {exc or 'timed out'}"
+            log.warning("incident %s: %s", incident_id, reason)
+            self._refused.setdefault(incident_id, set()).add(sysid)
+            if t.incident == incident_id:
+                t.incident, t.mission = None, None
+                incident = self.book.get(incident_id)
+                if incident is not None and incident.state in WITH_VEHICLE:
+                    self.book.move(incident_id, S.NEW, reason=reason)
+                self._book_dirty = self._dispatch_dirty = True
+            return
+        incident = self.book.get(incident_id)
+        if (
+            t.incident == incident_id
+            and incident is not None
+            and incident.state
+            in (
+                S.ASSIGNED,
+                S.EN_ROUTE,
+            )
+        ):
+            self.book.move(incident_id, S.EN_ROUTE, vehicle=sysid)
+            self._book_dirty = True
+
+    async def _go_home(self, sysid: int) -> None:
+        try:
+            async with asyncio.timeout(self.config.command_timeout_s):
+                await self.vehicles[sysid].control.return_to_launch()
+        except (GcsError, TimeoutError) as exc:
+            log.warning("vehicle %d refused RTL: %s", sysid, exc)
+
+    def _free(self, sysid: int, *, needs_home: bool) -> None:
+        t = self.vehicles[sysid]
+        t.incident, t.mission = None, None
+        t.needs_home = needs_home
+        self._generation += 1  # a vehicle somewhere new: unreachable fires get another look
+        self._dispatch_dirty = True
+        self._wake.set()
+
+    def _release_lost(self, now_s: float) -> None:
+        for sysid, t in self.vehicles.items():
+            if t.state.link != "lost":
+                t.lost_since_s = None
+                continue
+            if t.lost_since_s is None:
+                t.lost_since_s = now_s
+            if t.incident is not None and now_s - t.lost_since_s >= self.config.lost_grace_s:
+                incident = self.book.get(t.incident)
+                reason = f"vehicle {sysid} lost for {now_s - t.lost_since_s:.0f} s"
+                if incident is not None and incident.state in WITH_VEHICLE:
+                    self.book.move(incident.id, S.NEW, reason=reason)
+                    self._book_dirty = True
+                log.warning("%s: its incident %s goes to another vehicle", reason, t.incident)
+                self._free(sysid, needs_home=False)
+
+    # -- replanning ------------------------------------------------------------------------
+
+    async def _check_paths(self, force: Sequence[int] = ()) -> list[int]:
+        """Replan every vehicle whose remaining path is cut (and those in ``force``)."""
+        grid = self._planning_grid()
+        burning = self.book.burning()
+        replanned = []
+        for sysid, t in self.vehicles.items():
+            if t.mission is None or t.incident is None:
+                continue
+            incident = self.book.get(t.incident)
+            if incident is None or incident.state not in (S.ASSIGNED, S.EN_ROUTE):
+                continue
+            cell = self.vehicle_cell(sysid)
+            at = progress_index(t.mission.cells, t.mission.waypoint_index,
+                                t.state.mission_seq, cell)  # fmt: skip
+            cut = path_cut(grid, t.mission.cells, at, burning=burning)
+            moved_goal = not any(
+                max(abs(t.mission.cells[-1][0] - c[0]), abs(t.mission.cells[-1][1] - c[1])) == 1
+                for c in incident.cells
+            )
+            if cut is None and not moved_goal and sysid not in force:
+                continue
+            why = cut.reason if cut else ("operator asked" if sysid in force else "fire moved")
+            start = cell if cell is not None else t.mission.cells[at]
+            found = await asyncio.to_thread(
+                approach, grid, start, incident.cells, planner=self.planner
+            )
+            if isinstance(found, NoApproach):
+                reason = f"replanning vehicle {sysid} ({why}): {found.reason}"
+                self._unreachable_gen[incident.id] = self._generation
+                self.book.move(incident.id, S.UNREACHABLE, reason=reason)
+                self._book_dirty = True
+                log.warning("incident %s unreachable: %s", incident.id, reason)
+                self._free(sysid, needs_home=True)
+                continue
+            log.info("vehicle %d replanned: %s", sysid, why)
+            mission = self.builder(self.grid, found, self.config.extinguish_s)
+            t.mission = mission
+            replanned.append(sysid)
+            if t.task is not None:
+                t.task.cancel()
+            self._spawn(sysid, self._fly(sysid, incident.id, mission, replace=True))
+        return replanned
+
+    # -- vehicles --------------------------------------------------------------------------
+
+    async def _watch(self, sysid: int) -> None:
+        t = self.vehicles[sysid]
+        previous_link = t.state.link
+        async for event in _events(t.control):
+            if isinstance(event, StateChanged):
+                link = event.state.link
+                if link != previous_link:
+                    log.info("vehicle %d link %s", sysid, link)
+                    if link == "ok":
+                        self._generation += 1
+                        self._dispatch_dirty = True
+                        await self._resync(sysid)
+                    previous_link = link
+                    self._wake.set()
+                self._publish_vehicle(sysid, event.state)
+                if t.incident is None and not self._dispatch_dirty and self._waiting():
+                    self._dispatch_dirty = True  # its position became known, say
+                    self._wake.set()
+            elif isinstance(event, ItemReached):
+                self._reached(sysid, event.seq)
+            elif isinstance(event, StatusText):
+                t.texts.append(event.text)
+                log.info("vehicle %d says: %s", sysid, event.text)
+                if reports_blocked(event.text):
+                    self._blocked_report(sysid)
+
+    def _reached(self, sysid: int, seq: int) -> None:
+        t = self.vehicles[sysid]
+        if t.mission is None or t.incident is None:
+            return
+        incident = self.book.get(t.incident)
+        if incident is None:
+            return
+        if seq == t.mission.arrive_seq and incident.state in (S.ASSIGNED, S.EN_ROUTE):
+            self.book.move(incident.id, S.EXTINGUISHING, vehicle=sysid,
+                           arrived_ns=self.clock_ns())  # fmt: skip
+            self._book_dirty = True
+            self._spawn(sysid, self._pump(sysid, on=True))
+            self._wake.set()
+        elif seq == t.mission.done_seq and incident.state is S.EXTINGUISHING:
+            out_ns = self.clock_ns()
+            self.book.move(incident.id, S.OUT, out_ns=out_ns)
+            self.intake.close(list(incident.cells), out_ns=out_ns)
+            self._refused.pop(incident.id, None)
+            self._book_dirty = self._world_dirty = True
+            log.info("incident %s out (vehicle %d)", incident.id, sysid)
+            self._free(sysid, needs_home=True)
+            self._spawn(sysid, self._pump(sysid, on=False))
+
+    async def _pump(self, sysid: int, *, on: bool) -> None:
+        try:
+            async with asyncio.timeout(self.config.command_timeout_s):
+                await self.vehicles[sysid].control.set_pump(on)
+        except (GcsError, TimeoutError) as exc:
+            log.warning("vehicle %d pump %s refused: %s", sysid, "on" if on else "off", exc)
+
+    def _blocked_report(self, sysid: int) -> None:
+        t = self.vehicles[sysid]
+        if t.mission is None:
+            return
+        at = progress_index(t.mission.cells, t.mission.waypoint_index, t.state.mission_seq,
+                            self.vehicle_cell(sysid))  # fmt: skip
+        ahead = cell_ahead(t.mission.cells, at)
+        if ahead is not None:
+            log.info("vehicle %d blocked: cell %d,%d marked as an obstacle", sysid, *ahead)
+            self.obstacles.add(ahead)
+            self._world_dirty = self._book_dirty = True
+            self._wake.set()
+
+    async def _resync(self, sysid: int) -> None:
+        """A vehicle (re)joined: keep the incident it was saved with if it still flies it."""
+        saved = self._pending_resync.pop(sysid, None)
+        if saved is None:
+            return
+        t = self.vehicles[sysid]
+        incident = self.book.get(saved["incident"])
+        if incident is None or incident.state not in WITH_VEHICLE:
+            return
+        try:
+            async with asyncio.timeout(self.config.command_timeout_s):
+                onboard = await t.control.download(MissionType.MISSION)
+        except (GcsError, TimeoutError) as exc:
+            onboard = []
+            log.warning("vehicle %d: cannot read its mission back: %s", sysid, exc)
+        mission: FireMission = saved["mission"]
+        if _same_mission(onboard, mission) and t.state.mode == "AUTO" and t.state.armed:
+            t.incident, t.mission = incident.id, mission
+            log.info("vehicle %d still flies incident %s: resumed", sysid, incident.id)
+            self._world_dirty = True
+        else:
+            self.book.move(incident.id, S.NEW, reason=f"vehicle {sysid} lost its mission")
+            log.info("vehicle %d no longer flies incident %s: re-dispatching", sysid, incident.id)
+        self._book_dirty = self._dispatch_dirty = True
+
+    # -- publishing and the durable state --------------------------------------------------
+
+    def _publish_incidents(self) -> None:
+        self._book_dirty = False
+        self._last_ack_s = asyncio.get_running_loop().time()
+        suffix = "gcs/incidents"
+        self.session.put(key(self.site, suffix), encode(suffix, self.book.payload(self.clock_ns())))
+
+    def vehicle_json(self, sysid: int, state: VehicleState | None = None) -> dict[str, Any]:
+        t = self.vehicles[sysid]
+        s = state or t.state
+        cell = self.vehicle_cell(sysid)
+        return {
+            "version": 1,
+            "sysid": sysid,
+            "stamp_ns": self.clock_ns(),
+            "link": s.link,
+            "mode": s.mode,
+            "armed": s.armed,
+            "lat_deg": s.lat_deg,
+            "lon_deg": s.lon_deg,
+            "heading_deg": s.heading_deg,
+            "speed_m_s": s.speed_m_s,
+            "battery_pct": s.battery_pct,
+            "mission_seq": s.mission_seq,
+            "mission_total": s.mission_total,
+            "incident": t.incident,
+            "cell": None if cell is None else list(cell),
+            "connection": t.connection,
+            "held": t.held,
+            "recalled": t.recalled,
+            "path": None if t.mission is None else [list(c) for c in t.mission.cells],
+            "status_texts": list(t.texts),
+        }
+
+    def _publish_vehicle(self, sysid: int, state: VehicleState | None = None) -> None:
+        suffix = f"gcs/vehicles/{sysid}"
+        self.session.put(key(self.site, suffix), encode(suffix, self.vehicle_json(sysid, state)))
+
+    def _save(self) -> None:
+        if self.config.state_file is None:
+            return
+        save_state(
+            self.config.state_file,
+            SavedState(
+                site=self.site,
+                planner=self.planner,
+                auto_held=self.auto_held,
+                next_number=self.book.next_number,
+                incidents=tuple(self.book.all()),
+                obstacles=tuple(sorted(self.obstacles)),
+                missions={
+                    sysid: (t.incident, t.mission)
+                    for sysid, t in self.vehicles.items()
+                    if t.incident is not None and t.mission is not None
+                },
+            ),
+        )
+
+    def _restore(self) -> None:
+        if self.config.state_file is None:
+            return
+        saved = load_state(self.config.state_file, site=self.site)
+        if saved is None:
+            return
+        self.book.restore(saved.incidents, saved.next_number)
+        self.planner = saved.planner if saved.planner in PLANNERS else self.planner
+        self.auto_held = saved.auto_held
+        self.obstacles = set(saved.obstacles)
+        for incident in saved.incidents:
+            if incident.state in LIVE:
+                self.intake.restore(list(incident.cells), stamp_ns=incident.first_seen_ns)
+        for sysid, (incident_id, mission) in saved.missions.items():
+            self._pending_resync[sysid] = {"incident": incident_id, "mission": mission}
+        # A saved commitment whose vehicle does not come back goes to another vehicle after
+        # the lost grace period; one whose vehicle returns is checked by _resync.
+        for incident in saved.incidents:
+            if incident.state in WITH_VEHICLE and incident.vehicle not in self._pending_resync:
+                self.book.move(incident.id, S.NEW, reason="ground control restarted")
+        log.info("restored %d incident(s) from %s", len(saved.incidents), self.config.state_file)
+
+    # -- operator commands -----------------------------------------------------------------
+
+    async def _query_loop(self) -> None:
+        assert self._tg is not None
+        while True:
+            query = await self._queries.get()
+            self._tg.create_task(self._answer(query))
+
+    async def _answer(self, query: Any) -> None:
+        from gcs._commands import handle
+
+        verb = str(query.key_expr).rsplit("/", 1)[-1]
+        payload = query.payload.to_bytes() if query.payload is not None else b""
+        reply = await handle(self, verb, payload)
+        try:
+            query.reply(query.key_expr, json.dumps(reply, separators=(",", ":")).encode())
+        finally:
+            query.drop()
+
+    # Used by gcs._commands: the operator's view of changes.
+    def touch(self, *, world: bool = False, dispatch_: bool = False, book: bool = False) -> None:
+        self._world_dirty |= world
+        self._dispatch_dirty |= dispatch_
+        self._book_dirty |= book
+        self._wake.set()
+
+    def bump_generation(self) -> None:
+        self._generation += 1
+
+
+def _same_mission(onboard: Sequence[Any], mission: FireMission) -> bool:
+    if len(onboard) != len(mission.items):
+        return False
+    for seq, (got, want) in enumerate(zip(onboard, mission.items, strict=True)):
+        if got.command != want.command or abs(got.param1 - want.param1) > 1e-3:
+            return False
+        # Item 0 is home on ArduPilot, rewritten by the vehicle: only the rest must match.
+        if seq > 0 and (
+            abs(got.lat_deg - want.lat_deg) > 1e-6 or abs(got.lon_deg - want.lon_deg) > 1e-6
+        ):
+            return False
+    return True
+
+
+async def _events(control: VehicleControl) -> AsyncIterator[Any]:
+    stream = control.events()
+    try:
+        async for event in stream:
+            yield event
+    finally:
+        aclose = getattr(stream, "aclose", None)
+        if aclose is not None:
+            await aclose()
+
+
+async def run_ground_control(
+    config: GcsConfig,
+    factory: VehicleFactory,
+    *,
+    rule: AssignmentRule = nearest_by_path_cost,
+    builder: MissionBuilder = interim_fire_mission,
+    verify: Verifier | None = None,
+    started: Callable[[GroundControl], None] | None = None,
+) -> None:
+    """Open the Zenoh session and run ground control until cancelled.
+
+    ``started`` is called with the running :class:`GroundControl` once it serves (the CLI
+    prints its endpoint; tests keep a handle on it).
+    """
+    session = await asyncio.to_thread(open_session, config.zenoh)
+    try:
+        gcs = GroundControl(config, session, rule=rule, builder=builder, verify=verify)
+        if started is not None:
+
+            async def announce() -> None:
+                await gcs.ready.wait()
+                started(gcs)
+
+            async with asyncio.TaskGroup() as tg:
+                tg.create_task(announce())
+                tg.create_task(gcs.run(factory))
+        else:
+            await gcs.run(factory)
+    finally:
+        await asyncio.to_thread(session.close)
+
+
+def replace_planner(gcs: GroundControl, name: str) -> None:
+    if name not in PLANNERS:
+        raise OperatorError(
+            code="unknown_planner", detail=f"no planner {name!r}; known: {', '.join(PLANNERS)}"
+        )
+    gcs.planner = name

@@ -1,0 +1,288 @@
+"""Which vehicle goes to which fire, and by which path.
+
+Three steps, each a pure function over frozen values:
+
+1. :func:`planning_grid` -- the map as a UGV must see it now: burning cells blocked, cells next
+   to a fire (about to burn) ``near_fire_cost`` times as costly, obstacles learnt during the
+   run blocked.
+2. :func:`approach` -- the planned path from a vehicle to a fire. A UGV cannot drive into a
+   burning cell, so it drives to an *approach cell*: a free cell next to the fire, from which
+   its pump reaches it. The approach cell tried first is the one of the fire's free neighbours
+   nearest to the vehicle in octile distance; if the vehicle's region of the map does not hold
+   it (a wall between), the nearest one it does hold; when it holds none the fire is
+   unreachable from there.
+3. The assignment rule, one replaceable function ``AssignmentRule(DispatchProblem) ->
+   tuple[Assignment, ...]``. The default, :func:`nearest_by_path_cost`, is greedy on planned
+   path cost: of all (idle vehicle, waiting fire) pairs it takes the cheapest, removes both,
+   and repeats -- so several vehicles go to several fires at once (the thesis's multiple
+   actors, ch. 4.6), each fire gets the vehicle that reaches it soonest by road rather than
+   the one nearest as the crow flies, and ties go to the older fire, then the lower system id.
+
+:func:`dispatch` puts the three together for one decision round.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planners import Grid, NoPathError, Path, PlanningError, UnknownPlannerError, octile, plan
+
+Cell = tuple[int, int]
+
+# Entering a cell next to a burning one costs this many times its normal cost: high enough
+# that a path skirts a fire by a cell where it can, low enough that the approach cell (always
+# next to the fire) stays reachable.
+NEAR_FIRE_COST = 10.0
+
+
+def _ring(cells: Sequence[Cell]) -> set[Cell]:
+    own = set(cells)
+    return {
+        (x + dx, y + dy)
+        for x, y in cells
+        for dx in (-1, 0, 1)
+        for dy in (-1, 0, 1)
+        if (dx or dy) and (x + dx, y + dy) not in own
+    }
+
+
+def planning_grid(
+    base: Grid,
+    burning: set[Cell],
+    obstacles: frozenset[Cell] | set[Cell] = frozenset(),
+    *,
+    near_fire_cost: float = NEAR_FIRE_COST,
+) -> Grid:
+    """The map a UGV plans on: ``burning`` and ``obstacles`` blocked, the fire's edge costly.
+
+    Examples
+    --------
+    >>> g = planning_grid(Grid.from_ascii('''
+    ... ....
+    ... ....
+    ... '''), {(0, 0)})
+    >>> g.is_free((0, 0)), g.cell_cost((1, 1)), g.cell_cost((3, 1))
+    (False, 10.0, 1.0)
+    """
+    cost = np.ones(base.occupied.shape) if base.cost is None else np.array(base.cost)
+    for x, y in _ring(sorted(burning)):
+        if base.in_bounds((x, y)):
+            cost[y, x] *= near_fire_cost
+    blocked = base.occupied.copy()
+    for x, y in burning | obstacles:
+        if base.in_bounds((x, y)):
+            blocked[y, x] = True
+    return Grid(occupied=blocked, cost=cost, georef=base.georef)
+
+
+def free_start(grid: Grid, cell: Cell) -> Grid:
+    """The grid with ``cell`` passable: a vehicle standing on a cell can always leave it."""
+    if grid.is_free(cell) or not grid.in_bounds(cell):
+        return grid
+    occupied = grid.occupied.copy()
+    occupied[cell[1], cell[0]] = False
+    cost = None
+    if grid.cost is not None:
+        cost = np.array(grid.cost)
+        if not np.isfinite(cost[cell[1], cell[0]]):
+            cost[cell[1], cell[0]] = 1.0
+    return Grid(occupied=occupied, cost=cost, georef=grid.georef)
+
+
+def region(grid: Grid, start: Cell) -> set[Cell]:
+    """The free cells a vehicle at ``start`` can reach.
+
+    Without corner cutting a diagonal move needs both orthogonal neighbours free, so an
+    8-connected path exists exactly when a 4-connected one does: a 4-neighbour flood fill is
+    the vehicle's region.
+    """
+    if not grid.is_free(start):
+        return set()
+    blocked = grid.blocked
+    seen = {start}
+    todo = deque([start])
+    w, h = grid.width, grid.height
+    while todo:
+        x, y = todo.popleft()
+        for nx, ny in ((x + 1, y), (x - 1, y), (x, y + 1), (x, y - 1)):
+            if 0 <= nx < w and 0 <= ny < h and (nx, ny) not in seen and not blocked[ny, nx]:
+                seen.add((nx, ny))
+                todo.append((nx, ny))
+    return seen
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class NoApproach:
+    """Why a vehicle cannot reach a fire."""
+
+    reason: str
+
+
+def approach(grid: Grid, start: Cell, fire: Sequence[Cell], *, planner: str) -> Path | NoApproach:
+    """The planned path from ``start`` to the best approach cell of ``fire``.
+
+    ``grid`` is a :func:`planning_grid` (the fire's cells blocked). Returns :class:`NoApproach`
+    when the fire has no free neighbour or none in the vehicle's region.
+
+    Raises
+    ------
+    PlanningError
+        From the planner for anything but a missing path (an unknown planner name, say).
+
+    Examples
+    --------
+    >>> g = planning_grid(Grid.from_ascii('''
+    ... .....
+    ... .....
+    ... '''), {(4, 1)})
+    >>> approach(g, (0, 1), [(4, 1)], planner="astar").cells
+    ((0, 1), (1, 1), (2, 1), (3, 1))
+    """
+    grid = free_start(grid, start)
+    ring = sorted((c for c in _ring(fire) if grid.is_free(c)), key=lambda c: (octile(start, c), c))
+    if not ring:
+        return NoApproach(reason="every cell around the fire is blocked or burning")
+    if start in ring:
+        return plan(grid, start, start, planner=planner)
+    try:
+        return plan(grid, start, ring[0], planner=planner)
+    except NoPathError:
+        pass
+    reachable = region(grid, start)
+    inside = [c for c in ring if c in reachable]
+    if not inside:
+        return NoApproach(
+            reason=f"no path from {start[0]},{start[1]}: the fire is walled off from it"
+        )
+    try:
+        return plan(grid, start, inside[0], planner=planner)
+    except NoPathError as exc:  # a planner that is not complete can still fail here
+        return NoApproach(reason=str(exc))
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Assignment:
+    sysid: int
+    incident: str
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DispatchProblem:
+    """The input of an assignment rule.
+
+    ``incidents`` is oldest first; ``cost`` holds the planned path cost of every pair that has
+    a path (a missing pair cannot be served); ``cells`` says where each vehicle is and what
+    each incident covers, for rules that want geometry too.
+    """
+
+    vehicles: tuple[int, ...]
+    incidents: tuple[str, ...]
+    cost: Mapping[tuple[int, str], float]
+    vehicle_cells: Mapping[int, Cell] = field(default_factory=dict)
+    incident_cells: Mapping[str, tuple[Cell, ...]] = field(default_factory=dict)
+
+
+AssignmentRule = Callable[[DispatchProblem], tuple[Assignment, ...]]
+
+
+def nearest_by_path_cost(problem: DispatchProblem) -> tuple[Assignment, ...]:
+    """Greedy on planned path cost: the cheapest (vehicle, fire) pair first, then the next.
+
+    Examples
+    --------
+    >>> p = DispatchProblem(vehicles=(1, 2), incidents=("F1", "F2"),
+    ...                     cost={(1, "F1"): 5.0, (2, "F1"): 3.0, (1, "F2"): 4.0, (2, "F2"): 9.0})
+    >>> [(a.sysid, a.incident) for a in nearest_by_path_cost(p)]
+    [(2, 'F1'), (1, 'F2')]
+    """
+    age = {incident: i for i, incident in enumerate(problem.incidents)}
+    pairs = sorted(
+        (
+            (cost, age[incident], sysid, incident)
+            for (sysid, incident), cost in problem.cost.items()
+            if sysid in problem.vehicles and incident in age
+        ),
+    )
+    taken_v: set[int] = set()
+    taken_i: set[str] = set()
+    out: list[Assignment] = []
+    for _, _, sysid, incident in pairs:
+        if sysid in taken_v or incident in taken_i:
+            continue
+        taken_v.add(sysid)
+        taken_i.add(incident)
+        out.append(Assignment(sysid=sysid, incident=incident))
+    return tuple(out)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Decision:
+    """One round's outcome: who goes where by which path, and which fires nobody can reach."""
+
+    assignments: tuple[tuple[Assignment, Path], ...]
+    unreachable: Mapping[str, str]
+    plan_s: float = 0.0
+
+
+def dispatch(
+    grid: Grid,
+    vehicles: Mapping[int, Cell],
+    incidents: Mapping[str, tuple[Cell, ...]],
+    *,
+    planner: str = "astar",
+    rule: AssignmentRule = nearest_by_path_cost,
+    exclude: set[tuple[int, str]] | frozenset[tuple[int, str]] = frozenset(),
+) -> Decision:
+    """Plan every (idle vehicle, waiting fire) pair on ``grid`` and apply ``rule``.
+
+    ``incidents`` is ordered oldest first. ``exclude`` holds (vehicle, incident) pairs not to
+    offer (a vehicle that already failed that mission). A fire is unreachable when no vehicle
+    given has a path to it (the reason quotes each vehicle's); with no vehicle, nothing is
+    decided.
+
+    Raises
+    ------
+    PlanningError
+        When the planner itself is wrong (an unknown name), not for a missing path.
+    """
+    began = time.perf_counter()
+    paths: dict[tuple[int, str], Path] = {}
+    reasons: dict[str, list[str]] = {}
+    for incident, cells in incidents.items():
+        for sysid, cell in vehicles.items():
+            if (sysid, incident) in exclude:
+                reasons.setdefault(incident, []).append(f"vehicle {sysid}: failed it before")
+                continue
+            try:
+                found = approach(grid, cell, cells, planner=planner)
+            except UnknownPlannerError:
+                raise
+            except PlanningError as exc:  # the vehicle's cell is off the map, say
+                found = NoApproach(reason=str(exc))
+            if isinstance(found, NoApproach):
+                reasons.setdefault(incident, []).append(f"vehicle {sysid}: {found.reason}")
+            else:
+                paths[(sysid, incident)] = found
+    problem = DispatchProblem(
+        vehicles=tuple(vehicles),
+        incidents=tuple(incidents),
+        cost={pair: path.cost for pair, path in paths.items()},
+        vehicle_cells=dict(vehicles),
+        incident_cells=dict(incidents),
+    )
+    chosen = rule(problem)
+    unreachable = {
+        incident: "; ".join(reasons[incident])
+        for incident in incidents
+        if vehicles and not any(pair[1] == incident for pair in paths)
+    }
+    return Decision(
+        assignments=tuple((a, paths[(a.sysid, a.incident)]) for a in chosen),
+        unreachable=unreachable,
+        plan_s=time.perf_counter() - began,
+    )

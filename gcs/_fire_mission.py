@@ -1,0 +1,102 @@
+"""The fire-response mission for a planned path: ground control's interim builder.
+
+The ``missions`` package is to own cells -> waypoints (with its path simplification); until
+its fire-response builder lands, :func:`interim_fire_mission` builds the item list here, and
+:class:`gcs.GroundControl` takes any :data:`MissionBuilder` so the integrator swaps it in one
+place. The mission:
+
+- item 0: the vehicle's own cell (ArduPilot keeps item 0 as home and overwrites it, so it only
+  has to be a valid position),
+- one ``NAV_WAYPOINT`` per turning point of the path, ending on the approach cell. Only the
+  cells where the path changes direction are kept: the straight legs between them are exactly
+  the planned cells, so nothing is lost by dropping the cells in between,
+- one ``NAV_LOITER_TIME`` on the approach cell for ``extinguish_s`` seconds: the vehicle waits
+  there while ground control runs its pump (``MISSION_ITEM_REACHED`` of the last waypoint turns
+  the pump on, that of the loiter turns it off and puts the incident out).
+
+No RTL item: when a fire is out ground control sends the vehicle to the next fire, or home.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from missions import Cmd, Frame, MissionItem, cell_to_latlon
+from planners import Grid, Path
+
+Cell = tuple[int, int]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FireMission:
+    """The items to upload and how they map onto the planned path.
+
+    ``waypoint_index[k]`` is the path index of item ``k`` for ``k <= arrive_seq``;
+    ``arrive_seq`` is the last waypoint (the approach cell), ``done_seq`` the item whose
+    completion means the fire is out.
+    """
+
+    items: tuple[MissionItem, ...]
+    cells: tuple[Cell, ...]
+    waypoint_index: tuple[int, ...]
+    arrive_seq: int
+    done_seq: int
+
+
+MissionBuilder = Callable[[Grid, Path, float], FireMission]
+
+
+def turning_points(cells: Sequence[Cell]) -> list[int]:
+    """Indices of the cells where the path changes direction, with both ends.
+
+    >>> turning_points([(0, 0), (1, 0), (2, 0), (3, 1), (4, 2)])
+    [0, 2, 4]
+    """
+    if len(cells) <= 2:
+        return list(range(len(cells)))
+    keep = [0]
+    for i in range(1, len(cells) - 1):
+        a, b, c = cells[i - 1], cells[i], cells[i + 1]
+        if (b[0] - a[0], b[1] - a[1]) != (c[0] - b[0], c[1] - b[1]):
+            keep.append(i)
+    keep.append(len(cells) - 1)
+    return keep
+
+
+def interim_fire_mission(grid: Grid, path: Path, extinguish_s: float) -> FireMission:
+    """Waypoints to the approach cell, then a loiter while the pump runs.
+
+    >>> from planners import Grid, plan
+    >>> g = Grid.from_ascii('''
+    ... .....
+    ... ''')
+    >>> m = interim_fire_mission(g, plan(g, (0, 0), (3, 0)), 30.0)
+    >>> [int(i.command) for i in m.items], m.arrive_seq, m.done_seq, m.waypoint_index
+    ([16, 16, 19], 1, 2, (0, 3))
+    """
+    cells = path.cells
+    index = turning_points(cells)
+    if len(index) == 1:  # already on the approach cell: one waypoint where it stands
+        index = [0, 0]
+
+    def at(cell: Cell, command: int, param1: float = 0.0) -> MissionItem:
+        lat, lon = cell_to_latlon(grid.georef, cell)
+        return MissionItem(
+            command=command,
+            frame=Frame.GLOBAL_RELATIVE_ALT,
+            param1=param1,
+            lat_deg=lat,
+            lon_deg=lon,
+            alt_m=0.0,
+        )
+
+    items = [at(cells[i], Cmd.NAV_WAYPOINT) for i in index]
+    items.append(at(cells[-1], Cmd.NAV_LOITER_TIME, extinguish_s))
+    return FireMission(
+        items=tuple(items),
+        cells=tuple(cells),
+        waypoint_index=tuple(index),
+        arrive_seq=len(index) - 1,
+        done_seq=len(index),
+    )

@@ -1,0 +1,262 @@
+"""Incidents: accepted alerts grouped into fires, each with its life cycle.
+
+An incident is one burning cell or a cluster of 8-adjacent burning cells (a fire spreads to its
+eight neighbours in the simulator and in the thesis's ch. 8 model, so two reports one diagonal
+apart are the same fire). An alert next to a live incident joins it; an alert that touches two
+live incidents merges them into the older one. An incident that is ``out`` never grows again: a
+cell burning beside it later is a new fire.
+
+The life cycle (every other move raises :class:`IncidentStateError`)::
+
+    new ----------> assigned ----> en_route ----> extinguishing ----> out
+     |  ^              |  ^           |  ^             |
+     |  +--------------+--+-----------+--+-------------+   (vehicle lost, recalled, refused)
+     v                 |              |
+    unreachable <------+--------------+   (no vehicle can reach it: a reason says why)
+     |
+     +--> new, assigned                   (retried when something changed, or the operator)
+
+``en_route -> en_route`` and ``assigned -> assigned`` are allowed: a replanned mission or a
+different vehicle. The book publishes as ``fireline.gcs.Incidents`` (``logs/_schemas_gcs``);
+the sensor network reads a cell listed there as the acknowledgement that stops its repeats.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Any
+
+from gcs._alerts import Alert, Cell
+from gcs._errors import IncidentStateError
+
+
+class IncidentState(StrEnum):
+    NEW = "new"
+    ASSIGNED = "assigned"
+    EN_ROUTE = "en_route"
+    EXTINGUISHING = "extinguishing"
+    OUT = "out"
+    UNREACHABLE = "unreachable"
+
+
+S = IncidentState
+_MOVES: dict[IncidentState, frozenset[IncidentState]] = {
+    S.NEW: frozenset({S.ASSIGNED, S.UNREACHABLE}),
+    S.ASSIGNED: frozenset({S.ASSIGNED, S.EN_ROUTE, S.NEW, S.UNREACHABLE}),
+    S.EN_ROUTE: frozenset({S.EN_ROUTE, S.EXTINGUISHING, S.NEW, S.UNREACHABLE}),
+    S.EXTINGUISHING: frozenset({S.OUT, S.NEW}),
+    S.UNREACHABLE: frozenset({S.NEW, S.ASSIGNED}),
+    S.OUT: frozenset(),
+}
+LIVE = frozenset(set(IncidentState) - {S.OUT})
+# The states in which a vehicle is committed to the incident.
+WITH_VEHICLE = frozenset({S.ASSIGNED, S.EN_ROUTE, S.EXTINGUISHING})
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Incident:
+    """A fire as ground control knows it. Times are UTC nanoseconds (None: not yet)."""
+
+    id: str
+    cells: tuple[Cell, ...]
+    reported_by: tuple[Cell, ...]
+    first_seen_ns: int
+    first_seen_sim_s: float
+    state: IncidentState = IncidentState.NEW
+    vehicle: int | None = None
+    reason: str | None = None
+    dispatched_ns: int | None = None
+    accepted_ns: int | None = None
+    arrived_ns: int | None = None
+    out_ns: int | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "id": self.id,
+            "cells": [list(c) for c in self.cells],
+            "state": self.state.value,
+            "first_seen_ns": self.first_seen_ns,
+            "first_seen_sim_s": self.first_seen_sim_s,
+            "reported_by": [list(c) for c in self.reported_by],
+            "vehicle": self.vehicle,
+            "reason": self.reason,
+            "dispatched_ns": self.dispatched_ns,
+            "mission_accepted_ns": self.accepted_ns,
+            "arrived_ns": self.arrived_ns,
+            "out_ns": self.out_ns,
+        }
+
+    @classmethod
+    def from_json(cls, obj: dict[str, Any]) -> Incident:
+        return cls(
+            id=str(obj["id"]),
+            cells=tuple((int(c[0]), int(c[1])) for c in obj["cells"]),
+            reported_by=tuple((int(c[0]), int(c[1])) for c in obj["reported_by"]),
+            first_seen_ns=int(obj["first_seen_ns"]),
+            first_seen_sim_s=float(obj.get("first_seen_sim_s", 0.0)),
+            state=IncidentState(obj["state"]),
+            vehicle=obj.get("vehicle"),
+            reason=obj.get("reason"),
+            dispatched_ns=obj.get("dispatched_ns"),
+            accepted_ns=obj.get("mission_accepted_ns"),
+            arrived_ns=obj.get("arrived_ns"),
+            out_ns=obj.get("out_ns"),
+        )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Added:
+    """What one accepted alert did: the incident it is now part of, and any it absorbed."""
+
+    incident: Incident
+    created: bool
+    absorbed: tuple[Incident, ...] = ()
+
+
+def _neighbours(cell: Cell) -> Iterable[Cell]:
+    x, y = cell
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            if dx or dy:
+                yield (x + dx, y + dy)
+
+
+class IncidentBook:
+    """Every incident of this run, keyed by id (``F1``, ``F2``... in order of first alert).
+
+    Examples
+    --------
+    >>> from gcs._alerts import Alert
+    >>> book = IncidentBook()
+    >>> def alert(x, y):
+    ...     return Alert(cell=(x, y), seq=0, stamp_ns=1, sim_s=0.0, temperature_c=90.0,
+    ...                  rule="threshold", via="direct", received_ns=1)
+    >>> book.add(alert(3, 3)).incident.id, book.add(alert(4, 4)).incident.cells
+    ('F1', ((3, 3), (4, 4)))
+    >>> book.add(alert(9, 9)).incident.id
+    'F2'
+    """
+
+    def __init__(self) -> None:
+        self._incidents: dict[str, Incident] = {}
+        self._by_cell: dict[Cell, str] = {}  # live incidents only
+        self._next = 1
+
+    def __len__(self) -> int:
+        return len(self._incidents)
+
+    def get(self, incident_id: str) -> Incident | None:
+        return self._incidents.get(incident_id)
+
+    def all(self) -> list[Incident]:
+        return list(self._incidents.values())
+
+    def live(self) -> list[Incident]:
+        return [i for i in self._incidents.values() if i.state in LIVE]
+
+    def at(self, cell: Cell) -> Incident | None:
+        """The live incident a cell burns in, if any."""
+        incident_id = self._by_cell.get(cell)
+        return None if incident_id is None else self._incidents[incident_id]
+
+    def burning(self) -> set[Cell]:
+        """Every cell of every live incident."""
+        return set(self._by_cell)
+
+    def add(self, alert: Alert) -> Added:
+        """File an accepted alert: join the adjacent live incident, or open a new one."""
+        touching = sorted(
+            {
+                self._by_cell[n]
+                for n in (alert.cell, *_neighbours(alert.cell))
+                if n in self._by_cell
+            },
+            key=lambda i: (self._incidents[i].first_seen_ns, int(i[1:])),
+        )
+        if not touching:
+            incident = Incident(
+                id=f"F{self._next}",
+                cells=(alert.cell,),
+                reported_by=(alert.cell,),
+                first_seen_ns=alert.stamp_ns,
+                first_seen_sim_s=alert.sim_s,
+            )
+            self._next += 1
+            self._store(incident)
+            return Added(incident=incident, created=True)
+        keep = self._keeper([self._incidents[i] for i in touching])
+        absorbed = tuple(self._incidents.pop(i) for i in touching if i != keep.id)
+        cells = list(keep.cells)
+        reporters = list(keep.reported_by)
+        for other in absorbed:
+            cells += [c for c in other.cells if c not in cells]
+            reporters += [c for c in other.reported_by if c not in reporters]
+        if alert.cell not in cells:
+            cells.append(alert.cell)
+        if alert.cell not in reporters:
+            reporters.append(alert.cell)
+        merged = dataclasses.replace(
+            keep,
+            cells=tuple(cells),
+            reported_by=tuple(reporters),
+            first_seen_ns=min([keep.first_seen_ns, *(o.first_seen_ns for o in absorbed)]),
+        )
+        self._store(merged)
+        return Added(incident=merged, created=False, absorbed=absorbed)
+
+    @staticmethod
+    def _keeper(candidates: list[Incident]) -> Incident:
+        # The merged fire keeps the committed vehicle of the oldest incident that has one, so a
+        # merge never takes a vehicle off a fire it is already driving to.
+        committed = [c for c in candidates if c.state in WITH_VEHICLE]
+        return (committed or candidates)[0]
+
+    def move(self, incident_id: str, state: IncidentState, **fields: Any) -> Incident:
+        """Change an incident's state (and any of its fields), checking the life cycle."""
+        old = self._incidents.get(incident_id)
+        if old is None:
+            raise IncidentStateError(incident=incident_id, reason="no such incident")
+        if state not in _MOVES[old.state]:
+            raise IncidentStateError(
+                incident=incident_id, reason=f"cannot go from {old.state} to {state}"
+            )
+        if state not in WITH_VEHICLE:
+            fields.setdefault("vehicle", None)
+        new = dataclasses.replace(old, state=state, **fields)
+        self._store(new)
+        return new
+
+    def update(self, incident_id: str, **fields: Any) -> Incident:
+        """Change fields other than the state (a reason, a time)."""
+        new = dataclasses.replace(self._incidents[incident_id], **fields)
+        self._store(new)
+        return new
+
+    def restore(self, incidents: Iterable[Incident], next_number: int) -> None:
+        """Load incidents saved by an earlier run of ground control."""
+        for incident in incidents:
+            self._store(incident)
+        self._next = max(self._next, next_number)
+
+    @property
+    def next_number(self) -> int:
+        return self._next
+
+    def _store(self, incident: Incident) -> None:
+        self._incidents[incident.id] = incident
+        for cell in incident.cells:
+            if incident.state in LIVE:
+                self._by_cell[cell] = incident.id
+            elif self._by_cell.get(cell) == incident.id:
+                del self._by_cell[cell]
+
+    def payload(self, stamp_ns: int) -> dict[str, Any]:
+        """The ``fireline.gcs.Incidents`` message for the whole book."""
+        return {
+            "version": 1,
+            "stamp_ns": stamp_ns,
+            "incidents": [i.to_json() for i in self._incidents.values()],
+        }
