@@ -654,6 +654,10 @@ class GroundControl:
             "status_texts": list(t.texts),
         }
 
+    def publish_frame(self, direction: str, sysid: int, frame: bytes) -> None:
+        """Mirror one MAVLink frame on ``gcs/mavlink/<sysid>/{rx,tx}`` (any thread)."""
+        self.session.put(key(self.site, f"gcs/mavlink/{sysid}/{direction}"), frame)
+
     def _publish_vehicle(self, sysid: int, state: VehicleState | None = None) -> None:
         suffix = f"gcs/vehicles/{sysid}"
         self.session.put(key(self.site, suffix), encode(suffix, self.vehicle_json(sysid, state)))
@@ -763,15 +767,19 @@ async def run_ground_control(
     builder: MissionBuilder = interim_fire_mission,
     verify: Verifier | None = None,
     started: Callable[[GroundControl], None] | None = None,
+    created: Callable[[GroundControl], None] | None = None,
 ) -> None:
     """Open the Zenoh session and run ground control until cancelled.
 
-    ``started`` is called with the running :class:`GroundControl` once it serves (the CLI
-    prints its endpoint; tests keep a handle on it).
+    ``created`` is called with the :class:`GroundControl` before its vehicles are opened (the
+    CLI's link factory mirrors frames through it), ``started`` once it serves (the CLI prints
+    its endpoint; tests keep a handle on it).
     """
     session = await asyncio.to_thread(open_session, config.zenoh)
     try:
         gcs = GroundControl(config, session, rule=rule, builder=builder, verify=verify)
+        if created is not None:
+            created(gcs)
         if started is not None:
 
             async def announce() -> None:

@@ -223,7 +223,7 @@ class IncidentBook:
             raise IncidentStateError(
                 incident=incident_id, reason=f"cannot go from {old.state} to {state}"
             )
-        if state not in WITH_VEHICLE:
+        if state in (S.NEW, S.UNREACHABLE):  # an out fire keeps the vehicle that put it out
             fields.setdefault("vehicle", None)
         new = dataclasses.replace(old, state=state, **fields)
         self._store(new)

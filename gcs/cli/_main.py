@@ -12,9 +12,9 @@ import sys
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 
-from gcs.cli import _plan
+from gcs.cli import _gcs, _plan
 
-_COMMANDS = (_plan,)
+_COMMANDS = (_plan, _gcs)
 
 
 def _version() -> str:

@@ -1,0 +1,141 @@
+"""``fireline gcs``: the ground-control process."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import logging
+import signal
+import sys
+from typing import Any
+
+from gcs.cli._args import EXIT_BAD_INPUT, EXIT_OK, fail, floats
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    from logs import add_zenoh_arguments
+
+    p = sub.add_parser(
+        "gcs",
+        help="run ground control: alerts in, missions out",
+        description="Run ground control: take fire alerts over Zenoh, send the nearest vehicle "
+        "(by planned path), watch it to the fire and back. Operator commands reach it over "
+        "Zenoh (fireline status, dispatch, recall...).",
+        epilog="example: fireline gcs --site drill --map forest.map --origin -35.363,149.165 "
+        "--cell-size 10 --vehicle tcp:127.0.0.1:5760 --vehicle tcp:127.0.0.1:5770 "
+        "--listen tcp/127.0.0.1:7447",
+    )
+    p.add_argument("--map", required=True, help="a Moving AI .map, ASCII .txt or .npy file")
+    p.add_argument(
+        "--vehicle",
+        action="append",
+        required=True,
+        metavar="CONN",
+        help="MAVLink connection of a vehicle, e.g. tcp:127.0.0.1:5760 (repeatable)",
+    )
+    p.add_argument("--planner", default="astar", help="planner name (see 'fireline planners')")
+    p.add_argument(
+        "--origin",
+        type=floats(2, "LAT,LON in degrees"),
+        metavar="LAT,LON",
+        default=(0.0, 0.0),
+        help="latitude,longitude of the map's south-west corner (default 0,0)",
+    )
+    p.add_argument("--cell-size", type=float, default=1.0, metavar="M", help="cell size, m")
+    p.add_argument("--rotation", type=float, default=0.0, metavar="DEG",
+                   help="grid x axis, degrees anticlockwise from east")  # fmt: skip
+    p.add_argument("--state", metavar="FILE", help="durable state file (restart recovery)")
+    p.add_argument("--extinguish-s", type=float, default=30.0, metavar="S",
+                   help="time a vehicle pumps at a fire (default 30)")  # fmt: skip
+    p.add_argument("--max-alert-age", type=float, default=300.0, metavar="S",
+                   help="refuse alerts sensed longer ago than this (default 300)")  # fmt: skip
+    p.add_argument("--signing-key", metavar="FILE", help="MAVLink 2 signing key (64 hex)")
+    p.add_argument("--log-level", default="INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
+    add_zenoh_arguments(p)
+    p.set_defaults(run=run_gcs)
+
+
+def run_gcs(args: argparse.Namespace) -> int:
+    from gcs._app import GcsConfig, GroundControl, run_ground_control
+    from gcs._errors import GcsError
+    from logs import options_from_args
+    from planners import PLANNERS, Georef, Grid, PlanningError
+
+    if args.planner not in PLANNERS:
+        return fail(f"unknown planner {args.planner!r}; known planners: {', '.join(PLANNERS)}")
+    try:
+        georef = Georef(
+            origin_lat_deg=args.origin[0],
+            origin_lon_deg=args.origin[1],
+            cell_size_m=args.cell_size,
+            rotation_deg=args.rotation,
+        )
+        grid = Grid.from_file(args.map, georef=georef)
+        zenoh = options_from_args(args)
+    except (ValueError, OSError, PlanningError) as exc:
+        return fail(str(exc))
+    try:
+        factory, created = _link_factory(args)
+    except (ImportError, OSError, ValueError) as exc:
+        return fail(f"cannot open vehicle links: {exc}")
+    logging.basicConfig(
+        level=args.log_level, format="%(asctime)s %(name)s %(levelname)s %(message)s"
+    )
+    config = GcsConfig(
+        grid=grid,
+        connections=tuple(args.vehicle),
+        zenoh=zenoh,
+        planner=args.planner,
+        state_file=args.state,
+        extinguish_s=args.extinguish_s,
+        max_alert_age_s=args.max_alert_age,
+    )
+
+    def started(gcs: GroundControl) -> None:
+        where = ", ".join(zenoh.listen) or "an automatic loopback port"
+        print(f"ground control: site {zenoh.site}, listening on {where}, "
+              f"{len(gcs.vehicles)} vehicle(s)", flush=True)  # fmt: skip
+
+    async def main() -> None:
+        task = asyncio.current_task()
+        assert task is not None
+        loop = asyncio.get_running_loop()
+        # SIGTERM (a drill stopping its parts) ends the process as cleanly as Ctrl-C.
+        loop.add_signal_handler(signal.SIGTERM, task.cancel)
+        await run_ground_control(config, factory, started=started, created=created)
+
+    try:
+        asyncio.run(main())
+    except asyncio.CancelledError:
+        return EXIT_OK
+    except (GcsError, OSError) as exc:  # a vehicle link that cannot open, a port in use
+        return fail(str(exc))
+    except ExceptionGroup as group:
+        for leaf in _leaves(group):
+            print(f"fireline gcs: {leaf}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return EXIT_OK
+
+
+def _leaves(group: BaseExceptionGroup[Any]) -> list[BaseException]:
+    out: list[BaseException] = []
+    for exc in group.exceptions:
+        out.extend(_leaves(exc) if isinstance(exc, BaseExceptionGroup) else [exc])
+    return out
+
+
+def _link_factory(args: argparse.Namespace) -> tuple[Any, Any]:
+    """The MAVLink link (``gcs.link``), with every frame mirrored on ``gcs/mavlink/...``."""
+    from gcs import link  # type: ignore[attr-defined]
+
+    key = link.load_signing_key(args.signing_key) if args.signing_key else None
+    holder: list[Any] = []
+
+    def on_frame(direction: str, sysid: int, frame: bytes) -> None:
+        if holder:
+            holder[0].publish_frame(direction, sysid, frame)
+
+    def factory(connection: str) -> Any:
+        return link.connect(connection, signing_key=key, on_frame=on_frame)
+
+    return factory, holder.append

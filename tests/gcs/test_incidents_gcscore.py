@@ -1,0 +1,122 @@
+"""Alerts become incidents: clusters of adjacent burning cells, merged, with a checked life
+cycle, published on gcs/incidents whenever they change."""
+
+from __future__ import annotations
+
+import asyncio
+
+import pytest
+
+from gcs._alerts import Alert
+from gcs._errors import IncidentStateError
+from gcs._incidents import IncidentBook, IncidentState
+from logs import encode
+from planners import Georef, Grid
+from tests.gcs._gcscore_harness import running_gcs
+from tests.gcs._gcscore_rover import FakeRover
+
+S = IncidentState
+
+
+def alert(x: int, y: int, stamp_ns: int = 100) -> Alert:
+    return Alert(cell=(x, y), seq=0, stamp_ns=stamp_ns, sim_s=stamp_ns / 1e9, temperature_c=90.0,
+                 rule="threshold", via="direct", received_ns=stamp_ns)  # fmt: skip
+
+
+def test_adjacent_cells_are_one_fire_and_distant_ones_two() -> None:
+    book = IncidentBook()
+    a = book.add(alert(5, 5, 100))
+    b = book.add(alert(6, 6, 200))  # diagonal neighbour: the same fire
+    c = book.add(alert(9, 5, 300))  # two cells away: another fire
+    assert (a.created, b.created, c.created) == (True, False, True)
+    assert b.incident.id == "F1"
+    assert b.incident.cells == ((5, 5), (6, 6))
+    assert b.incident.reported_by == ((5, 5), (6, 6))
+    assert b.incident.first_seen_ns == 100
+    assert c.incident.id == "F2"
+    assert book.at((6, 6)) == b.incident
+    assert book.burning() == {(5, 5), (6, 6), (9, 5)}
+
+
+def test_a_cell_between_two_fires_merges_them_into_the_older() -> None:
+    book = IncidentBook()
+    book.add(alert(5, 5, 100))
+    book.add(alert(7, 5, 50))  # older by its stamp, but filed second
+    merged = book.add(alert(6, 5, 300))
+    assert [i.id for i in merged.absorbed] == ["F1"]
+    assert merged.incident.id == "F2"
+    assert set(merged.incident.cells) == {(5, 5), (6, 5), (7, 5)}
+    assert merged.incident.first_seen_ns == 50
+    assert [i.id for i in book.live()] == ["F2"]
+
+
+def test_a_merge_keeps_the_fire_a_vehicle_is_already_on() -> None:
+    book = IncidentBook()
+    book.add(alert(5, 5, 100))
+    book.add(alert(7, 5, 200))
+    book.move("F2", S.ASSIGNED, vehicle=3)
+    merged = book.add(alert(6, 5, 300))
+    assert merged.incident.id == "F2"
+    assert merged.incident.vehicle == 3
+    assert merged.incident.state is S.ASSIGNED
+
+
+def test_the_life_cycle_refuses_illegal_moves() -> None:
+    book = IncidentBook()
+    book.add(alert(1, 1))
+    with pytest.raises(IncidentStateError, match="cannot go from new to extinguishing"):
+        book.move("F1", S.EXTINGUISHING)
+    for state in (S.ASSIGNED, S.EN_ROUTE, S.EXTINGUISHING, S.NEW, S.ASSIGNED):
+        book.move("F1", state, **({"vehicle": 1} if state is not S.NEW else {}))
+    assert book.get("F1").vehicle == 1
+    book.move("F1", S.UNREACHABLE, reason="walled off")
+    assert book.get("F1").vehicle is None  # back in the pool: no vehicle committed
+    for state in (S.ASSIGNED, S.EN_ROUTE, S.EXTINGUISHING, S.OUT):
+        book.move("F1", state, **({"vehicle": 2} if state is S.ASSIGNED else {}))
+    assert book.get("F1").vehicle == 2  # the vehicle that put it out
+    with pytest.raises(IncidentStateError, match="cannot go from out to new"):
+        book.move("F1", S.NEW)
+    with pytest.raises(IncidentStateError, match="no such incident"):
+        book.move("F9", S.ASSIGNED)
+
+
+def test_an_out_fire_does_not_grow_a_neighbour_is_a_new_fire() -> None:
+    book = IncidentBook()
+    book.add(alert(1, 1))
+    for state in (S.ASSIGNED, S.EN_ROUTE, S.EXTINGUISHING, S.OUT):
+        book.move("F1", state)
+    assert book.at((1, 1)) is None
+    assert book.add(alert(2, 2)).incident.id == "F2"
+
+
+def test_the_book_payload_matches_its_schema() -> None:
+    book = IncidentBook()
+    book.add(alert(1, 1))
+    book.add(alert(8, 8))
+    book.move("F2", S.UNREACHABLE, reason="walled off")
+    data = encode("gcs/incidents", book.payload(123))  # validates
+    assert b'"reason":"walled off"' in data
+
+
+def test_incidents_are_published_on_change_and_a_repeat_is_acknowledged_again() -> None:
+    grid = Grid.from_ascii("\n".join(["." * 10] * 10), georef=Georef(cell_size_m=2.0))
+
+    async def scenario() -> None:
+        # The vehicle is held so the incidents stay new and nothing else changes them.
+        rover = FakeRover(sysid=1, grid=grid, cell=(0, 0))
+        async with running_gcs({"fake:1": rover}, grid) as h:
+            assert (await h.query("hold"))["result"] == {"auto_dispatch": False}
+            h.alert(5, 5)
+            await h.until(lambda: h.incident("F1"))
+            h.alert(6, 5)
+            await h.until(lambda: h.incident("F1")["cells"] == [[5, 5], [6, 5]])
+            assert h.incident("F1")["reported_by"] == [[5, 5], [6, 5]]
+            assert h.incident("F1")["state"] == "new"
+            seen = len(h.incidents)
+            await asyncio.sleep(1.5)
+            h.alert(5, 5, seq=1)  # a node that missed the acknowledgement repeats
+            await h.until(lambda: len(h.incidents) > seen)
+            assert h.gcs.intake.counts["duplicate"] == 1
+            assert len(h.gcs.book) == 1
+
+    asyncio.run(scenario())
