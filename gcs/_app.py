@@ -71,6 +71,9 @@ class GcsConfig:
     max_alert_skew_s: float = MAX_SKEW_S
     near_fire_cost: float = NEAR_FIRE_COST
     lost_grace_s: float = 30.0
+    # The incident list is also republished this often: a sensor node or a watcher that joins
+    # late (or missed a sample) learns it without waiting for the next change.
+    incidents_period_s: float = 5.0
     command_timeout_s: float = 20.0
     arm_deadline_s: float = 60.0
 
@@ -218,8 +221,11 @@ class GroundControl:
                 await self._decide_loop()
 
     async def _ticker(self) -> None:
+        loop = asyncio.get_running_loop()
         while True:
-            await asyncio.sleep(1.0)
+            await asyncio.sleep(min(1.0, self.config.incidents_period_s))
+            if loop.time() - self._last_ack_s >= self.config.incidents_period_s:
+                self._book_dirty = True
             self._wake.set()
 
     # -- alerts ----------------------------------------------------------------------------
@@ -433,6 +439,7 @@ class GroundControl:
                 if incident is not None and incident.state in WITH_VEHICLE:
                     self.book.move(incident_id, S.NEW, reason=reason)
                 self._book_dirty = self._dispatch_dirty = True
+                self._wake.set()
             return
         incident = self.book.get(incident_id)
         if (
@@ -446,6 +453,7 @@ class GroundControl:
         ):
             self.book.move(incident_id, S.EN_ROUTE, vehicle=sysid)
             self._book_dirty = True
+            self._wake.set()
 
     async def _go_home(self, sysid: int) -> None:
         try:
@@ -528,6 +536,8 @@ class GroundControl:
     async def _watch(self, sysid: int) -> None:
         t = self.vehicles[sysid]
         previous_link = t.state.link
+        if previous_link == "ok":
+            await self._resync(sysid)
         async for event in _events(t.control):
             if isinstance(event, StateChanged):
                 link = event.state.link
@@ -540,6 +550,7 @@ class GroundControl:
                     previous_link = link
                     self._wake.set()
                 self._publish_vehicle(sysid, event.state)
+                self._catch_up(sysid, event.state)
                 if t.incident is None and not self._dispatch_dirty and self._waiting():
                     self._dispatch_dirty = True  # its position became known, say
                     self._wake.set()
@@ -573,6 +584,26 @@ class GroundControl:
             log.info("incident %s out (vehicle %d)", incident.id, sysid)
             self._free(sysid, needs_home=True)
             self._spawn(sysid, self._pump(sysid, on=False))
+
+    def _catch_up(self, sysid: int, state: VehicleState) -> None:
+        """Progress told by MISSION_CURRENT when a MISSION_ITEM_REACHED was lost (a lossy
+        link, or ground control restarting): past the approach waypoint means arrived; at the
+        last item and stopped (ArduPilot holds at the end of its mission) means done."""
+        t = self.vehicles[sysid]
+        if t.mission is None or t.incident is None or state.mission_seq is None:
+            return
+        incident = self.book.get(t.incident)
+        if incident is None:
+            return
+        if incident.state is S.EN_ROUTE and state.mission_seq > t.mission.arrive_seq:
+            self._reached(sysid, t.mission.arrive_seq)
+        elif (
+            incident.state is S.EXTINGUISHING
+            and state.mission_seq >= t.mission.done_seq
+            and state.mode not in ("AUTO", "RTL")
+            and not t.held
+        ):
+            self._reached(sysid, t.mission.done_seq)
 
     async def _pump(self, sysid: int, *, on: bool) -> None:
         try:
@@ -610,10 +641,24 @@ class GroundControl:
             onboard = []
             log.warning("vehicle %d: cannot read its mission back: %s", sysid, exc)
         mission: FireMission = saved["mission"]
-        if _same_mission(onboard, mission) and t.state.mode == "AUTO" and t.state.armed:
+        same = _same_mission(onboard, mission)
+        seq = t.state.mission_seq
+        if same and t.state.mode == "AUTO" and t.state.armed:
             t.incident, t.mission = incident.id, mission
             log.info("vehicle %d still flies incident %s: resumed", sysid, incident.id)
             self._world_dirty = True
+            if incident.state is S.ASSIGNED:
+                self.book.move(incident.id, S.EN_ROUTE, vehicle=sysid)
+            self._catch_up(sysid, t.state)
+        elif same and seq is not None and seq >= mission.done_seq:
+            # It finished the whole mission while ground control was away.
+            t.incident, t.mission = incident.id, mission
+            if incident.state is not S.EXTINGUISHING:
+                self.book.move(incident.id, S.EN_ROUTE, vehicle=sysid)
+                self._reached(sysid, mission.arrive_seq)
+            self._reached(sysid, mission.done_seq)
+            log.info("vehicle %d finished incident %s while ground control was away", sysid,
+                     incident.id)  # fmt: skip
         else:
             self.book.move(incident.id, S.NEW, reason=f"vehicle {sysid} lost its mission")
             log.info("vehicle %d no longer flies incident %s: re-dispatching", sysid, incident.id)

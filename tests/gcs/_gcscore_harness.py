@@ -82,18 +82,18 @@ class Harness:
 
 @asynccontextmanager
 async def running_gcs(
-    rovers: dict[str, FakeRover], grid: Any, **config: Any
+    rovers: dict[str, FakeRover], grid: Any, *, own_rovers: bool = True, **config: Any
 ) -> AsyncIterator[Harness]:
     endpoint = free_tcp_endpoint()
     cfg = GcsConfig(
         grid=grid,
         connections=tuple(rovers),
         zenoh=ZenohOptions(site=SITE, listen=(endpoint,)),
-        **config,
+        **{"incidents_period_s": 1.0, **config},
     )
     started: asyncio.Future[GroundControl] = asyncio.get_running_loop().create_future()
     task = asyncio.create_task(
-        run_ground_control(cfg, factory_for(rovers), started=started.set_result)
+        run_ground_control(cfg, factory_for(rovers, own=own_rovers), started=started.set_result)
     )
     client = None
     try:

@@ -29,6 +29,12 @@ NAV = {Cmd.NAV_WAYPOINT, Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_UNLIM}
 TICK_S = 0.01
 
 
+def _latlon(grid: Grid, pos: tuple[float, float]) -> tuple[float, float]:
+    from missions import grid_m_to_latlon
+
+    return grid_m_to_latlon(grid.georef, pos[0], pos[1])
+
+
 class FakeRover:
     def __init__(
         self,
@@ -214,27 +220,36 @@ class FakeRover:
                 last_emit = now
                 self._emit(StateChanged(state=self._state))
 
+    def start(self) -> None:
+        """Start driving (the vehicle's own clock); idempotent."""
+        if self._task is None:
+            self._task = asyncio.get_running_loop().create_task(self._drive())
 
-def _latlon(grid: Grid, pos: tuple[float, float]) -> tuple[float, float]:
-    from missions import grid_m_to_latlon
-
-    return grid_m_to_latlon(grid.georef, pos[0], pos[1])
+    async def stop(self) -> None:
+        if self._task is not None:
+            self._task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._task
+            self._task = None
 
 
 def factory_for(
-    rovers: dict[str, FakeRover],
+    rovers: dict[str, FakeRover], *, own: bool = True
 ) -> Callable[[str], contextlib.AbstractAsyncContextManager[FakeRover]]:
-    """A ground-control vehicle factory serving these rovers by connection string."""
+    """A ground-control vehicle factory serving these rovers by connection string.
+
+    With ``own`` the rover runs only while ground control holds its link; without, the test
+    runs it, so it drives on while ground control restarts.
+    """
 
     @asynccontextmanager
     async def open_rover(connection: str) -> AsyncIterator[FakeRover]:
         rover = rovers[connection]
-        rover._task = asyncio.get_running_loop().create_task(rover._drive())
+        rover.start()
         try:
             yield rover
         finally:
-            rover._task.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await rover._task
+            if own:
+                await rover.stop()
 
     return open_rover

@@ -104,7 +104,7 @@ def test_incidents_are_published_on_change_and_a_repeat_is_acknowledged_again() 
     async def scenario() -> None:
         # The vehicle is held so the incidents stay new and nothing else changes them.
         rover = FakeRover(sysid=1, grid=grid, cell=(0, 0))
-        async with running_gcs({"fake:1": rover}, grid) as h:
+        async with running_gcs({"fake:1": rover}, grid, incidents_period_s=60.0) as h:
             assert (await h.query("hold"))["result"] == {"auto_dispatch": False}
             h.alert(5, 5)
             await h.until(lambda: h.incident("F1"))
