@@ -1,1 +1,154 @@
-"""Ground control: alert intake, incidents, dispatch, the vehicle link and the operator CLI."""
+"""Ground control: alert intake, incidents, dispatch, the vehicle link and the operator CLI.
+
+The names below are imported on first use (PEP 562 ``__getattr__``), not when the package is:
+``gcs.cli`` lives inside this package, and ``fireline --help`` must not wait for numpy, the
+planners and the JSON Schema catalogue to load. Type checkers see ordinary imports.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from gcs._alerts import Alert, AlertIntake, Refused, Rejection
+    from gcs._app import (
+        DecisionTiming,
+        GcsConfig,
+        GroundControl,
+        VehicleFactory,
+        run_ground_control,
+    )
+    from gcs._dispatch import (
+        Assignment,
+        AssignmentRule,
+        Decision,
+        DispatchProblem,
+        NoApproach,
+        approach,
+        dispatch,
+        nearest_by_path_cost,
+        planning_grid,
+    )
+    from gcs._errors import (
+        AlertError,
+        CommandError,
+        GcsError,
+        IncidentStateError,
+        LinkError,
+        MissionTransferError,
+        OperatorError,
+    )
+    from gcs._fire_mission import FireMission, MissionBuilder, interim_fire_mission
+    from gcs._incidents import Incident, IncidentBook, IncidentState
+    from gcs._replan import Cut, path_cut
+    from gcs._signing import NodeKeys, sign_alert
+    from gcs._vehicle import (
+        ItemReached,
+        StateChanged,
+        StatusText,
+        VehicleControl,
+        VehicleEvent,
+        VehicleState,
+    )
+
+_WHERE = {
+    "Alert": "gcs._alerts",
+    "AlertError": "gcs._errors",
+    "AlertIntake": "gcs._alerts",
+    "Assignment": "gcs._dispatch",
+    "AssignmentRule": "gcs._dispatch",
+    "CommandError": "gcs._errors",
+    "Cut": "gcs._replan",
+    "Decision": "gcs._dispatch",
+    "DecisionTiming": "gcs._app",
+    "DispatchProblem": "gcs._dispatch",
+    "FireMission": "gcs._fire_mission",
+    "GcsConfig": "gcs._app",
+    "GcsError": "gcs._errors",
+    "GroundControl": "gcs._app",
+    "Incident": "gcs._incidents",
+    "IncidentBook": "gcs._incidents",
+    "IncidentState": "gcs._incidents",
+    "IncidentStateError": "gcs._errors",
+    "ItemReached": "gcs._vehicle",
+    "LinkError": "gcs._errors",
+    "MissionBuilder": "gcs._fire_mission",
+    "MissionTransferError": "gcs._errors",
+    "NoApproach": "gcs._dispatch",
+    "NodeKeys": "gcs._signing",
+    "OperatorError": "gcs._errors",
+    "Refused": "gcs._alerts",
+    "Rejection": "gcs._alerts",
+    "StateChanged": "gcs._vehicle",
+    "StatusText": "gcs._vehicle",
+    "VehicleControl": "gcs._vehicle",
+    "VehicleEvent": "gcs._vehicle",
+    "VehicleFactory": "gcs._app",
+    "VehicleState": "gcs._vehicle",
+    "approach": "gcs._dispatch",
+    "dispatch": "gcs._dispatch",
+    "interim_fire_mission": "gcs._fire_mission",
+    "nearest_by_path_cost": "gcs._dispatch",
+    "path_cut": "gcs._replan",
+    "planning_grid": "gcs._dispatch",
+    "run_ground_control": "gcs._app",
+    "sign_alert": "gcs._signing",
+}
+
+__all__ = [
+    "Alert",
+    "AlertError",
+    "AlertIntake",
+    "Assignment",
+    "AssignmentRule",
+    "CommandError",
+    "Cut",
+    "Decision",
+    "DecisionTiming",
+    "DispatchProblem",
+    "FireMission",
+    "GcsConfig",
+    "GcsError",
+    "GroundControl",
+    "Incident",
+    "IncidentBook",
+    "IncidentState",
+    "IncidentStateError",
+    "ItemReached",
+    "LinkError",
+    "MissionBuilder",
+    "MissionTransferError",
+    "NoApproach",
+    "NodeKeys",
+    "OperatorError",
+    "Refused",
+    "Rejection",
+    "StateChanged",
+    "StatusText",
+    "VehicleControl",
+    "VehicleEvent",
+    "VehicleFactory",
+    "VehicleState",
+    "approach",
+    "dispatch",
+    "interim_fire_mission",
+    "nearest_by_path_cost",
+    "path_cut",
+    "planning_grid",
+    "run_ground_control",
+    "sign_alert",
+]
+
+
+def __getattr__(name: str) -> Any:
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module 'gcs' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *__all__])

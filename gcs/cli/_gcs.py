@@ -50,6 +50,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--max-alert-age", type=float, default=300.0, metavar="S",
                    help="refuse alerts sensed longer ago than this (default 300)")  # fmt: skip
     p.add_argument("--signing-key", metavar="FILE", help="MAVLink 2 signing key (64 hex)")
+    p.add_argument("--alert-keys", metavar="FILE",
+                   help="JSON of sensor-node keys: refuse alerts not signed by one")  # fmt: skip
     p.add_argument("--log-level", default="INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
     add_zenoh_arguments(p)
     p.set_defaults(run=run_gcs)
@@ -74,6 +76,14 @@ def run_gcs(args: argparse.Namespace) -> int:
         zenoh = options_from_args(args)
     except (ValueError, OSError, PlanningError) as exc:
         return fail(str(exc))
+    verify = None
+    if args.alert_keys:
+        from gcs._signing import NodeKeys
+
+        try:
+            verify = NodeKeys.from_file(args.alert_keys)
+        except (OSError, ValueError) as exc:
+            return fail(str(exc))
     try:
         factory, created = _link_factory(args)
     except (ImportError, OSError, ValueError) as exc:
@@ -102,7 +112,7 @@ def run_gcs(args: argparse.Namespace) -> int:
         loop = asyncio.get_running_loop()
         # SIGTERM (a drill stopping its parts) ends the process as cleanly as Ctrl-C.
         loop.add_signal_handler(signal.SIGTERM, task.cancel)
-        await run_ground_control(config, factory, started=started, created=created)
+        await run_ground_control(config, factory, verify=verify, started=started, created=created)
 
     try:
         asyncio.run(main())
@@ -126,7 +136,10 @@ def _leaves(group: BaseExceptionGroup[Any]) -> list[BaseException]:
 
 def _link_factory(args: argparse.Namespace) -> tuple[Any, Any]:
     """The MAVLink link (``gcs.link``), with every frame mirrored on ``gcs/mavlink/...``."""
-    from gcs import link  # type: ignore[attr-defined]
+    import importlib
+
+    # Imported by name: the link is another part of the build (gcs.link), plugged in here.
+    link: Any = importlib.import_module("gcs.link")
 
     key = link.load_signing_key(args.signing_key) if args.signing_key else None
     holder: list[Any] = []

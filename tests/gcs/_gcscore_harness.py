@@ -82,7 +82,12 @@ class Harness:
 
 @asynccontextmanager
 async def running_gcs(
-    rovers: dict[str, FakeRover], grid: Any, *, own_rovers: bool = True, **config: Any
+    rovers: dict[str, FakeRover],
+    grid: Any,
+    *,
+    own_rovers: bool = True,
+    verify: Any = None,
+    **config: Any,
 ) -> AsyncIterator[Harness]:
     endpoint = free_tcp_endpoint()
     cfg = GcsConfig(
@@ -93,7 +98,9 @@ async def running_gcs(
     )
     started: asyncio.Future[GroundControl] = asyncio.get_running_loop().create_future()
     task = asyncio.create_task(
-        run_ground_control(cfg, factory_for(rovers, own=own_rovers), started=started.set_result)
+        run_ground_control(
+            cfg, factory_for(rovers, own=own_rovers), verify=verify, started=started.set_result
+        )
     )
     client = None
     try:
