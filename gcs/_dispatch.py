@@ -17,12 +17,16 @@ Three steps, each a pure function over frozen values:
    and repeats -- so several vehicles go to several fires at once (the thesis's multiple
    actors, ch. 4.6), each fire gets the vehicle that reaches it soonest by road rather than
    the one nearest as the crow flies, and ties go to the older fire, then the lower system id.
+   It plans lazily (cheapest lower bound first), so a far vehicle is not planned for when a
+   near one is already known to be cheaper.
 
 :func:`dispatch` puts the three together for one decision round.
 """
 
 from __future__ import annotations
 
+import heapq
+import math
 import time
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
@@ -175,16 +179,39 @@ class Assignment:
 class DispatchProblem:
     """The input of an assignment rule.
 
-    ``incidents`` is oldest first; ``cost`` holds the planned path cost of every pair that has
-    a path (a missing pair cannot be served); ``cells`` says where each vehicle is and what
-    each incident covers, for rules that want geometry too.
+    ``incidents`` is oldest first. ``cost(sysid, incident)`` is the planned path cost of that
+    pair, or None when the vehicle cannot reach the fire; it plans on first call (and
+    remembers), so a rule that needs only some pairs plans only those. ``lower_bound`` never
+    exceeds ``cost`` (the octile distance to the nearest approach cell: every cell costs at
+    least 1) and costs nothing. ``vehicle_cells`` and ``incident_cells`` give the geometry, for
+    rules that want it.
     """
 
     vehicles: tuple[int, ...]
     incidents: tuple[str, ...]
-    cost: Mapping[tuple[int, str], float]
+    cost: Callable[[int, str], float | None]
+    lower_bound: Callable[[int, str], float]
     vehicle_cells: Mapping[int, Cell] = field(default_factory=dict)
     incident_cells: Mapping[str, tuple[Cell, ...]] = field(default_factory=dict)
+
+    @classmethod
+    def from_costs(
+        cls,
+        vehicles: Sequence[int],
+        incidents: Sequence[str],
+        costs: Mapping[tuple[int, str], float],
+    ) -> DispatchProblem:
+        """A problem with known costs (a missing pair has no path); the bound is the cost."""
+
+        def cost(sysid: int, incident: str) -> float | None:
+            return costs.get((sysid, incident))
+
+        def bound(sysid: int, incident: str) -> float:
+            found = costs.get((sysid, incident))
+            return math.inf if found is None else found
+
+        return cls(vehicles=tuple(vehicles), incidents=tuple(incidents), cost=cost,
+                   lower_bound=bound)  # fmt: skip
 
 
 AssignmentRule = Callable[[DispatchProblem], tuple[Assignment, ...]]
@@ -193,26 +220,39 @@ AssignmentRule = Callable[[DispatchProblem], tuple[Assignment, ...]]
 def nearest_by_path_cost(problem: DispatchProblem) -> tuple[Assignment, ...]:
     """Greedy on planned path cost: the cheapest (vehicle, fire) pair first, then the next.
 
+    Ties go to the older fire, then the lower system id. Pairs are planned lazily, cheapest
+    lower bound first: a pair is planned only while its bound could still beat the best pair
+    already planned, so the result is exactly that of planning every pair (a pair's entry in
+    the heap is its bound until planned, then its cost; an exact entry that comes off the heap
+    is no worse than any other pair's bound, hence than its cost).
+
     Examples
     --------
-    >>> p = DispatchProblem(vehicles=(1, 2), incidents=("F1", "F2"),
-    ...                     cost={(1, "F1"): 5.0, (2, "F1"): 3.0, (1, "F2"): 4.0, (2, "F2"): 9.0})
+    >>> p = DispatchProblem.from_costs((1, 2), ("F1", "F2"),
+    ...     {(1, "F1"): 5.0, (2, "F1"): 3.0, (1, "F2"): 4.0, (2, "F2"): 9.0})
     >>> [(a.sysid, a.incident) for a in nearest_by_path_cost(p)]
     [(2, 'F1'), (1, 'F2')]
     """
     age = {incident: i for i, incident in enumerate(problem.incidents)}
-    pairs = sorted(
-        (
-            (cost, age[incident], sysid, incident)
-            for (sysid, incident), cost in problem.cost.items()
-            if sysid in problem.vehicles and incident in age
-        ),
-    )
+    # (key, age, sysid, exact, incident): an unplanned bound sorts before a planned cost of
+    # the same key, so it is planned before that cost is trusted.
+    heap = [
+        (problem.lower_bound(sysid, incident), age[incident], sysid, False, incident)
+        for incident in problem.incidents
+        for sysid in problem.vehicles
+    ]
+    heapq.heapify(heap)
     taken_v: set[int] = set()
     taken_i: set[str] = set()
     out: list[Assignment] = []
-    for _, _, sysid, incident in pairs:
-        if sysid in taken_v or incident in taken_i:
+    while heap:
+        key, a, sysid, exact, incident = heapq.heappop(heap)
+        if sysid in taken_v or incident in taken_i or math.isinf(key):
+            continue
+        if not exact:
+            cost = problem.cost(sysid, incident)
+            if cost is not None:
+                heapq.heappush(heap, (cost, a, sysid, True, incident))
             continue
         taken_v.add(sysid)
         taken_i.add(incident)
@@ -252,35 +292,55 @@ def dispatch(
     """
     began = time.perf_counter()
     paths: dict[tuple[int, str], Path] = {}
-    reasons: dict[str, list[str]] = {}
-    for incident, cells in incidents.items():
-        for sysid, cell in vehicles.items():
-            if (sysid, incident) in exclude:
-                reasons.setdefault(incident, []).append(f"vehicle {sysid}: failed it before")
-                continue
-            try:
-                found = approach(grid, cell, cells, planner=planner)
-            except UnknownPlannerError:
-                raise
-            except PlanningError as exc:  # the vehicle's cell is off the map, say
-                found = NoApproach(reason=str(exc))
-            if isinstance(found, NoApproach):
-                reasons.setdefault(incident, []).append(f"vehicle {sysid}: {found.reason}")
-            else:
-                paths[(sysid, incident)] = found
+    reasons: dict[tuple[int, str], str] = {}
+
+    def cost(sysid: int, incident: str) -> float | None:
+        pair = (sysid, incident)
+        if pair in paths:
+            return paths[pair].cost
+        if pair in reasons:
+            return None
+        if pair in exclude:
+            reasons[pair] = "failed it before"
+            return None
+        try:
+            found = approach(grid, vehicles[sysid], incidents[incident], planner=planner)
+        except UnknownPlannerError:
+            raise
+        except PlanningError as exc:  # the vehicle's cell is off the map, say
+            found = NoApproach(reason=str(exc))
+        if isinstance(found, NoApproach):
+            reasons[pair] = found.reason
+            return None
+        paths[pair] = found
+        return found.cost
+
+    def lower_bound(sysid: int, incident: str) -> float:
+        start = vehicles[sysid]
+        ring = _ring(incidents[incident])
+        return min((octile(start, c) for c in ring), default=math.inf)
+
     problem = DispatchProblem(
         vehicles=tuple(vehicles),
         incidents=tuple(incidents),
-        cost={pair: path.cost for pair, path in paths.items()},
+        cost=cost,
+        lower_bound=lower_bound,
         vehicle_cells=dict(vehicles),
         incident_cells=dict(incidents),
     )
-    chosen = rule(problem)
-    unreachable = {
-        incident: "; ".join(reasons[incident])
-        for incident in incidents
-        if vehicles and not any(pair[1] == incident for pair in paths)
-    }
+    # A rule may only pick pairs that have a path; any other pick is dropped, not driven.
+    chosen = tuple(a for a in rule(problem) if (a.sysid, a.incident) in paths)
+    served = {a.incident for a in chosen}
+    unreachable = {}
+    for incident in incidents:
+        if incident in served or not vehicles:
+            continue
+        # Waiting for a vehicle, or out of reach of all? One path settles it.
+        order = sorted(vehicles, key=lambda s: (lower_bound(s, incident), s))
+        if all(cost(sysid, incident) is None for sysid in order):
+            unreachable[incident] = "; ".join(
+                f"vehicle {sysid}: {reasons[(sysid, incident)]}" for sysid in order
+            )
     return Decision(
         assignments=tuple((a, paths[(a.sysid, a.incident)]) for a in chosen),
         unreachable=unreachable,

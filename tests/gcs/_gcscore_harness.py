@@ -87,6 +87,7 @@ async def running_gcs(
     *,
     own_rovers: bool = True,
     verify: Any = None,
+    rule: Any = None,
     **config: Any,
 ) -> AsyncIterator[Harness]:
     endpoint = free_tcp_endpoint()
@@ -99,7 +100,11 @@ async def running_gcs(
     started: asyncio.Future[GroundControl] = asyncio.get_running_loop().create_future()
     task = asyncio.create_task(
         run_ground_control(
-            cfg, factory_for(rovers, own=own_rovers), verify=verify, started=started.set_result
+            cfg,
+            factory_for(rovers, own=own_rovers),
+            verify=verify,
+            started=started.set_result,
+            **({} if rule is None else {"rule": rule}),
         )
     )
     client = None

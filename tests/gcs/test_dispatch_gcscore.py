@@ -8,6 +8,8 @@ import itertools
 import math
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from gcs._dispatch import (
     Assignment,
@@ -64,9 +66,7 @@ def test_two_fires_two_vehicles_each_takes_the_nearer_by_road() -> None:
 
 
 def test_more_fires_than_vehicles_the_older_fire_wins_a_tie() -> None:
-    problem = DispatchProblem(
-        vehicles=(1,), incidents=("F1", "F2"), cost={(1, "F1"): 5.0, (1, "F2"): 5.0}
-    )
+    problem = DispatchProblem.from_costs((1,), ("F1", "F2"), {(1, "F1"): 5.0, (1, "F2"): 5.0})
     assert nearest_by_path_cost(problem) == (Assignment(sysid=1, incident="F1"),)
 
 
@@ -159,9 +159,9 @@ def min_total_cost(problem: DispatchProblem) -> tuple[Assignment, ...]:
     """Another rule: the assignment with the least total path cost (exhaustive)."""
     best: tuple[float, tuple[Assignment, ...]] = (math.inf, ())
     for order in itertools.permutations(problem.vehicles):
-        pairs = [(s, i) for s, i in zip(order, problem.incidents, strict=False)
-                 if (s, i) in problem.cost]  # fmt: skip
-        total = sum(problem.cost[p] for p in pairs)
+        costs = {(s, i): problem.cost(s, i) for s, i in zip(order, problem.incidents, strict=False)}
+        pairs = [p for p, c in costs.items() if c is not None]
+        total = sum(costs[p] or 0.0 for p in pairs)
         key = (-len(pairs), total)
         if key < (-len(best[1]), best[0]):
             best = (total, tuple(Assignment(sysid=s, incident=i) for s, i in pairs))
@@ -170,10 +170,8 @@ def min_total_cost(problem: DispatchProblem) -> tuple[Assignment, ...]:
 
 def test_the_rule_is_replaceable() -> None:
     # Greedy takes the cheapest pair first; a min-total rule may trade it for a better sum.
-    problem = DispatchProblem(
-        vehicles=(1, 2),
-        incidents=("F1", "F2"),
-        cost={(1, "F1"): 1.0, (2, "F1"): 2.0, (1, "F2"): 3.0, (2, "F2"): 10.0},
+    problem = DispatchProblem.from_costs(
+        (1, 2), ("F1", "F2"), {(1, "F1"): 1.0, (2, "F1"): 2.0, (1, "F2"): 3.0, (2, "F2"): 10.0}
     )
     assert {(a.sysid, a.incident) for a in nearest_by_path_cost(problem)} == {(1, "F1"), (2, "F2")}
     assert {(a.sysid, a.incident) for a in min_total_cost(problem)} == {(1, "F2"), (2, "F1")}
@@ -245,5 +243,93 @@ def test_a_vehicle_done_with_one_fire_takes_the_next_before_going_home() -> None
             x, y = latlon_to_cell(GEO, start.lat_deg, start.lon_deg)
             assert max(abs(x - 10), abs(y - 3)) == 1
             await h.until(lambda: "rtl" in rover.commands)  # home only when no fire is left
+
+    asyncio.run(scenario())
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.integers(1, 4).flatmap(
+        lambda nv: st.integers(1, 4).flatmap(
+            lambda ni: st.tuples(
+                st.just(nv),
+                st.just(ni),
+                st.lists(st.one_of(st.none(), st.integers(1, 20).map(float)),
+                         min_size=nv * ni, max_size=nv * ni),
+                st.lists(st.floats(0.0, 1.0), min_size=nv * ni, max_size=nv * ni),
+            )
+        )
+    )
+)  # fmt: skip
+def test_lazy_greedy_equals_greedy_over_every_pair(case: tuple) -> None:
+    nv, ni, costs, shrink = case
+    vehicles = tuple(range(1, nv + 1))
+    incidents = tuple(f"F{i}" for i in range(1, ni + 1))
+    pairs = [(s, i) for s in vehicles for i in incidents]
+    known = {p: c for p, c in zip(pairs, costs, strict=True) if c is not None}
+
+    def cost(s: int, i: str) -> float | None:
+        return known.get((s, i))
+
+    factor = dict(zip(pairs, shrink, strict=True))
+    lazy = DispatchProblem(
+        vehicles=vehicles,
+        incidents=incidents,
+        cost=cost,
+        lower_bound=lambda s, i: known.get((s, i), 1.0) * factor[(s, i)],
+    )
+    # The reference: sort every pair by (cost, age, sysid) and take greedily.
+    age = {i: n for n, i in enumerate(incidents)}
+    expected, tv, ti = [], set(), set()
+    for _cost, _, s, i in sorted((c, age[i], s, i) for (s, i), c in known.items()):
+        if s not in tv and i not in ti:
+            tv.add(s)
+            ti.add(i)
+            expected.append(Assignment(sysid=s, incident=i))
+    assert nearest_by_path_cost(lazy) == tuple(expected)
+
+
+def test_a_far_vehicle_is_not_planned_when_a_near_one_wins() -> None:
+    grid = Grid.from_ascii("\n".join(["." * 60] * 5))
+    decision = dispatch(planning_grid(grid, {(10, 2)}), {1: (5, 2), 2: (55, 2)},
+                        {"F1": ((10, 2),)})  # fmt: skip
+    ((assignment, path),) = decision.assignments
+    assert assignment.sysid == 1
+    assert path.cost < 40  # below vehicle 2's lower bound (44 cells): 2 was never planned
+
+
+def test_an_unreachable_fire_is_reported_and_not_retried_until_something_changes() -> None:
+    grid = Grid.from_ascii(
+        """
+        ..........
+        ..#####...
+        ..#...#...
+        ..#...#...
+        ..#####...
+        ..........
+        """.replace(" ", "").strip(),
+        georef=GEO,
+    )
+    asked: list[tuple[str, ...]] = []
+
+    def counting(problem: DispatchProblem) -> tuple[Assignment, ...]:
+        asked.append(problem.incidents)
+        return nearest_by_path_cost(problem)
+
+    async def scenario() -> None:
+        rover = FakeRover(sysid=1, grid=grid, cell=(0, 0))
+        async with running_gcs({"fake:1": rover}, grid, rule=counting) as h:
+            h.alert(4, 3)
+            await h.until(lambda: h.incident("F1") and h.incident("F1")["state"] == "unreachable")
+            assert "walled off" in h.incident("F1")["reason"]
+            tries = len(asked)
+            await asyncio.sleep(2.5)  # two ticks of the decision loop
+            assert len(asked) == tries
+            assert rover.uploads == []
+            await h.query("replan")  # the operator asks again: one more try
+            await h.until(lambda: len(asked) == tries + 1)
+            await asyncio.sleep(1.2)
+            assert len(asked) == tries + 1
+            assert h.gcs.book.get("F1").state.value == "unreachable"
 
     asyncio.run(scenario())
