@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import dataclasses
 import json
 import logging
 import math
@@ -26,7 +27,7 @@ from contextlib import AbstractAsyncContextManager, AsyncExitStack
 from dataclasses import dataclass, field
 from typing import Any
 
-from gcs._alerts import MAX_AGE_S, MAX_SKEW_S, Alert, AlertIntake, Refused, Verifier
+from gcs._alerts import MAX_AGE_S, MAX_SKEW_S, Alert, AlertIntake, Refused, Rejection, Verifier
 from gcs._dispatch import (
     NEAR_FIRE_COST,
     AssignmentRule,
@@ -74,6 +75,7 @@ class GcsConfig:
     # The incident list is also republished this often: a sensor node or a watcher that joins
     # late (or missed a sample) learns it without waiting for the next change.
     incidents_period_s: float = 5.0
+    reconnect_s: float = 1.0
     command_timeout_s: float = 20.0
     arm_deadline_s: float = 60.0
 
@@ -106,11 +108,14 @@ class _Tracked:
     recalled: bool = False
     needs_home: bool = False
     lost_since_s: float | None = None
+    connected: bool = True
     texts: deque[str] = field(default_factory=lambda: deque(maxlen=10))
 
     @property
     def state(self) -> VehicleState:
-        return self.control.state
+        state = self.control.state
+        # A closed link is lost whatever the last state it reported said.
+        return state if self.connected else dataclasses.replace(state, link="lost")
 
 
 class GroundControl:
@@ -167,6 +172,10 @@ class GroundControl:
         self._tg: asyncio.TaskGroup | None = None
         self._pending_resync: dict[int, dict[str, Any]] = {}
         self.ready = asyncio.Event()
+        # Held by a decision round and by the operator commands that change assignments, so
+        # the two never plan for the same vehicle at once.
+        self.decision_lock = asyncio.Lock()
+        self._grid_cache: tuple[tuple[frozenset[Cell], frozenset[Cell]], Grid] | None = None
 
     # -- the process -----------------------------------------------------------------------
 
@@ -190,35 +199,63 @@ class GroundControl:
             stack.callback(sub.undeclare)
             queryable = self.session.declare_queryable(key(self.site, "gcs/cmd/*"), on_query)
             stack.callback(queryable.undeclare)
-            for connection in self.config.connections:
-                control = await stack.enter_async_context(factory(connection))
-                sysid = control.state.sysid
-                if sysid in self.vehicles:
-                    raise OperatorError(
-                        code="bad_request",
-                        detail=f"{connection} and {self.vehicles[sysid].connection} are both "
-                        f"system {sysid}",
-                    )
-                self.vehicles[sysid] = _Tracked(control=control, connection=connection)
             async with asyncio.TaskGroup() as tg:
                 self._tg = tg
                 tg.create_task(self._intake_loop())
                 tg.create_task(self._query_loop())
                 tg.create_task(self._ticker())
-                for sysid in sorted(self.vehicles):
-                    tg.create_task(self._watch(sysid))
-                    self._publish_vehicle(sysid)
+                # Each link opens (and reopens) on its own: a vehicle that is not up yet, or
+                # whose link breaks, does not keep ground control or the others down.
+                tried = [asyncio.Event() for _ in self.config.connections]
+                for connection, first in zip(self.config.connections, tried, strict=True):
+                    tg.create_task(self._vehicle_link(connection, factory, first))
+                await asyncio.gather(*(first.wait() for first in tried))
                 self._publish_incidents()
                 self.ready.set()
                 log.info(
-                    "ground control up: site %s, %d vehicle(s), %d x %d grid, planner %s",
+                    "ground control up: site %s, %d of %d vehicle(s), %d x %d grid, planner %s",
                     self.site,
                     len(self.vehicles),
+                    len(self.config.connections),
                     self.grid.width,
                     self.grid.height,
                     self.planner,
                 )
                 await self._decide_loop()
+
+    async def _vehicle_link(
+        self, connection: str, factory: VehicleFactory, first: asyncio.Event
+    ) -> None:
+        """Open one vehicle's link, watch it, and reopen it (backing off) when it fails."""
+        delay_s = self.config.reconnect_s
+        while True:
+            sysid: int | None = None
+            try:
+                async with factory(connection) as control:
+                    sysid = control.state.sysid
+                    t = self.vehicles.get(sysid)
+                    if t is not None and t.connection != connection:
+                        log.error("%s and %s are both system %d: ignoring %s", connection,
+                                  t.connection, sysid, connection)  # fmt: skip
+                        first.set()
+                        return
+                    if t is None:
+                        t = self.vehicles[sysid] = _Tracked(control=control, connection=connection)
+                    t.control, t.connected = control, True
+                    delay_s = self.config.reconnect_s
+                    first.set()
+                    self._publish_vehicle(sysid)
+                    await self._watch(sysid)
+            except (GcsError, OSError) as exc:
+                log.warning("vehicle link %s: %s; retrying in %.0f s", connection, exc, delay_s)
+            finally:
+                first.set()
+                mine = self.vehicles.get(sysid) if sysid is not None else None
+                if mine is not None and mine.connection == connection:
+                    mine.connected = False
+                    self._wake.set()
+            await asyncio.sleep(delay_s)
+            delay_s = min(delay_s * 2, 30.0)
 
     async def _ticker(self) -> None:
         loop = asyncio.get_running_loop()
@@ -236,7 +273,7 @@ class GroundControl:
             suffix = suffix_of(self.site, full_key)
             result = self.intake.accept(suffix, payload, now_ns=self.clock_ns())
             if isinstance(result, Refused):
-                if result.error.reason.startswith("the cell is already reported"):
+                if result.reason is Rejection.DUPLICATE:
                     self._reacknowledge()
                 continue
             self._file(result, received_perf)
@@ -280,7 +317,8 @@ class GroundControl:
             await self._wake.wait()
             self._wake.clear()
             try:
-                await self._round()
+                async with self.decision_lock:
+                    await self._round()
             except GcsError as exc:  # a bad decision input must not stop ground control
                 log.error("decision round failed: %s", exc)
             if self._book_dirty:
@@ -288,12 +326,14 @@ class GroundControl:
                 self._save()
 
     def _planning_grid(self) -> Grid:
-        return planning_grid(
-            self.grid,
-            self.book.burning(),
-            frozenset(self.obstacles),
-            near_fire_cost=self.config.near_fire_cost,
-        )
+        # Built once per state of the world: on a large map it costs tens of milliseconds.
+        world = (frozenset(self.book.burning()), frozenset(self.obstacles))
+        if self._grid_cache is None or self._grid_cache[0] != world:
+            grid = planning_grid(
+                self.grid, set(world[0]), world[1], near_fire_cost=self.config.near_fire_cost
+            )
+            self._grid_cache = (world, grid)
+        return self._grid_cache[1]
 
     def vehicle_cell(self, sysid: int) -> Cell | None:
         s = self.vehicles[sysid].state
@@ -317,12 +357,13 @@ class GroundControl:
     async def _round(self) -> None:
         now = asyncio.get_running_loop().time()
         self._release_lost(now)
-        if self._world_dirty:
-            self._world_dirty = False
-            await self._check_paths()
+        # New fires first: the alert-to-mission time is the one that matters most.
         if self._dispatch_dirty and not self.auto_held:
             self._dispatch_dirty = False
             await self._assign()
+        if self._world_dirty:
+            self._world_dirty = False
+            await self._check_paths()
         for sysid, t in self.vehicles.items():
             if t.needs_home and self._available(sysid) and not self._waiting():
                 t.needs_home = False

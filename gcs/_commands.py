@@ -30,6 +30,7 @@ from __future__ import annotations
 import asyncio
 import logging
 from collections import Counter
+from collections.abc import Awaitable, Callable
 from typing import TYPE_CHECKING, Any
 
 from gcs._alerts import Alert
@@ -44,6 +45,7 @@ if TYPE_CHECKING:
 
 log = logging.getLogger("gcs.cmd")
 S = IncidentState
+Handler = Callable[["GroundControl", dict[str, Any]], Awaitable[dict[str, Any]]]
 
 
 def _reply_ok(verb: str, result: dict[str, Any]) -> dict[str, Any]:
@@ -287,14 +289,24 @@ async def _planner(gcs: GroundControl, request: dict[str, Any]) -> dict[str, Any
     return {"planner": gcs.planner, "planners": list(PLANNERS)}
 
 
-_HANDLERS = {
+def _locked(handler: Handler) -> Handler:
+    """Run a command that changes assignments between decision rounds, never inside one."""
+
+    async def run(gcs: GroundControl, request: dict[str, Any]) -> dict[str, Any]:
+        async with gcs.decision_lock:
+            return await handler(gcs, request)
+
+    return run
+
+
+_HANDLERS: dict[str, Handler] = {
     "status": _status,
     "incidents": _incidents,
     "vehicles": _vehicles,
-    "dispatch": _dispatch,
-    "recall": _recall,
+    "dispatch": _locked(_dispatch),
+    "recall": _locked(_recall),
     "hold": _hold,
     "resume": _resume,
-    "replan": _replan,
+    "replan": _locked(_replan),
     "planner": _planner,
 }

@@ -98,12 +98,17 @@ def free_start(grid: Grid, cell: Cell) -> Grid:
     return Grid(occupied=occupied, cost=cost, georef=grid.georef)
 
 
-def region(grid: Grid, start: Cell) -> set[Cell]:
-    """The free cells a vehicle at ``start`` can reach.
+def region(grid: Grid, start: Cell, *, limit: int | None = None) -> set[Cell] | None:
+    """The free cells a vehicle at ``start`` can reach; None when there are more than
+    ``limit`` (the flood stops there, so a bounded call is cheap).
 
     Without corner cutting a diagonal move needs both orthogonal neighbours free, so an
     8-connected path exists exactly when a 4-connected one does: a 4-neighbour flood fill is
     the vehicle's region.
+
+    >>> g = Grid.from_ascii(".#...\\n.#...")
+    >>> sorted(region(g, (0, 0))), region(g, (3, 0), limit=4)
+    ([(0, 0), (0, 1)], None)
     """
     if not grid.is_free(start):
         return set()
@@ -116,8 +121,15 @@ def region(grid: Grid, start: Cell) -> set[Cell]:
         for nx, ny in ((x + 1, y), (x - 1, y), (x, y + 1), (x, y - 1)):
             if 0 <= nx < w and 0 <= ny < h and (nx, ny) not in seen and not blocked[ny, nx]:
                 seen.add((nx, ny))
+                if limit is not None and len(seen) > limit:
+                    return None
                 todo.append((nx, ny))
     return seen
+
+
+# A region of at most this many cells is a pocket: flooding it costs a few milliseconds, far
+# less than a search that fails only after exhausting a large map.
+POCKET_CELLS = 4096
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -153,18 +165,31 @@ def approach(grid: Grid, start: Cell, fire: Sequence[Cell], *, planner: str) -> 
         return NoApproach(reason="every cell around the fire is blocked or burning")
     if start in ring:
         return plan(grid, start, start, planner=planner)
-    try:
-        return plan(grid, start, ring[0], planner=planner)
-    except NoPathError:
-        pass
+    walled = NoApproach(
+        reason=f"no path from {start[0]},{start[1]}: the fire is walled off from it"
+    )
+    # A search towards an unreachable cell fails only after searching everything the vehicle
+    # can reach; flooding a small region first answers such cases at once.
+    home = region(grid, start, limit=POCKET_CELLS)
+    if home is not None:
+        inside = [c for c in ring if c in home]
+        return _plan_or_fail(grid, start, inside[0], planner) if inside else walled
+    for cell in ring:
+        if region(grid, cell, limit=POCKET_CELLS) is not None:
+            continue  # a pocket, and the vehicle's own region is larger: not in it
+        try:
+            return plan(grid, start, cell, planner=planner)
+        except NoPathError:
+            break  # a second large region: settle it by flooding the vehicle's
     reachable = region(grid, start)
+    assert reachable is not None
     inside = [c for c in ring if c in reachable]
-    if not inside:
-        return NoApproach(
-            reason=f"no path from {start[0]},{start[1]}: the fire is walled off from it"
-        )
+    return _plan_or_fail(grid, start, inside[0], planner) if inside else walled
+
+
+def _plan_or_fail(grid: Grid, start: Cell, goal: Cell, planner: str) -> Path | NoApproach:
     try:
-        return plan(grid, start, inside[0], planner=planner)
+        return plan(grid, start, goal, planner=planner)
     except NoPathError as exc:  # a planner that is not complete can still fail here
         return NoApproach(reason=str(exc))
 

@@ -88,6 +88,7 @@ async def running_gcs(
     own_rovers: bool = True,
     verify: Any = None,
     rule: Any = None,
+    factory: Any = None,
     **config: Any,
 ) -> AsyncIterator[Harness]:
     endpoint = free_tcp_endpoint()
@@ -101,7 +102,7 @@ async def running_gcs(
     task = asyncio.create_task(
         run_ground_control(
             cfg,
-            factory_for(rovers, own=own_rovers),
+            factory or factory_for(rovers, own=own_rovers),
             verify=verify,
             started=started.set_result,
             **({} if rule is None else {"rule": rule}),

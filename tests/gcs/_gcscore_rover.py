@@ -68,7 +68,7 @@ class FakeRover:
         self.driven_cells: list[tuple[int, int]] = []
         self._loiter_left_s: float | None = None
         self._stopped_for: tuple[int, int] | None = None
-        self._listeners: list[asyncio.Queue[VehicleEvent]] = []
+        self._listeners: list[asyncio.Queue[VehicleEvent | None]] = []
         self._task: asyncio.Task[None] | None = None
 
     # -- VehicleControl --------------------------------------------------------------------
@@ -129,13 +129,18 @@ class FakeRover:
         self.pump_on = on
 
     async def events(self) -> AsyncIterator[VehicleEvent]:
-        queue: asyncio.Queue[VehicleEvent] = asyncio.Queue()
+        queue: asyncio.Queue[VehicleEvent | None] = asyncio.Queue()
         self._listeners.append(queue)
         try:
-            while True:
-                yield await queue.get()
+            while (event := await queue.get()) is not None:
+                yield event
         finally:
             self._listeners.remove(queue)
+
+    def hang_up(self) -> None:
+        """The link drops: every event stream ends, as a closed MAVLink link's would."""
+        for q in self._listeners:
+            q.put_nowait(None)
 
     # -- the simulation --------------------------------------------------------------------
 
@@ -143,7 +148,7 @@ class FakeRover:
         s = self.grid.resolution_m
         return (math.floor(self.pos[0] / s), math.floor(self.pos[1] / s))
 
-    def _emit(self, event: VehicleEvent) -> None:
+    def _emit(self, event: VehicleEvent | None) -> None:
         for q in self._listeners:
             q.put_nowait(event)
 

@@ -118,7 +118,7 @@ def test_the_approach_goes_round_when_the_nearest_side_is_closed_off() -> None:
     )
     burning = {(5, 5)}
     pg = planning_grid(grid, burning)
-    assert (4, 5) not in region(pg, (0, 5))
+    assert (4, 5) not in (region(pg, (0, 5)) or ())
     found = approach(pg, (0, 5), [(5, 5)], planner="astar")
     assert not isinstance(found, NoApproach)
     assert found.goal[0] == 6
@@ -333,3 +333,18 @@ def test_an_unreachable_fire_is_reported_and_not_retried_until_something_changes
             assert h.gcs.book.get("F1").state.value == "unreachable"
 
     asyncio.run(scenario())
+
+
+def test_a_pocket_next_to_the_fire_is_skipped_on_a_large_map() -> None:
+    # The fire's nearest free neighbour (west) is a one-cell pocket; the vehicle's region is
+    # large, so the pocket is recognised without a failing search.
+    grid = Grid.from_ascii("\n".join(["." * 300] * 300))
+    pocket = (149, 150)
+    walls = [(148, 149), (148, 150), (148, 151), (149, 149), (149, 151)]
+    fire = (150, 150)
+    pg = planning_grid(grid.with_blocked(walls), {fire, (150, 149), (150, 151)})
+    assert region(pg, pocket) == {pocket}
+    found = approach(pg, (100, 150), [fire], planner="astar")
+    assert not isinstance(found, NoApproach)
+    assert found.goal != pocket
+    assert max(abs(found.goal[0] - fire[0]), abs(found.goal[1] - fire[1])) == 1

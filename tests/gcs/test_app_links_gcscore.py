@@ -1,0 +1,74 @@
+"""Vehicle links that are not up yet, or drop: ground control starts anyway, retries, and gives
+a lost vehicle's fire to another."""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+from gcs._errors import LinkError
+from planners import Georef, Grid
+from tests.gcs._gcscore_harness import running_gcs
+from tests.gcs._gcscore_rover import FakeRover
+
+GEO = Georef(origin_lat_deg=-35.36, origin_lon_deg=149.16, cell_size_m=4.0)
+GRID = Grid.from_ascii("\n".join(["." * 40] * 5), georef=GEO)
+
+
+def flaky(rovers: dict[str, FakeRover], refuse: dict[str, int]):  # type: ignore[no-untyped-def]
+    """Refuse each connection's first ``refuse[c]`` opens (``-1``: every one after it dropped)."""
+    opened: dict[str, int] = {}
+
+    @asynccontextmanager
+    async def open_rover(connection: str) -> AsyncIterator[FakeRover]:
+        opened[connection] = opened.get(connection, 0) + 1
+        limit = refuse.get(connection, 0)
+        if opened[connection] <= limit or (limit < 0 and opened[connection] > 1):
+            raise LinkError(connection=connection, reason="no HEARTBEAT within 10 s")
+        rover = rovers[connection]
+        rover.start()
+        try:
+            yield rover
+        finally:
+            await rover.stop()
+
+    return open_rover
+
+
+def test_a_vehicle_not_up_at_start_joins_when_its_link_opens() -> None:
+    async def scenario() -> None:
+        rovers = {"fake:1": FakeRover(sysid=1, grid=GRID, cell=(0, 2), speedup=40.0)}
+        factory = flaky(rovers, {"fake:1": 2})
+        async with running_gcs(rovers, GRID, factory=factory, reconnect_s=0.1,
+                               extinguish_s=0.5) as h:  # fmt: skip
+            h.alert(20, 2)
+            await h.until(lambda: h.incident("F1"))
+            await h.until(lambda: 1 in h.gcs.vehicles)
+            await h.until(lambda: h.incident("F1")["state"] == "out", 15)
+
+    asyncio.run(scenario())
+
+
+def test_a_vehicle_whose_link_drops_is_lost_and_its_fire_goes_to_another() -> None:
+    async def scenario() -> None:
+        first = FakeRover(sysid=1, grid=GRID, cell=(0, 2), speedup=3.0)
+        second = FakeRover(sysid=2, grid=GRID, cell=(39, 0), speedup=3.0)
+        rovers = {"fake:1": first, "fake:2": second}
+        factory = flaky(rovers, {"fake:1": -1})
+        async with running_gcs(rovers, GRID, factory=factory, reconnect_s=0.1,
+                               lost_grace_s=0.5) as h:  # fmt: skip
+            await h.query("hold")
+            h.alert(12, 2)
+            await h.until(lambda: h.incident("F1"))
+            await h.query("dispatch", {"vehicle": 1, "incident": "F1"})
+            await h.until(lambda: h.incident("F1")["vehicle"] == 1)
+            await h.query("resume")
+            first.hang_up()
+            await h.until(lambda: h.gcs.vehicles[1].state.link == "lost")
+            await h.until(lambda: h.incident("F1")["vehicle"] == 2, 15)
+            await h.until(lambda: second.uploads)
+            status = await h.query("status")
+            assert status["result"]["vehicles"]["1"]["link"] == "lost"
+
+    asyncio.run(scenario())
