@@ -76,6 +76,19 @@ class GcsConfig:
     # late (or missed a sample) learns it without waiting for the next change.
     incidents_period_s: float = 5.0
     reconnect_s: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("extinguish_s", "max_alert_age_s", "max_alert_skew_s", "lost_grace_s"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} must be a number >= 0, got {getattr(self, name)}")
+        for name in ("command_timeout_s", "arm_deadline_s", "incidents_period_s", "reconnect_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be a number > 0, got {getattr(self, name)}")
+        if not self.near_fire_cost >= 1:
+            raise ValueError(f"near_fire_cost must be >= 1, got {self.near_fire_cost}")
+        if not self.connections:
+            raise ValueError("ground control needs at least one vehicle connection")
+
     command_timeout_s: float = 20.0
     arm_deadline_s: float = 60.0
 
@@ -806,6 +819,8 @@ class GroundControl:
         reply = await handle(self, verb, payload)
         try:
             query.reply(query.key_expr, json.dumps(reply, separators=(",", ":")).encode())
+        except Exception as exc:  # a wildcard query cannot be answered; it must not stop us
+            log.warning("cannot reply to a query on %s: %s", query.key_expr, exc)
         finally:
             query.drop()
 

@@ -209,6 +209,7 @@ async def _dispatch(gcs: GroundControl, request: dict[str, Any]) -> dict[str, An
     incident = gcs.book.get(incident.id)
     assert incident is not None
     if incident.vehicle is not None and incident.vehicle != sysid:
+        _stop_task(gcs, incident.vehicle)
         gcs._free(incident.vehicle, needs_home=True)
     if t.incident is not None and t.incident != incident.id:
         _release(gcs, t.incident, f"operator moved vehicle {sysid} to {incident.id}")

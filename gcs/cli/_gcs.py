@@ -74,6 +74,15 @@ def run_gcs(args: argparse.Namespace) -> int:
         )
         grid = Grid.from_file(args.map, georef=georef)
         zenoh = options_from_args(args)
+        config = GcsConfig(
+            grid=grid,
+            connections=tuple(args.vehicle),
+            zenoh=zenoh,
+            planner=args.planner,
+            state_file=args.state,
+            extinguish_s=args.extinguish_s,
+            max_alert_age_s=args.max_alert_age,
+        )
     except (ValueError, OSError, PlanningError) as exc:
         return fail(str(exc))
     verify = None
@@ -90,15 +99,6 @@ def run_gcs(args: argparse.Namespace) -> int:
         return fail(f"cannot open vehicle links: {exc}")
     logging.basicConfig(
         level=args.log_level, format="%(asctime)s %(name)s %(levelname)s %(message)s"
-    )
-    config = GcsConfig(
-        grid=grid,
-        connections=tuple(args.vehicle),
-        zenoh=zenoh,
-        planner=args.planner,
-        state_file=args.state,
-        extinguish_s=args.extinguish_s,
-        max_alert_age_s=args.max_alert_age,
     )
 
     def started(gcs: GroundControl) -> None:

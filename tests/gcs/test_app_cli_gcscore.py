@@ -36,6 +36,8 @@ def test_help_has_an_example(capsys: pytest.CaptureFixture[str]) -> None:
          "latitude 95.0"),
         (["--map", MAP, "--vehicle", "tcp:127.0.0.1:5760", "--cell-size", "0"], "cell size"),
         (["--map", MAP, "--vehicle", "tcp:127.0.0.1:5760", "--site", "a/b"], "site name"),
+        (["--map", MAP, "--vehicle", "tcp:127.0.0.1:5760", "--extinguish-s", "-1"],
+         "extinguish_s must be"),
     ],
 )  # fmt: skip
 def test_bad_arguments(capsys: pytest.CaptureFixture[str], argv: list[str], says: str) -> None:

@@ -76,6 +76,8 @@ def test_status_incidents_vehicles_and_errors() -> None:
 
             reply = json.loads(await asyncio.to_thread(raw))
             assert reply["error"]["code"] == "bad_request"
+            # A wildcard query cannot be answered on its own key; it must not hurt either.
+            await asyncio.to_thread(lambda: list(h.client.get(key(SITE, "gcs/cmd/*"), timeout=2.0)))
             # And ground control still answers.
             assert (await h.query("status"))["ok"]
 
