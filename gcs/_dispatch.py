@@ -129,7 +129,7 @@ def region(grid: Grid, start: Cell, *, limit: int | None = None) -> set[Cell] | 
 
 # A region of at most this many cells is a pocket: flooding it costs a few milliseconds, far
 # less than a search that fails only after exhausting a large map.
-POCKET_CELLS = 4096
+POCKET_CELLS = 512
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
