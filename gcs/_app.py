@@ -168,7 +168,8 @@ class GroundControl:
         self.book = IncidentBook()
         self.obstacles: set[Cell] = set()
         self.vehicles: dict[int, _Tracked] = {}
-        self.timings: list[DecisionTiming] = []
+        # The latest dispatches, timed (bounded: a drill of hours must not grow without end).
+        self.timings: deque[DecisionTiming] = deque(maxlen=10_000)
         self.auto_held = False
         self.started_s = 0.0
         self._received_perf: dict[str, int] = {}
@@ -192,8 +193,13 @@ class GroundControl:
 
     # -- the process -----------------------------------------------------------------------
 
-    async def run(self, factory: VehicleFactory) -> None:
-        """Run until cancelled: open every vehicle, subscribe, serve, decide."""
+    async def run(
+        self, factory: VehicleFactory, *, on_ready: Callable[[GroundControl], None] | None = None
+    ) -> None:
+        """Run until cancelled: open every vehicle, subscribe, serve, decide.
+
+        ``on_ready`` is called once every link has had its first try and commands are served.
+        """
         loop = asyncio.get_running_loop()
         self.started_s = loop.time()
         self._restore()
@@ -225,6 +231,8 @@ class GroundControl:
                 await asyncio.gather(*(first.wait() for first in tried))
                 self._publish_incidents()
                 self.ready.set()
+                if on_ready is not None:
+                    on_ready(self)
                 log.info(
                     "ground control up: site %s, %d of %d vehicle(s), %d x %d grid, planner %s",
                     self.site,
@@ -633,7 +641,8 @@ class GroundControl:
             out_ns = self.clock_ns()
             self.book.move(incident.id, S.OUT, out_ns=out_ns)
             self.intake.close(list(incident.cells), out_ns=out_ns)
-            self._refused.pop(incident.id, None)
+            for table in (self._refused, self._unreachable_gen, self._received_perf):
+                table.pop(incident.id, None)
             self._book_dirty = self._world_dirty = True
             log.info("incident %s out (vehicle %d)", incident.id, sysid)
             self._free(sysid, needs_home=True)
@@ -881,17 +890,7 @@ async def run_ground_control(
         gcs = GroundControl(config, session, rule=rule, builder=builder, verify=verify)
         if created is not None:
             created(gcs)
-        if started is not None:
-
-            async def announce() -> None:
-                await gcs.ready.wait()
-                started(gcs)
-
-            async with asyncio.TaskGroup() as tg:
-                tg.create_task(announce())
-                tg.create_task(gcs.run(factory))
-        else:
-            await gcs.run(factory)
+        await gcs.run(factory, on_ready=started)
     finally:
         await asyncio.to_thread(session.close)
 
