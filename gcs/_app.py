@@ -587,6 +587,7 @@ class GroundControl:
             log.info("vehicle %d replanned: %s", sysid, why)
             mission = self.builder(self.grid, found, self.config.extinguish_s)
             t.mission = mission
+            self._book_dirty = True  # the state file must hold the new mission
             replanned.append(sysid)
             if t.task is not None:
                 t.task.cancel()

@@ -72,3 +72,31 @@ def test_a_vehicle_whose_link_drops_is_lost_and_its_fire_goes_to_another() -> No
             assert status["result"]["vehicles"]["1"]["link"] == "lost"
 
     asyncio.run(scenario())
+
+
+def test_a_vehicle_refusing_the_mission_is_not_offered_that_fire_again() -> None:
+    async def scenario() -> None:
+        stubborn = FakeRover(sysid=1, grid=GRID, cell=(10, 2), refuse_upload=True)
+        other = FakeRover(sysid=2, grid=GRID, cell=(39, 4), speedup=40.0)
+        rovers = {"fake:1": stubborn, "fake:2": other}
+        async with running_gcs(rovers, GRID, extinguish_s=0.5) as h:
+            h.alert(12, 2)  # nearest to the stubborn one
+            await h.until(lambda: other.uploads)
+            assert len(stubborn.upload_started_ns) == 1  # tried once, never again
+            await h.until(lambda: h.incident("F1")["state"] == "out", 15)
+            assert h.incident("F1")["vehicle"] == 2
+
+    asyncio.run(scenario())
+
+
+def test_a_fire_only_a_refusing_vehicle_could_serve_is_unreachable_with_why() -> None:
+    async def scenario() -> None:
+        stubborn = FakeRover(sysid=1, grid=GRID, cell=(10, 2), refuse_upload=True)
+        async with running_gcs({"fake:1": stubborn}, GRID) as h:
+            h.alert(12, 2)
+            await h.until(lambda: h.incident("F1") and h.incident("F1")["state"] == "unreachable")
+            assert "failed it before" in h.incident("F1")["reason"]
+            await asyncio.sleep(1.5)
+            assert len(stubborn.upload_started_ns) == 1
+
+    asyncio.run(scenario())
