@@ -274,6 +274,8 @@ class GroundControl:
                 mine = self.vehicles.get(sysid) if sysid is not None else None
                 if mine is not None and mine.connection == connection:
                     mine.connected = False
+                    assert sysid is not None
+                    self._note_lost(sysid)
                     self._wake.set()
             await asyncio.sleep(delay_s)
             delay_s = min(delay_s * 2, 30.0)
@@ -610,6 +612,8 @@ class GroundControl:
                         self._generation += 1
                         self._dispatch_dirty = True
                         await self._resync(sysid)
+                    else:
+                        self._note_lost(sysid)
                     previous_link = link
                     self._wake.set()
                 self._publish_vehicle(sysid, event.state)
@@ -689,14 +693,21 @@ class GroundControl:
             self._world_dirty = self._book_dirty = True
             self._wake.set()
 
+    def _note_lost(self, sysid: int) -> None:
+        """Remember what a vehicle was doing when it went silent, to check it on return."""
+        t = self.vehicles[sysid]
+        if t.incident is not None and t.mission is not None:
+            self._pending_resync[sysid] = {"incident": t.incident, "mission": t.mission}
+
     async def _resync(self, sysid: int) -> None:
-        """A vehicle (re)joined: keep the incident it was saved with if it still flies it."""
+        """A vehicle (re)joined: it keeps its fire only if it still flies that mission (a
+        vehicle that rebooted, or ground control that restarted, cannot tell otherwise)."""
         saved = self._pending_resync.pop(sysid, None)
         if saved is None:
             return
         t = self.vehicles[sysid]
         incident = self.book.get(saved["incident"])
-        if incident is None or incident.state not in WITH_VEHICLE:
+        if incident is None or incident.state not in WITH_VEHICLE or incident.vehicle != sysid:
             return
         try:
             async with asyncio.timeout(self.config.command_timeout_s):
@@ -726,6 +737,8 @@ class GroundControl:
         else:
             self.book.move(incident.id, S.NEW, reason=f"vehicle {sysid} lost its mission")
             log.info("vehicle %d no longer flies incident %s: re-dispatching", sysid, incident.id)
+            if t.incident == incident.id:
+                self._free(sysid, needs_home=False)
         self._book_dirty = self._dispatch_dirty = True
 
     # -- publishing and the durable state --------------------------------------------------

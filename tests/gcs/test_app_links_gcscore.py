@@ -100,3 +100,29 @@ def test_a_fire_only_a_refusing_vehicle_could_serve_is_unreachable_with_why() ->
             assert len(stubborn.upload_started_ns) == 1
 
     asyncio.run(scenario())
+
+
+def test_a_vehicle_back_on_its_mission_keeps_its_fire_a_rebooted_one_gets_it_anew() -> None:
+    async def scenario() -> None:
+        rover = FakeRover(sysid=1, grid=GRID, cell=(0, 2), speedup=8.0)
+        rovers = {"fake:1": rover}
+        async with running_gcs(rovers, GRID, factory=flaky(rovers, {}), reconnect_s=0.1,
+                               extinguish_s=0.5) as h:  # fmt: skip
+            h.alert(30, 2)
+            await h.until(lambda: h.incident("F1") and h.incident("F1")["state"] == "en_route")
+            rover.hang_up()  # the link drops and comes back; the vehicle flew on
+            await h.until(lambda: h.gcs.vehicles[1].state.link == "lost")
+            await h.until(lambda: h.gcs.vehicles[1].state.link == "ok")
+            await asyncio.sleep(0.3)
+            assert len(rover.uploads) == 1
+            assert h.gcs.vehicles[1].incident == "F1"
+            # Now it reboots while the link is down: no mission, HOLD, disarmed.
+            rover.hang_up()
+            await h.until(lambda: h.gcs.vehicles[1].state.link == "lost")
+            rover.mission = []
+            await rover.set_mode("HOLD")
+            await rover.disarm()
+            await h.until(lambda: len(rover.uploads) == 2)
+            await h.until(lambda: h.incident("F1")["state"] == "out", 20)
+
+    asyncio.run(scenario())
