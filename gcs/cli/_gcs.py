@@ -21,7 +21,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description="Run ground control: take fire alerts over Zenoh, send the nearest vehicle "
         "(by planned path), watch it to the fire and back. Operator commands reach it over "
         "Zenoh (fireline status, dispatch, recall...).",
-        epilog="example: fireline gcs --site drill --map forest.map --origin -35.363,149.165 "
+        epilog="example: fireline gcs --site drill --map forest.map --origin=-35.363,149.165 "
         "--cell-size 10 --vehicle tcp:127.0.0.1:5760 --vehicle tcp:127.0.0.1:5770 "
         "--listen tcp/127.0.0.1:7447",
     )
@@ -39,7 +39,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         type=floats(2, "LAT,LON in degrees"),
         metavar="LAT,LON",
         default=(0.0, 0.0),
-        help="latitude,longitude of the map's south-west corner (default 0,0)",
+        help="latitude,longitude of the map's south-west corner (default 0,0); write "
+        "--origin=-35.36,149.16 when the latitude is negative",
     )
     p.add_argument("--cell-size", type=float, default=1.0, metavar="M", help="cell size, m")
     p.add_argument("--rotation", type=float, default=0.0, metavar="DEG",

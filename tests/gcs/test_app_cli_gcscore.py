@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from gcs.cli._main import main
+from gcs.cli._main import build_parser, main
 
 MAP = "tests/data/movingai/arena2.map"
 
@@ -24,6 +24,10 @@ def test_help_has_an_example(capsys: pytest.CaptureFixture[str]) -> None:
     assert "example: fireline gcs" in out
     assert "--vehicle CONN" in out
     assert "--connect ENDPOINT" in out
+    # The example, as printed, must parse (a negative latitude needs --origin=).
+    example = out.split("example: fireline ", 1)[1].split()
+    args = build_parser().parse_args(example)
+    assert args.origin == (-35.363, 149.165)
 
 
 @pytest.mark.parametrize(
