@@ -43,8 +43,8 @@ from gcs._incidents import LIVE, WITH_VEHICLE, Incident, IncidentBook, IncidentS
 from gcs._replan import cell_ahead, path_cut, progress_index, reports_blocked
 from gcs._state import SavedState, load_state, save_state
 from gcs._vehicle import ItemReached, StateChanged, StatusText, VehicleControl, VehicleState
-from logs import ZenohOptions, encode, key, open_session, suffix_of
-from missions import MissionType, latlon_to_cell
+from logs import PayloadError, ZenohOptions, encode, key, open_session, suffix_of
+from missions import MissionError, MissionType, latlon_to_cell
 from planners import PLANNERS, Grid, Path
 
 log = logging.getLogger("gcs")
@@ -362,7 +362,10 @@ class GroundControl:
         s = self.vehicles[sysid].state
         if s.lat_deg is None or s.lon_deg is None:
             return None
-        return latlon_to_cell(self.grid.georef, s.lat_deg, s.lon_deg)
+        try:
+            return latlon_to_cell(self.grid.georef, s.lat_deg, s.lon_deg)
+        except MissionError:  # a position that is not one (NaN, off the Earth): unknown
+            return None
 
     def _available(self, sysid: int) -> bool:
         t = self.vehicles[sysid]
@@ -782,7 +785,12 @@ class GroundControl:
 
     def _publish_vehicle(self, sysid: int, state: VehicleState | None = None) -> None:
         suffix = f"gcs/vehicles/{sysid}"
-        self.session.put(key(self.site, suffix), encode(suffix, self.vehicle_json(sysid, state)))
+        try:
+            payload = encode(suffix, self.vehicle_json(sysid, state))
+        except (PayloadError, ValueError) as exc:  # a vehicle reporting NaN, say: log, go on
+            log.warning("vehicle %d state not published: %s", sysid, exc)
+            return
+        self.session.put(key(self.site, suffix), payload)
 
     def _save(self) -> None:
         if self.config.state_file is None:

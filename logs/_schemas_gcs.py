@@ -15,6 +15,9 @@ _CELL: dict[str, Any] = {
     "maxItems": 2,
 }
 
+# UTC nanoseconds of a step of an incident, or null until it happens.
+_STAMP_OR_NULL: dict[str, Any] = {"type": ["integer", "null"], "minimum": 0}
+
 INCIDENT_STATES = ("new", "assigned", "en_route", "extinguishing", "out", "unreachable")
 
 INCIDENTS: dict[str, Any] = {
@@ -43,6 +46,10 @@ INCIDENTS: dict[str, Any] = {
                     "reported_by": {"type": "array", "items": _CELL},
                     "vehicle": {"type": ["integer", "null"]},
                     "reason": {"type": ["string", "null"]},
+                    "dispatched_ns": _STAMP_OR_NULL,
+                    "mission_accepted_ns": _STAMP_OR_NULL,
+                    "arrived_ns": _STAMP_OR_NULL,
+                    "out_ns": _STAMP_OR_NULL,
                 },
             },
         },
@@ -69,6 +76,24 @@ VEHICLE: dict[str, Any] = {
         "mission_seq": {"type": ["integer", "null"]},
         "mission_total": {"type": ["integer", "null"]},
         "incident": {"type": ["string", "null"]},
+        "heading_deg": {"type": ["number", "null"]},
+        "speed_m_s": {"type": ["number", "null"]},
+        "cell": {
+            "type": ["array", "null"],
+            "items": {"type": "integer"},
+            "minItems": 2,
+            "maxItems": 2,
+            "description": "the grid cell it is in (may lie off the grid)",
+        },
+        "path": {
+            "type": ["array", "null"],
+            "items": _CELL,
+            "description": "the planned cells of its current mission",
+        },
+        "connection": {"type": "string"},
+        "held": {"type": "boolean"},
+        "recalled": {"type": "boolean"},
+        "status_texts": {"type": "array", "items": {"type": "string"}},
     },
 }
 

@@ -24,5 +24,6 @@ def rover_factory(args: argparse.Namespace) -> tuple[Any, Any]:
     return factory_for(rovers), None
 
 
-_gcs._link_factory = rover_factory  # type: ignore[assignment]
-sys.exit(main(sys.argv[1:]))
+if __name__ == "__main__":
+    _gcs._link_factory = rover_factory  # type: ignore[assignment]
+    sys.exit(main(sys.argv[1:]))

@@ -126,3 +126,21 @@ def test_a_vehicle_back_on_its_mission_keeps_its_fire_a_rebooted_one_gets_it_ane
             await h.until(lambda: h.incident("F1")["state"] == "out", 20)
 
     asyncio.run(scenario())
+
+
+def test_a_vehicle_reporting_nonsense_positions_does_not_stop_ground_control() -> None:
+    async def scenario() -> None:
+        rover = FakeRover(sysid=1, grid=GRID, cell=(0, 2))
+        async with running_gcs({"fake:1": rover}, GRID) as h:
+            for lat, lon in ((float("nan"), 149.0), (95.0, 149.0), (-35.0, 149.0)):
+                rover._set(lat_deg=lat, lon_deg=lon)  # off the grid, off the Earth, NaN
+                await asyncio.sleep(0.1)
+            vehicles = (await h.query("vehicles"))["result"]["vehicles"]
+            assert vehicles[0]["cell"] is not None  # the last one: off the grid, but a cell
+            h.alert(5, 2)  # it cannot be sent from off the grid: the fire waits
+            await h.until(lambda: h.incident("F1"))
+            await asyncio.sleep(0.3)
+            assert h.incident("F1")["state"] == "new"
+            assert rover.uploads == []
+
+    asyncio.run(scenario())
