@@ -39,7 +39,12 @@ if TYPE_CHECKING:
         MissionTransferError,
         OperatorError,
     )
-    from gcs._fire_mission import FireMission, MissionBuilder, interim_fire_mission
+    from gcs._fire_mission import (
+        FireMission,
+        MissionBuilder,
+        fire_mission_from_items,
+        interim_fire_mission,
+    )
     from gcs._incidents import Incident, IncidentBook, IncidentState
     from gcs._replan import Cut, path_cut
     from gcs._signing import NodeKeys, sign_alert
@@ -88,6 +93,7 @@ _WHERE = {
     "VehicleState": "gcs._vehicle",
     "approach": "gcs._dispatch",
     "dispatch": "gcs._dispatch",
+    "fire_mission_from_items": "gcs._fire_mission",
     "interim_fire_mission": "gcs._fire_mission",
     "nearest_by_path_cost": "gcs._dispatch",
     "path_cut": "gcs._replan",
@@ -132,6 +138,7 @@ __all__ = [
     "VehicleState",
     "approach",
     "dispatch",
+    "fire_mission_from_items",
     "interim_fire_mission",
     "nearest_by_path_cost",
     "path_cut",

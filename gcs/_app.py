@@ -44,7 +44,7 @@ from gcs._replan import cell_ahead, path_cut, progress_index, reports_blocked
 from gcs._state import SavedState, load_state, save_state
 from gcs._vehicle import ItemReached, StateChanged, StatusText, VehicleControl, VehicleState
 from logs import PayloadError, ZenohOptions, encode, key, open_session, suffix_of
-from missions import MissionError, MissionType, latlon_to_cell
+from missions import Cmd, MissionError, MissionType, latlon_to_cell
 from planners import PLANNERS, Grid, Path
 
 log = logging.getLogger("gcs")
@@ -443,7 +443,7 @@ class GroundControl:
 
     def _start_mission(self, sysid: int, incident: Incident, path: Path, plan_s: float) -> None:
         t = self.vehicles[sysid]
-        mission = self.builder(self.grid, path, self.config.extinguish_s)
+        mission = self.builder(self.grid, path, aim_cell(incident, path), self.config.extinguish_s)
         t.incident, t.mission, t.needs_home = incident.id, mission, False
         self.book.move(
             incident.id, S.ASSIGNED, vehicle=sysid, reason=None, dispatched_ns=self.clock_ns()
@@ -590,7 +590,9 @@ class GroundControl:
                 self._free(sysid, needs_home=True)
                 continue
             log.info("vehicle %d replanned: %s", sysid, why)
-            mission = self.builder(self.grid, found, self.config.extinguish_s)
+            mission = self.builder(
+                self.grid, found, aim_cell(incident, found), self.config.extinguish_s
+            )
             t.mission = mission
             self._book_dirty = True  # the state file must hold the new mission
             replanned.append(sysid)
@@ -653,13 +655,17 @@ class GroundControl:
                 table.pop(incident.id, None)
             self._book_dirty = self._world_dirty = True
             log.info("incident %s out (vehicle %d)", incident.id, sysid)
-            self._free(sysid, needs_home=True)
+            # A mission that drives the vehicle home by itself after the fire needs no RTL.
+            rest = t.mission.items[t.mission.done_seq + 1 :]
+            returns = any(i.command in (Cmd.NAV_WAYPOINT, Cmd.NAV_RETURN_TO_LAUNCH) for i in rest)
+            self._free(sysid, needs_home=not returns)
             self._spawn(sysid, self._pump(sysid, on=False))
 
     def _catch_up(self, sysid: int, state: VehicleState) -> None:
         """Progress told by MISSION_CURRENT when a MISSION_ITEM_REACHED was lost (a lossy
-        link, or ground control restarting): past the approach waypoint means arrived; at the
-        last item and stopped (ArduPilot holds at the end of its mission) means done."""
+        link, or ground control restarting): past the approach waypoint means arrived; past
+        the wait, or at it and stopped (ArduPilot holds at the end of its mission), means
+        done."""
         t = self.vehicles[sysid]
         if t.mission is None or t.incident is None or state.mission_seq is None:
             return
@@ -670,9 +676,11 @@ class GroundControl:
             self._reached(sysid, t.mission.arrive_seq)
         elif (
             incident.state is S.EXTINGUISHING
-            and state.mission_seq >= t.mission.done_seq
-            and state.mode not in ("AUTO", "RTL")
             and not t.held
+            and (
+                state.mission_seq > t.mission.done_seq
+                or (state.mission_seq == t.mission.done_seq and state.mode not in ("AUTO", "RTL"))
+            )
         ):
             self._reached(sysid, t.mission.done_seq)
 
@@ -864,6 +872,12 @@ class GroundControl:
 
     def bump_generation(self) -> None:
         self._generation += 1
+
+
+def aim_cell(incident: Incident, path: Path) -> Cell:
+    """The burning cell the pump aims at from the path's end: the nearest of the fire's."""
+    end = path.goal
+    return min(incident.cells, key=lambda c: (max(abs(c[0] - end[0]), abs(c[1] - end[1])), c))
 
 
 def _same_mission(onboard: Sequence[Any], mission: FireMission) -> bool:

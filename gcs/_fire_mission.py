@@ -22,7 +22,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from missions import Cmd, Frame, MissionItem, cell_to_latlon
+from missions import POSITIONAL, Cmd, Frame, MissionItem, cell_to_latlon, latlon_to_cell
 from planners import Grid, Path
 
 Cell = tuple[int, int]
@@ -44,7 +44,9 @@ class FireMission:
     done_seq: int
 
 
-MissionBuilder = Callable[[Grid, Path, float], FireMission]
+MissionBuilder = Callable[[Grid, Path, Cell, float], FireMission]
+"""``builder(grid, path, fire, extinguish_s)``: the mission that drives ``path`` (ending next
+to the burning cell ``fire``) and waits ``extinguish_s`` there while the pump runs."""
 
 
 def turning_points(cells: Sequence[Cell]) -> list[int]:
@@ -64,14 +66,17 @@ def turning_points(cells: Sequence[Cell]) -> list[int]:
     return keep
 
 
-def interim_fire_mission(grid: Grid, path: Path, extinguish_s: float) -> FireMission:
+def interim_fire_mission(grid: Grid, path: Path, fire: Cell, extinguish_s: float) -> FireMission:
     """Waypoints to the approach cell, then a loiter while the pump runs.
+
+    ``fire`` is where the pump aims; this builder has no item for it (ground control runs the
+    pump), a builder whose mission aims or checks the pump's reach uses it.
 
     >>> from planners import Grid, plan
     >>> g = Grid.from_ascii('''
     ... .....
     ... ''')
-    >>> m = interim_fire_mission(g, plan(g, (0, 0), (3, 0)), 30.0)
+    >>> m = interim_fire_mission(g, plan(g, (0, 0), (3, 0)), (4, 0), 30.0)
     >>> [int(i.command) for i in m.items], m.arrive_seq, m.done_seq, m.waypoint_index
     ([16, 16, 19], 1, 2, (0, 3))
     """
@@ -93,10 +98,50 @@ def interim_fire_mission(grid: Grid, path: Path, extinguish_s: float) -> FireMis
 
     items = [at(cells[i], Cmd.NAV_WAYPOINT) for i in index]
     items.append(at(cells[-1], Cmd.NAV_LOITER_TIME, extinguish_s))
+    return fire_mission_from_items(grid, path, items)
+
+
+def fire_mission_from_items(grid: Grid, path: Path, items: Sequence[MissionItem]) -> FireMission:
+    """Read how an item list follows ``path``: where it arrives, where it is done.
+
+    Any builder's list works (the ``missions`` package's puts speed and pump items in between):
+    ``done_seq`` is the first ``NAV_LOITER_TIME`` (the wait at the fire), ``arrive_seq`` the
+    last ``NAV_WAYPOINT`` before it, and each item up to there is placed on the path by the
+    cell its position falls in (an item with no position stays where the previous one was).
+    Item 0 is home, at the path's start.
+
+    Raises
+    ------
+    ValueError
+        When the list has no loiter at the fire, or no waypoint before it.
+
+    >>> from planners import Grid, plan
+    >>> g = Grid.from_ascii(".....")
+    >>> p = plan(g, (0, 0), (3, 0))
+    >>> wp = interim_fire_mission(g, p, (4, 0), 9.0).items
+    >>> speed = MissionItem(command=Cmd.DO_CHANGE_SPEED, param2=2.0)
+    >>> m = fire_mission_from_items(g, p, [wp[0], speed, *wp[1:]])
+    >>> m.arrive_seq, m.done_seq, m.waypoint_index
+    (2, 3, (0, 0, 3))
+    """
+    done = next((k for k, i in enumerate(items) if i.command == Cmd.NAV_LOITER_TIME), None)
+    if done is None:
+        raise ValueError("the mission has no NAV_LOITER_TIME to wait at the fire")
+    arrive = max((k for k in range(1, done) if items[k].command == Cmd.NAV_WAYPOINT), default=0)
+    if arrive == 0:
+        raise ValueError("the mission has no NAV_WAYPOINT before its wait at the fire")
+    where = {cell: k for k, cell in enumerate(path.cells)}
+    index = [0]
+    for item in items[1 : arrive + 1]:
+        at = index[-1]
+        if item.command in POSITIONAL:
+            cell = latlon_to_cell(grid.georef, item.lat_deg, item.lon_deg)
+            at = max(at, where.get(cell, at))
+        index.append(at)
     return FireMission(
         items=tuple(items),
-        cells=tuple(cells),
+        cells=tuple(path.cells),
         waypoint_index=tuple(index),
-        arrive_seq=len(index) - 1,
-        done_seq=len(index),
+        arrive_seq=arrive,
+        done_seq=done,
     )

@@ -89,6 +89,7 @@ async def running_gcs(
     verify: Any = None,
     rule: Any = None,
     factory: Any = None,
+    builder: Any = None,
     **config: Any,
 ) -> AsyncIterator[Harness]:
     endpoint = free_tcp_endpoint()
@@ -106,6 +107,7 @@ async def running_gcs(
             verify=verify,
             started=started.set_result,
             **({} if rule is None else {"rule": rule}),
+            **({} if builder is None else {"builder": builder}),
         )
     )
     client = None

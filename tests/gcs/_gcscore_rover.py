@@ -156,11 +156,30 @@ class FakeRover:
         self._state = dataclasses.replace(self._state, **fields)
         self._emit(StateChanged(state=self._state))
 
+    def _do_commands(self) -> None:
+        # DO items run at once when the mission reaches them, with no ITEM_REACHED (as on
+        # ArduPilot); RTL ends the mission.
+        while 1 <= self.current < len(self.mission):
+            item = self.mission[self.current]
+            if item.command in NAV:
+                return
+            if item.command == Cmd.DO_SET_RELAY:
+                self.pump_on = item.param2 > 0
+            elif item.command == Cmd.NAV_RETURN_TO_LAUNCH:
+                self.current = len(self.mission)
+                self._set(mode="RTL", mission_seq=self.current - 1)
+                return
+            self.current += 1
+            self._set(mission_seq=self.current)
+
     def _target(self) -> tuple[float, float] | None:
         if self._state.mode == "RTL":
             return self.home
         if self._state.mode != "AUTO" or not self._state.armed:
             return None
+        self._do_commands()
+        if self._state.mode == "RTL":
+            return self.home
         if not 1 <= self.current < len(self.mission):
             return None
         item = self.mission[self.current]

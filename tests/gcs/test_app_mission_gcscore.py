@@ -1,0 +1,64 @@
+"""The mission builder is swappable: a builder laid out like the missions package's (speed,
+pump relay items, the way back, RTL) drives the same ground control to the same result."""
+
+from __future__ import annotations
+
+import asyncio
+
+import pytest
+
+from gcs._fire_mission import FireMission, fire_mission_from_items, interim_fire_mission
+from missions import Cmd, Frame, MissionItem
+from planners import Georef, Grid, Path, plan
+from tests.gcs._gcscore_harness import running_gcs
+from tests.gcs._gcscore_rover import FakeRover
+
+GEO = Georef(origin_lat_deg=-35.36, origin_lon_deg=149.16, cell_size_m=4.0)
+
+
+def relay(on: bool) -> MissionItem:
+    return MissionItem(command=Cmd.DO_SET_RELAY, frame=Frame.MISSION, param1=0.0,
+                       param2=1.0 if on else 0.0)  # fmt: skip
+
+
+def full_mission(grid: Grid, path: Path, fire: tuple[int, int], extinguish_s: float) -> FireMission:
+    """home, speed, out leg, pump on, loiter, pump off, way back, RTL."""
+    interim = interim_fire_mission(grid, path, fire, extinguish_s)
+    home, *out_leg, loiter = interim.items
+    speed = MissionItem(command=Cmd.DO_CHANGE_SPEED, frame=Frame.MISSION, param2=3.0)
+    back = list(reversed(out_leg[:-1]))
+    rtl = MissionItem(command=Cmd.NAV_RETURN_TO_LAUNCH, frame=Frame.MISSION)
+    items = [home, speed, *out_leg, relay(True), loiter, relay(False), *back, rtl]
+    return fire_mission_from_items(grid, path, items)
+
+
+def test_arrival_and_done_are_read_from_any_layout() -> None:
+    grid = Grid.from_ascii("\n".join(["." * 10] * 4), georef=GEO)
+    path = plan(grid, (0, 0), (6, 3))
+    m = full_mission(grid, path, (7, 3), 5.0)
+    assert Cmd(m.items[m.arrive_seq].command) is Cmd.NAV_WAYPOINT
+    assert Cmd(m.items[m.arrive_seq + 1].command) is Cmd.DO_SET_RELAY
+    assert Cmd(m.items[m.done_seq].command) is Cmd.NAV_LOITER_TIME
+    assert m.waypoint_index[0] == 0
+    assert m.waypoint_index[1] == 0  # the speed item has no position
+    assert m.waypoint_index[-1] == len(path.cells) - 1
+    assert list(m.waypoint_index) == sorted(m.waypoint_index)
+    with pytest.raises(ValueError, match="NAV_LOITER_TIME"):
+        fire_mission_from_items(grid, path, m.items[: m.done_seq])
+
+
+def test_ground_control_runs_a_missions_style_builder_to_the_end() -> None:
+    grid = Grid.from_ascii("\n".join(["." * 30] * 6), georef=GEO)
+
+    async def scenario() -> None:
+        rover = FakeRover(sysid=1, grid=grid, cell=(0, 0), speedup=40.0)
+        async with running_gcs({"fake:1": rover}, grid, builder=full_mission,
+                               extinguish_s=1.0) as h:  # fmt: skip
+            h.alert(20, 4)
+            await h.until(lambda: h.incident("F1") and h.incident("F1")["state"] == "out", 15)
+            assert rover.pump_on is False
+            # Home by its own mission (the way back, then its RTL item): no RTL command sent.
+            await h.until(lambda: rover.cell() == (0, 0), 15)
+            assert "rtl" not in rover.commands
+
+    asyncio.run(scenario())
