@@ -441,9 +441,22 @@ class GroundControl:
             self._book_dirty = True
             log.warning("incident %s unreachable: %s", incident_id, reason)
 
-    def _start_mission(self, sysid: int, incident: Incident, path: Path, plan_s: float) -> None:
+    def _build(self, sysid: int, incident: Incident, path: Path) -> FireMission | None:
+        """The builder's mission, or None (logged, the pair not offered again) when it refuses
+        the path: a builder is another package's code and must not stop ground control."""
+        try:
+            return self.builder(self.grid, path, aim_cell(incident, path), self.config.extinguish_s)
+        except (MissionError, ValueError) as exc:
+            log.error("no mission for vehicle %d to %s: %s", sysid, incident.id, exc)
+            self._refused.setdefault(incident.id, set()).add(sysid)
+            self._dispatch_dirty = True
+            return None
+
+    def _start_mission(self, sysid: int, incident: Incident, path: Path, plan_s: float) -> bool:
         t = self.vehicles[sysid]
-        mission = self.builder(self.grid, path, aim_cell(incident, path), self.config.extinguish_s)
+        mission = self._build(sysid, incident, path)
+        if mission is None:
+            return False
         t.incident, t.mission, t.needs_home = incident.id, mission, False
         self.book.move(
             incident.id, S.ASSIGNED, vehicle=sysid, reason=None, dispatched_ns=self.clock_ns()
@@ -461,6 +474,7 @@ class GroundControl:
         log.info("incident %s -> vehicle %d (%d cells, cost %.1f)", incident.id, sysid,
                  len(path.cells), path.cost)  # fmt: skip
         self._spawn(sysid, self._fly(sysid, incident.id, mission, replace=False))
+        return True
 
     def _spawn(self, sysid: int, coro: Any) -> None:
         assert self._tg is not None
@@ -590,10 +604,10 @@ class GroundControl:
                 self._free(sysid, needs_home=True)
                 continue
             log.info("vehicle %d replanned: %s", sysid, why)
-            mission = self.builder(
-                self.grid, found, aim_cell(incident, found), self.config.extinguish_s
-            )
-            t.mission = mission
+            rebuilt = self._build(sysid, incident, found)
+            if rebuilt is None:
+                continue  # keep driving the old mission: better than none
+            mission = t.mission = rebuilt
             self._book_dirty = True  # the state file must hold the new mission
             replanned.append(sysid)
             if t.task is not None:

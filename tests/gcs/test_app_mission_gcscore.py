@@ -8,7 +8,7 @@ import asyncio
 import pytest
 
 from gcs._fire_mission import FireMission, fire_mission_from_items, interim_fire_mission
-from missions import Cmd, Frame, MissionItem
+from missions import Cmd, Frame, MissionItem, MissionItemError
 from planners import Georef, Grid, Path, plan
 from tests.gcs._gcscore_harness import running_gcs
 from tests.gcs._gcscore_rover import FakeRover
@@ -60,5 +60,24 @@ def test_ground_control_runs_a_missions_style_builder_to_the_end() -> None:
             # Home by its own mission (the way back, then its RTL item): no RTL command sent.
             await h.until(lambda: rover.cell() == (0, 0), 15)
             assert "rtl" not in rover.commands
+
+    asyncio.run(scenario())
+
+
+def test_a_builder_that_refuses_does_not_stop_ground_control() -> None:
+    grid = Grid.from_ascii("\n".join(["." * 30] * 6), georef=GEO)
+
+    def refusing(grid: Grid, path: Path, fire: tuple[int, int], extinguish_s: float) -> FireMission:
+        raise MissionItemError(reason="the pump does not reach the fire")
+
+    async def scenario() -> None:
+        rover = FakeRover(sysid=1, grid=grid, cell=(0, 0))
+        async with running_gcs({"fake:1": rover}, grid, builder=refusing) as h:
+            h.alert(20, 4)
+            await h.until(lambda: h.incident("F1") and h.incident("F1")["state"] == "unreachable")
+            assert rover.uploads == []
+            reply = await h.query("dispatch", {"vehicle": 1, "incident": "F1"})
+            assert reply["error"]["code"] == "vehicle_refused"
+            assert (await h.query("status"))["ok"]
 
     asyncio.run(scenario())
