@@ -129,6 +129,12 @@ async def _status(gcs: GroundControl, request: dict[str, Any]) -> dict[str, Any]
         },
         "incidents": dict(sorted(states.items())),
         "alerts": dict(sorted(gcs.intake.counts.items())),
+        "links": {
+            connection: "up"
+            if any(t.connection == connection and t.connected for t in gcs.vehicles.values())
+            else "down"
+            for connection in gcs.config.connections
+        },
         "obstacles_reported": len(gcs.obstacles),
         "state_file": gcs.config.state_file,
     }

@@ -60,9 +60,10 @@ class IncidentStateError(GcsError):
 
 
 class OperatorError(GcsError):
-    """``code`` is the typed error an operator command replies with: ``"bad_request"``,
-    ``"unknown_vehicle"``, ``"unknown_incident"``, ``"outside_grid"``, ``"unknown_planner"``,
-    ``"vehicle_busy"``, ``"no_path"``, ``"vehicle_refused"``."""
+    """``code`` is the typed error an operator command replies with, one of
+    ``logs._schemas_gcs.COMMAND_ERRORS`` (``"bad_request"``, ``"unknown_vehicle"``,
+    ``"unknown_incident"``, ``"outside_grid"``, ``"unknown_planner"``,
+    ``"vehicle_unavailable"``, ``"no_path"``, ``"vehicle_refused"``...)."""
 
     def __init__(self, *, code: str, detail: str) -> None:
         self.code, self.detail = code, detail

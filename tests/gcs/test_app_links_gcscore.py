@@ -39,12 +39,15 @@ def flaky(rovers: dict[str, FakeRover], refuse: dict[str, int]):  # type: ignore
 def test_a_vehicle_not_up_at_start_joins_when_its_link_opens() -> None:
     async def scenario() -> None:
         rovers = {"fake:1": FakeRover(sysid=1, grid=GRID, cell=(0, 2), speedup=40.0)}
-        factory = flaky(rovers, {"fake:1": 2})
+        factory = flaky(rovers, {"fake:1": 4})  # up after 0.1 + 0.2 + 0.4 + 0.8 s
         async with running_gcs(rovers, GRID, factory=factory, reconnect_s=0.1,
                                extinguish_s=0.5) as h:  # fmt: skip
+            status = await h.query("status")
+            assert status["result"]["links"] == {"fake:1": "down"}
             h.alert(20, 2)
             await h.until(lambda: h.incident("F1"))
             await h.until(lambda: 1 in h.gcs.vehicles)
+            assert (await h.query("status"))["result"]["links"] == {"fake:1": "up"}
             await h.until(lambda: h.incident("F1")["state"] == "out", 15)
 
     asyncio.run(scenario())
