@@ -17,6 +17,7 @@ from gcs.cli import (
     _bench,
     _compare,
     _drill,
+    _gcs,
     _log,
     _mission,
     _mission_link,
@@ -38,6 +39,7 @@ _COMMANDS = (
     _sitl,
     _sim,
     _mission_link,
+    _gcs,
 )
 
 

@@ -1,0 +1,373 @@
+"""Which vehicle goes to which fire, and by which path.
+
+Three steps, each a pure function over frozen values:
+
+1. :func:`planning_grid` -- the map as a UGV must see it now: burning cells blocked, cells next
+   to a fire (about to burn) ``near_fire_cost`` times as costly, obstacles learnt during the
+   run blocked.
+2. :func:`approach` -- the planned path from a vehicle to a fire. A UGV cannot drive into a
+   burning cell, so it drives to an *approach cell*: a free cell next to the fire, from which
+   its pump reaches it. The approach cell tried first is the one of the fire's free neighbours
+   nearest to the vehicle in octile distance; if the vehicle's region of the map does not hold
+   it (a wall between), the nearest one it does hold; when it holds none the fire is
+   unreachable from there.
+3. The assignment rule, one replaceable function ``AssignmentRule(DispatchProblem) ->
+   tuple[Assignment, ...]``. The default, :func:`nearest_by_path_cost`, is greedy on planned
+   path cost: of all (idle vehicle, waiting fire) pairs it takes the cheapest, removes both,
+   and repeats -- so several vehicles go to several fires at once (the thesis's multiple
+   actors, ch. 4.6), each fire gets the vehicle that reaches it soonest by road rather than
+   the one nearest as the crow flies, and ties go to the older fire, then the lower system id.
+   It plans lazily (cheapest lower bound first), so a far vehicle is not planned for when a
+   near one is already known to be cheaper.
+
+:func:`dispatch` puts the three together for one decision round.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from collections import deque
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planners import Grid, NoPathError, Path, PlanningError, UnknownPlannerError, octile, plan
+
+Cell = tuple[int, int]
+
+# Entering a cell next to a burning one costs this many times its normal cost: high enough
+# that a path skirts a fire by a cell where it can, low enough that the approach cell (always
+# next to the fire) stays reachable.
+NEAR_FIRE_COST = 10.0
+
+
+def _ring(cells: Sequence[Cell]) -> set[Cell]:
+    own = set(cells)
+    return {
+        (x + dx, y + dy)
+        for x, y in cells
+        for dx in (-1, 0, 1)
+        for dy in (-1, 0, 1)
+        if (dx or dy) and (x + dx, y + dy) not in own
+    }
+
+
+def planning_grid(
+    base: Grid,
+    burning: set[Cell],
+    obstacles: frozenset[Cell] | set[Cell] = frozenset(),
+    *,
+    near_fire_cost: float = NEAR_FIRE_COST,
+) -> Grid:
+    """The map a UGV plans on: ``burning`` and ``obstacles`` blocked, the fire's edge costly.
+
+    Examples
+    --------
+    >>> g = planning_grid(Grid.from_ascii('''
+    ... ....
+    ... ....
+    ... '''), {(0, 0)})
+    >>> g.is_free((0, 0)), g.cell_cost((1, 1)), g.cell_cost((3, 1))
+    (False, 10.0, 1.0)
+    """
+    cost = np.ones(base.occupied.shape) if base.cost is None else np.array(base.cost)
+    for x, y in _ring(sorted(burning)):
+        if base.in_bounds((x, y)):
+            cost[y, x] *= near_fire_cost
+    blocked = base.occupied.copy()
+    for x, y in burning | obstacles:
+        if base.in_bounds((x, y)):
+            blocked[y, x] = True
+    return Grid(occupied=blocked, cost=cost, georef=base.georef)
+
+
+def free_start(grid: Grid, cell: Cell) -> Grid:
+    """The grid with ``cell`` passable: a vehicle standing on a cell can always leave it."""
+    if grid.is_free(cell) or not grid.in_bounds(cell):
+        return grid
+    occupied = grid.occupied.copy()
+    occupied[cell[1], cell[0]] = False
+    cost = None
+    if grid.cost is not None:
+        cost = np.array(grid.cost)
+        if not np.isfinite(cost[cell[1], cell[0]]):
+            cost[cell[1], cell[0]] = 1.0
+    return Grid(occupied=occupied, cost=cost, georef=grid.georef)
+
+
+def region(grid: Grid, start: Cell, *, limit: int | None = None) -> set[Cell] | None:
+    """The free cells a vehicle at ``start`` can reach; None when there are more than
+    ``limit`` (the flood stops there, so a bounded call is cheap).
+
+    Without corner cutting a diagonal move needs both orthogonal neighbours free, so an
+    8-connected path exists exactly when a 4-connected one does: a 4-neighbour flood fill is
+    the vehicle's region.
+
+    >>> g = Grid.from_ascii(".#...\\n.#...")
+    >>> sorted(region(g, (0, 0))), region(g, (3, 0), limit=4)
+    ([(0, 0), (0, 1)], None)
+    """
+    if not grid.is_free(start):
+        return set()
+    blocked = grid.blocked
+    seen = {start}
+    todo = deque([start])
+    w, h = grid.width, grid.height
+    while todo:
+        x, y = todo.popleft()
+        for nx, ny in ((x + 1, y), (x - 1, y), (x, y + 1), (x, y - 1)):
+            if 0 <= nx < w and 0 <= ny < h and (nx, ny) not in seen and not blocked[ny, nx]:
+                seen.add((nx, ny))
+                if limit is not None and len(seen) > limit:
+                    return None
+                todo.append((nx, ny))
+    return seen
+
+
+# A region of at most this many cells is a pocket: flooding it costs a few milliseconds, far
+# less than a search that fails only after exhausting a large map.
+POCKET_CELLS = 512
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class NoApproach:
+    """Why a vehicle cannot reach a fire."""
+
+    reason: str
+
+
+def approach(grid: Grid, start: Cell, fire: Sequence[Cell], *, planner: str) -> Path | NoApproach:
+    """The planned path from ``start`` to the best approach cell of ``fire``.
+
+    ``grid`` is a :func:`planning_grid` (the fire's cells blocked). Returns :class:`NoApproach`
+    when the fire has no free neighbour or none in the vehicle's region.
+
+    Raises
+    ------
+    PlanningError
+        From the planner for anything but a missing path (an unknown planner name, say).
+
+    Examples
+    --------
+    >>> g = planning_grid(Grid.from_ascii('''
+    ... .....
+    ... .....
+    ... '''), {(4, 1)})
+    >>> approach(g, (0, 1), [(4, 1)], planner="astar").cells
+    ((0, 1), (1, 1), (2, 1), (3, 1))
+    """
+    grid = free_start(grid, start)
+    ring = sorted((c for c in _ring(fire) if grid.is_free(c)), key=lambda c: (octile(start, c), c))
+    if not ring:
+        return NoApproach(reason="every cell around the fire is blocked or burning")
+    if start in ring:
+        return plan(grid, start, start, planner=planner)
+    walled = NoApproach(
+        reason=f"no path from {start[0]},{start[1]}: the fire is walled off from it"
+    )
+    # A search towards an unreachable cell fails only after searching everything the vehicle
+    # can reach; flooding a small region first answers such cases at once.
+    home = region(grid, start, limit=POCKET_CELLS)
+    if home is not None:
+        inside = [c for c in ring if c in home]
+        return _plan_or_fail(grid, start, inside[0], planner) if inside else walled
+    for cell in ring:
+        if region(grid, cell, limit=POCKET_CELLS) is not None:
+            continue  # a pocket, and the vehicle's own region is larger: not in it
+        try:
+            return plan(grid, start, cell, planner=planner)
+        except NoPathError:
+            break  # a second large region: settle it by flooding the vehicle's
+    reachable = region(grid, start)
+    assert reachable is not None
+    inside = [c for c in ring if c in reachable]
+    return _plan_or_fail(grid, start, inside[0], planner) if inside else walled
+
+
+def _plan_or_fail(grid: Grid, start: Cell, goal: Cell, planner: str) -> Path | NoApproach:
+    try:
+        return plan(grid, start, goal, planner=planner)
+    except NoPathError as exc:  # a planner that is not complete can still fail here
+        return NoApproach(reason=str(exc))
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Assignment:
+    sysid: int
+    incident: str
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DispatchProblem:
+    """The input of an assignment rule.
+
+    ``incidents`` is oldest first. ``cost(sysid, incident)`` is the planned path cost of that
+    pair, or None when the vehicle cannot reach the fire; it plans on first call (and
+    remembers), so a rule that needs only some pairs plans only those. ``lower_bound`` never
+    exceeds ``cost`` (the octile distance to the nearest approach cell: every cell costs at
+    least 1) and costs nothing. ``vehicle_cells`` and ``incident_cells`` give the geometry, for
+    rules that want it.
+    """
+
+    vehicles: tuple[int, ...]
+    incidents: tuple[str, ...]
+    cost: Callable[[int, str], float | None]
+    lower_bound: Callable[[int, str], float]
+    vehicle_cells: Mapping[int, Cell] = field(default_factory=dict)
+    incident_cells: Mapping[str, tuple[Cell, ...]] = field(default_factory=dict)
+
+    @classmethod
+    def from_costs(
+        cls,
+        vehicles: Sequence[int],
+        incidents: Sequence[str],
+        costs: Mapping[tuple[int, str], float],
+    ) -> DispatchProblem:
+        """A problem with known costs (a missing pair has no path); the bound is the cost."""
+
+        def cost(sysid: int, incident: str) -> float | None:
+            return costs.get((sysid, incident))
+
+        def bound(sysid: int, incident: str) -> float:
+            found = costs.get((sysid, incident))
+            return math.inf if found is None else found
+
+        return cls(vehicles=tuple(vehicles), incidents=tuple(incidents), cost=cost,
+                   lower_bound=bound)  # fmt: skip
+
+
+AssignmentRule = Callable[[DispatchProblem], tuple[Assignment, ...]]
+
+
+def nearest_by_path_cost(problem: DispatchProblem) -> tuple[Assignment, ...]:
+    """Greedy on planned path cost: the cheapest (vehicle, fire) pair first, then the next.
+
+    Ties go to the older fire, then the lower system id. Pairs are planned lazily, cheapest
+    lower bound first: a pair is planned only while its bound could still beat the best pair
+    already planned, so the result is exactly that of planning every pair (a pair's entry in
+    the heap is its bound until planned, then its cost; an exact entry that comes off the heap
+    is no worse than any other pair's bound, hence than its cost).
+
+    Examples
+    --------
+    >>> p = DispatchProblem.from_costs((1, 2), ("F1", "F2"),
+    ...     {(1, "F1"): 5.0, (2, "F1"): 3.0, (1, "F2"): 4.0, (2, "F2"): 9.0})
+    >>> [(a.sysid, a.incident) for a in nearest_by_path_cost(p)]
+    [(2, 'F1'), (1, 'F2')]
+    """
+    age = {incident: i for i, incident in enumerate(problem.incidents)}
+    # (key, age, sysid, exact, incident): an unplanned bound sorts before a planned cost of
+    # the same key, so it is planned before that cost is trusted.
+    heap = [
+        (problem.lower_bound(sysid, incident), age[incident], sysid, False, incident)
+        for incident in problem.incidents
+        for sysid in problem.vehicles
+    ]
+    heapq.heapify(heap)
+    taken_v: set[int] = set()
+    taken_i: set[str] = set()
+    out: list[Assignment] = []
+    while heap:
+        key, a, sysid, exact, incident = heapq.heappop(heap)
+        if sysid in taken_v or incident in taken_i or math.isinf(key):
+            continue
+        if not exact:
+            cost = problem.cost(sysid, incident)
+            if cost is not None:
+                heapq.heappush(heap, (cost, a, sysid, True, incident))
+            continue
+        taken_v.add(sysid)
+        taken_i.add(incident)
+        out.append(Assignment(sysid=sysid, incident=incident))
+    return tuple(out)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Decision:
+    """One round's outcome: who goes where by which path, and which fires nobody can reach."""
+
+    assignments: tuple[tuple[Assignment, Path], ...]
+    unreachable: Mapping[str, str]
+    plan_s: float = 0.0
+
+
+def dispatch(
+    grid: Grid,
+    vehicles: Mapping[int, Cell],
+    incidents: Mapping[str, tuple[Cell, ...]],
+    *,
+    planner: str = "astar",
+    rule: AssignmentRule = nearest_by_path_cost,
+    exclude: set[tuple[int, str]] | frozenset[tuple[int, str]] = frozenset(),
+) -> Decision:
+    """Plan every (idle vehicle, waiting fire) pair on ``grid`` and apply ``rule``.
+
+    ``incidents`` is ordered oldest first. ``exclude`` holds (vehicle, incident) pairs not to
+    offer (a vehicle that already failed that mission). A fire is unreachable when no vehicle
+    given has a path to it (the reason quotes each vehicle's); with no vehicle, nothing is
+    decided.
+
+    Raises
+    ------
+    PlanningError
+        When the planner itself is wrong (an unknown name), not for a missing path.
+    """
+    began = time.perf_counter()
+    paths: dict[tuple[int, str], Path] = {}
+    reasons: dict[tuple[int, str], str] = {}
+
+    def cost(sysid: int, incident: str) -> float | None:
+        pair = (sysid, incident)
+        if pair in paths:
+            return paths[pair].cost
+        if pair in reasons:
+            return None
+        if pair in exclude:
+            reasons[pair] = "failed it before"
+            return None
+        try:
+            found = approach(grid, vehicles[sysid], incidents[incident], planner=planner)
+        except UnknownPlannerError:
+            raise
+        except PlanningError as exc:  # the vehicle's cell is off the map, say
+            found = NoApproach(reason=str(exc))
+        if isinstance(found, NoApproach):
+            reasons[pair] = found.reason
+            return None
+        paths[pair] = found
+        return found.cost
+
+    def lower_bound(sysid: int, incident: str) -> float:
+        start = vehicles[sysid]
+        ring = _ring(incidents[incident])
+        return min((octile(start, c) for c in ring), default=math.inf)
+
+    problem = DispatchProblem(
+        vehicles=tuple(vehicles),
+        incidents=tuple(incidents),
+        cost=cost,
+        lower_bound=lower_bound,
+        vehicle_cells=dict(vehicles),
+        incident_cells=dict(incidents),
+    )
+    # A rule may only pick pairs that have a path; any other pick is dropped, not driven.
+    chosen = tuple(a for a in rule(problem) if (a.sysid, a.incident) in paths)
+    served = {a.incident for a in chosen}
+    unreachable = {}
+    for incident in incidents:
+        if incident in served or not vehicles:
+            continue
+        # Waiting for a vehicle, or out of reach of all? One path settles it.
+        order = sorted(vehicles, key=lambda s: (lower_bound(s, incident), s))
+        if all(cost(sysid, incident) is None for sysid in order):
+            unreachable[incident] = "; ".join(
+                f"vehicle {sysid}: {reasons[(sysid, incident)]}" for sysid in order
+            )
+    return Decision(
+        assignments=tuple((a, paths[(a.sysid, a.incident)]) for a in chosen),
+        unreachable=unreachable,
+        plan_s=time.perf_counter() - began,
+    )
