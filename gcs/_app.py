@@ -295,6 +295,10 @@ class GroundControl:
             full_key, payload, received_perf = await self._alerts.get()
             suffix = suffix_of(self.site, full_key)
             result = self.intake.accept(suffix, payload, now_ns=self.clock_ns())
+            # Queue.get() does not yield while alerts are waiting: without this, a burst of
+            # alerts (a fire front where every node repeats) starves the decision loop and the
+            # incident list that would acknowledge them.
+            await asyncio.sleep(0)
             if isinstance(result, Refused):
                 if result.reason is Rejection.DUPLICATE:
                     self._reacknowledge()

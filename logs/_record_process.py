@@ -12,7 +12,8 @@ its key:
 - vehicle positions also as ``foxglove.LocationFix`` (``/fix/gcs/<sysid>``,
   ``/fix/sim/<sysid>``) and the world as ``foxglove.Grid`` (``/world/grid``);
 - liveliness tokens appearing and vanishing (a sensor node's ``wsan/nodes/<x>/<y>``) and
-  Zenoh deletes, as ``fireline.ZenohEvent`` on ``/liveliness/<key>`` and ``/delete/<key>``.
+  Zenoh deletes, as ``fireline.ZenohEvent`` on ``/liveliness`` and ``/delete`` (one channel
+  each, the key in the message: a forest of a million nodes must not make a million channels).
 
 Topics of derived channels start with ``/`` (never a Zenoh key), and every channel that holds
 Zenoh traffic carries the key in its metadata (``zenoh_key``), which is what replay publishes.
@@ -173,13 +174,11 @@ class Capture:
             raise
 
     def _event(self, key: str, kind: str, log_ns: int) -> None:
-        topic = f"/{'delete' if kind == 'delete' else 'liveliness'}/{key}"
+        topic = "/delete" if kind == "delete" else "/liveliness"
         spec = self._spec(
             "event",
             topic,
-            lambda: ChannelSpec.json(
-                topic, schema_name="fireline.ZenohEvent", schema=EVENT_SCHEMA, metadata={"key": key}
-            ),
+            lambda: ChannelSpec.json(topic, schema_name="fireline.ZenohEvent", schema=EVENT_SCHEMA),
         )
         self._emit(spec, _json_bytes({"key": key, "event": kind}), log_ns, log_ns)
         self.counts.written += 1

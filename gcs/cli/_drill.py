@@ -289,9 +289,20 @@ class _Drill:
                 "sim",
                 *common,
                 *clock,
-                *geo,
+                "--map",
+                str(self.map_path),
+                "--cell-size",
+                f"{sc.cell_size_m:g}",
                 "--seed",
                 str(sc.seed),
+                "--step",
+                f"{sc.fire_step_s:g}",
+                "--burn-time",
+                f"{sc.burn_time_s:g}",
+                "--pump-reach",
+                f"{sc.pump_reach_m:g}",
+                "--extinguish-time",
+                f"{sc.extinguish_time_s:g}",
                 "--wind",
                 f"{sc.wind_speed_m_s:g},{sc.wind_from_deg:g}",
             ],
@@ -340,12 +351,12 @@ class _Drill:
             [
                 "gcs",
                 *common,
-                *geo[:1],
-                geo[1],
-                *geo[2:],
+                *geo,
                 *vehicles,
                 "--planner",
                 sc.planner,
+                "--extinguish-s",
+                f"{sc.pumping_s:g}",
                 "--state",
                 str(self.run_dir / "gcs-state.json"),
                 *signing,
@@ -432,6 +443,12 @@ class _Drill:
 
     def _finished(self, observer: Any, homes: dict[int, tuple[float, float]]) -> bool:
         if len(self.ignited) < len(self.scenario.ignitions) or not observer.world:
+            return False
+        # The world must have been seen burning where it was lit, and since the last ignition:
+        # a "nothing burns" from before the match was struck means nothing.
+        if any(cell not in observer.ever_burning for cell, _ in self.ignited):
+            return False
+        if self.ignited and observer.world["sim_s"] <= max(at for _, at in self.ignited):
             return False
         if observer.world.get("burning_count", len(observer.world["burning"])):
             return False

@@ -84,7 +84,6 @@ SCHEMA: dict[str, Any] = {
                 "additionalProperties": False,
                 "properties": {
                     "cell": _CELL,
-                    "max_speed_m_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 30},
                     "steering": {"enum": ["skid", "ackermann"]},
                 },
             },
@@ -92,6 +91,23 @@ SCHEMA: dict[str, Any] = {
         "ignitions": {"type": "array", "items": _TIMED_CELL},
         "obstacles": {"type": "array", "items": _TIMED_CELL},
         "sensor_failures": {"type": "array", "items": _TIMED_CELL},
+        "fire": {
+            "type": "object",
+            "additionalProperties": False,
+            "properties": {
+                "step_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 3600},
+                "burn_time_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 86400},
+            },
+        },
+        "pump": {
+            "type": "object",
+            "additionalProperties": False,
+            "properties": {
+                "reach_m": {"type": "number", "exclusiveMinimum": 0, "maximum": 200},
+                "extinguish_time_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 3600},
+                "pumping_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 3600},
+            },
+        },
         "wind": {
             "type": "object",
             "additionalProperties": False,
@@ -131,7 +147,6 @@ class TimedCell:
 @dataclass(frozen=True, slots=True, kw_only=True)
 class VehicleSpec:
     cell: Cell
-    max_speed_m_s: float = 4.0
     steering: str = "skid"
 
 
@@ -158,6 +173,11 @@ class Scenario:
     ignitions: tuple[TimedCell, ...]
     obstacles: tuple[TimedCell, ...] = ()
     sensor_failures: tuple[TimedCell, ...] = ()
+    fire_step_s: float = 30.0
+    burn_time_s: float = 30.0
+    pump_reach_m: float = 15.0
+    extinguish_time_s: float = 10.0
+    pumping_s: float = 30.0
     wind_speed_m_s: float = 0.0
     wind_from_deg: float = 0.0
     link: LinkImpairment = field(default_factory=LinkImpairment)
@@ -211,6 +231,8 @@ def parse_scenario(
             source=source, reason=f"map.origin {origin} is not a latitude, longitude"
         )
     wind = raw.get("wind", {})
+    fire = raw.get("fire", {})
+    pump = raw.get("pump", {})
     return Scenario(
         name=raw.get("name", Path(source).stem),
         source=source,
@@ -224,7 +246,6 @@ def parse_scenario(
         vehicles=tuple(
             VehicleSpec(
                 cell=_cell(v.get("cell", raw["base"]["cell"])),
-                max_speed_m_s=float(v.get("max_speed_m_s", 4.0)),
                 steering=v.get("steering", "skid"),
             )
             for v in raw["vehicles"]
@@ -232,6 +253,11 @@ def parse_scenario(
         ignitions=_timed(raw["ignitions"]),
         obstacles=_timed(raw.get("obstacles", [])),
         sensor_failures=_timed(raw.get("sensor_failures", [])),
+        fire_step_s=float(fire.get("step_s", 30.0)),
+        burn_time_s=float(fire.get("burn_time_s", 30.0)),
+        pump_reach_m=float(pump.get("reach_m", 15.0)),
+        extinguish_time_s=float(pump.get("extinguish_time_s", 10.0)),
+        pumping_s=float(pump.get("pumping_s", 30.0)),
         wind_speed_m_s=float(wind.get("speed_m_s", 0.0)),
         wind_from_deg=float(wind.get("from_deg", 0.0)),
         link=LinkImpairment(**raw.get("link", {})),

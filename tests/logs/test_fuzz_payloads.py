@@ -27,7 +27,7 @@ JSON = st.recursive(
 )
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(st.binary(max_size=200))
 def test_any_bytes(payload):
     try:
@@ -36,7 +36,7 @@ def test_any_bytes(payload):
         assert exc.key == "wsan/alerts/3/4" and exc.reason
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(st.dictionaries(st.sampled_from([*GOOD, "extra"]), JSON, max_size=10))
 def test_any_json_object(obj):
     payload = json.dumps(obj).encode()

@@ -176,15 +176,23 @@ def test_liveliness_tokens_and_deletes_are_recorded(
         report = finish()
         early.undeclare()
     with open(out, "rb") as f:
-        events = [
-            (c.topic, json.loads(m.data)["event"])
-            for _, c, m in make_reader(f).iter_messages()
-            if c.topic.startswith(("/liveliness/", "/delete/"))
-        ]
-    nodes = f"/liveliness/fireline/{SITE}/wsan/nodes"
-    assert (f"{nodes}/1/1", "alive") in events  # present before the recorder: history
-    assert events.index((f"{nodes}/2/2", "alive")) < events.index((f"{nodes}/2/2", "gone"))
-    assert (f"/delete/fireline/{SITE}/wsan/alerts/5/5", "delete") in events
+        messages = list(make_reader(f).iter_messages())
+    events = [
+        (c.topic, json.loads(m.data)["key"], json.loads(m.data)["event"])
+        for _, c, m in messages
+        if c.topic in ("/liveliness", "/delete")
+    ]
+    # One channel per kind of event, however many nodes there are.
+    assert {c.topic for _, c, _ in messages if c.topic.startswith(("/liv", "/del"))} == {
+        "/liveliness",
+        "/delete",
+    }
+    nodes = f"fireline/{SITE}/wsan/nodes"
+    assert ("/liveliness", f"{nodes}/1/1", "alive") in events  # present before: history
+    assert events.index(("/liveliness", f"{nodes}/2/2", "alive")) < events.index(
+        ("/liveliness", f"{nodes}/2/2", "gone")
+    )
+    assert ("/delete", f"fireline/{SITE}/wsan/alerts/5/5", "delete") in events
     assert report.lost == 0
 
 
