@@ -32,7 +32,7 @@ from gcs._dispatch import (
     NEAR_FIRE_COST,
     AssignmentRule,
     NoApproach,
-    approach,
+    approach_or_reason,
     dispatch,
     nearest_by_path_cost,
     planning_grid,
@@ -45,7 +45,7 @@ from gcs._state import SavedState, load_state, save_state
 from gcs._vehicle import ItemReached, StateChanged, StatusText, VehicleControl, VehicleState
 from logs import PayloadError, ZenohOptions, encode, key, open_session, suffix_of
 from missions import Cmd, MissionError, MissionType, latlon_to_cell
-from planners import PLANNERS, Grid, Path
+from planners import PLANNERS, Grid, Path, PlanningError
 
 log = logging.getLogger("gcs")
 Cell = tuple[int, int]
@@ -342,7 +342,8 @@ class GroundControl:
             try:
                 async with self.decision_lock:
                     await self._round()
-            except GcsError as exc:  # a bad decision input must not stop ground control
+            except (GcsError, PlanningError, MissionError) as exc:
+                # A bad decision input must not stop ground control: the next round retries.
                 log.error("decision round failed: %s", exc)
             if self._book_dirty:
                 self._publish_incidents()
@@ -593,7 +594,7 @@ class GroundControl:
             why = cut.reason if cut else ("operator asked" if sysid in force else "fire moved")
             start = cell if cell is not None else t.mission.cells[at]
             found = await asyncio.to_thread(
-                approach, grid, start, incident.cells, planner=self.planner
+                approach_or_reason, grid, start, incident.cells, planner=self.planner
             )
             if isinstance(found, NoApproach):
                 reason = f"replanning vehicle {sysid} ({why}): {found.reason}"

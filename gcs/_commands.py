@@ -34,7 +34,7 @@ from collections.abc import Awaitable, Callable
 from typing import TYPE_CHECKING, Any
 
 from gcs._alerts import Alert
-from gcs._dispatch import NoApproach, approach
+from gcs._dispatch import NoApproach, approach_or_reason
 from gcs._errors import GcsError, OperatorError
 from gcs._incidents import WITH_VEHICLE, Incident, IncidentState
 from logs import PayloadError, decode, encode
@@ -207,7 +207,9 @@ async def _dispatch(gcs: GroundControl, request: dict[str, Any]) -> dict[str, An
     if incident.state is S.OUT:
         raise OperatorError(code="bad_request", detail=f"incident {incident.id} is already out")
     grid = gcs._planning_grid()
-    found = await asyncio.to_thread(approach, grid, start, incident.cells, planner=gcs.planner)
+    found = await asyncio.to_thread(
+        approach_or_reason, grid, start, incident.cells, planner=gcs.planner
+    )
     if isinstance(found, NoApproach):
         raise OperatorError(code="no_path", detail=f"vehicle {sysid} to {incident.id}: "
                             f"{found.reason}")  # fmt: skip

@@ -187,6 +187,20 @@ def approach(grid: Grid, start: Cell, fire: Sequence[Cell], *, planner: str) -> 
     return _plan_or_fail(grid, start, inside[0], planner) if inside else walled
 
 
+def approach_or_reason(
+    grid: Grid, start: Cell, fire: Sequence[Cell], *, planner: str
+) -> Path | NoApproach:
+    """:func:`approach`, with a planner's own failure (a planner that cannot run on a weighted
+    grid, one that gave up) as the reason instead of an exception; an unknown planner name
+    still raises."""
+    try:
+        return approach(grid, start, fire, planner=planner)
+    except UnknownPlannerError:
+        raise
+    except PlanningError as exc:
+        return NoApproach(reason=str(exc))
+
+
 def _plan_or_fail(grid: Grid, start: Cell, goal: Cell, planner: str) -> Path | NoApproach:
     try:
         return plan(grid, start, goal, planner=planner)
@@ -328,12 +342,7 @@ def dispatch(
         if pair in exclude:
             reasons[pair] = "failed it before"
             return None
-        try:
-            found = approach(grid, vehicles[sysid], incidents[incident], planner=planner)
-        except UnknownPlannerError:
-            raise
-        except PlanningError as exc:  # the vehicle's cell is off the map, say
-            found = NoApproach(reason=str(exc))
+        found = approach_or_reason(grid, vehicles[sysid], incidents[incident], planner=planner)
         if isinstance(found, NoApproach):
             reasons[pair] = found.reason
             return None

@@ -51,7 +51,7 @@ def test_an_obstacle_on_the_remaining_path_replans_without_stopping() -> None:
     grid = Grid.from_ascii(CORRIDOR, georef=GEO)
 
     async def scenario() -> None:
-        rover = FakeRover(sysid=1, grid=grid, cell=(0, 2), speedup=15.0)
+        rover = FakeRover(sysid=1, grid=grid, cell=(0, 2), speedup=10.0)
         async with running_gcs({"fake:1": rover}, grid, extinguish_s=1.0) as h:
             h.alert(36, 2)
             await _en_route(h, rover, 4)
@@ -76,7 +76,7 @@ def test_a_fire_spreading_onto_the_path_replans() -> None:
     grid = Grid.from_ascii(CORRIDOR, georef=GEO)
 
     async def scenario() -> None:
-        rover = FakeRover(sysid=1, grid=grid, cell=(0, 2), speedup=15.0)
+        rover = FakeRover(sysid=1, grid=grid, cell=(0, 2), speedup=10.0)
         async with running_gcs({"fake:1": rover}, grid, extinguish_s=1.0) as h:
             h.alert(36, 2)
             await _en_route(h, rover, 3)

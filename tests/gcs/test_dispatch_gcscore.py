@@ -22,7 +22,7 @@ from gcs._dispatch import (
     region,
 )
 from missions import latlon_to_cell
-from planners import Georef, Grid, UnknownPlannerError
+from planners import Georef, Grid, Path, UnknownPlannerError
 from tests.gcs._gcscore_harness import running_gcs
 from tests.gcs._gcscore_rover import FakeRover
 
@@ -348,3 +348,31 @@ def test_a_pocket_next_to_the_fire_is_skipped_on_a_large_map() -> None:
     assert not isinstance(found, NoApproach)
     assert found.goal != pocket
     assert max(abs(found.goal[0] - fire[0]), abs(found.goal[1] - fire[1])) == 1
+
+
+def test_a_planner_that_cannot_run_here_makes_the_fire_unreachable_with_its_words(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from planners import PLANNERS, PlannerSpec, UnsupportedGridError
+
+    def refuse(grid: Grid, start: object, goal: object, **_: object) -> Path:
+        raise UnsupportedGridError(planner="uniform-only", reason="the grid has weighted cells")
+
+    monkeypatch.setitem(
+        PLANNERS,
+        "uniform-only",
+        PlannerSpec(name="uniform-only", summary="test", optimal=False, run=refuse),
+    )
+    grid = Grid.from_ascii("\n".join(["." * 12] * 4), georef=GEO)
+
+    async def scenario() -> None:
+        rover = FakeRover(sysid=1, grid=grid, cell=(0, 0))
+        async with running_gcs({"fake:1": rover}, grid, planner="uniform-only") as h:
+            h.alert(8, 2)
+            await h.until(lambda: h.incident("F1") and h.incident("F1")["state"] == "unreachable")
+            assert "weighted cells" in h.incident("F1")["reason"]
+            reply = await h.query("dispatch", {"vehicle": 1, "incident": "F1"})
+            assert reply["error"]["code"] == "no_path"
+            assert (await h.query("status"))["ok"]
+
+    asyncio.run(scenario())
