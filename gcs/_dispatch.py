@@ -34,7 +34,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planners import Grid, NoPathError, Path, PlanningError, UnknownPlannerError, octile, plan
+from planners import (
+    Grid,
+    NoPathError,
+    Path,
+    PlanningError,
+    UnknownPlannerError,
+    UnsupportedGridError,
+    octile,
+    plan,
+)
 
 Cell = tuple[int, int]
 
@@ -77,7 +86,7 @@ def planning_grid(
     for x, y in _ring(sorted(burning)):
         if base.in_bounds((x, y)):
             cost[y, x] *= near_fire_cost
-    blocked = base.occupied.copy()
+    blocked = base.blocked.copy()  # obstacles and cells a cost of inf blocks
     for x, y in burning | obstacles:
         if base.in_bounds((x, y)):
             blocked[y, x] = True
@@ -190,11 +199,19 @@ def approach(grid: Grid, start: Cell, fire: Sequence[Cell], *, planner: str) -> 
 def approach_or_reason(
     grid: Grid, start: Cell, fire: Sequence[Cell], *, planner: str
 ) -> Path | NoApproach:
-    """:func:`approach`, with a planner's own failure (a planner that cannot run on a weighted
-    grid, one that gave up) as the reason instead of an exception; an unknown planner name
-    still raises."""
+    """:func:`approach`, with a planner's own failure (one that gave up) as the reason instead
+    of an exception; an unknown planner name still raises.
+
+    A planner that runs only on uniform grids (JPS) is given the same map without the costs
+    near the fire: it then keeps out of burning cells but not away from their edge.
+    """
     try:
-        return approach(grid, start, fire, planner=planner)
+        try:
+            return approach(grid, start, fire, planner=planner)
+        except UnsupportedGridError:
+            if grid.cost is None:
+                raise
+            return approach(grid.with_cost(None), start, fire, planner=planner)
     except UnknownPlannerError:
         raise
     except PlanningError as exc:

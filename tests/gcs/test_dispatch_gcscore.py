@@ -16,13 +16,14 @@ from gcs._dispatch import (
     DispatchProblem,
     NoApproach,
     approach,
+    approach_or_reason,
     dispatch,
     nearest_by_path_cost,
     planning_grid,
     region,
 )
 from missions import latlon_to_cell
-from planners import Georef, Grid, Path, UnknownPlannerError
+from planners import Cell, Georef, Grid, Path, UnknownPlannerError
 from tests.gcs._gcscore_harness import running_gcs
 from tests.gcs._gcscore_rover import FakeRover
 
@@ -350,13 +351,13 @@ def test_a_pocket_next_to_the_fire_is_skipped_on_a_large_map() -> None:
     assert max(abs(found.goal[0] - fire[0]), abs(found.goal[1] - fire[1])) == 1
 
 
-def test_a_planner_that_cannot_run_here_makes_the_fire_unreachable_with_its_words(
+def test_a_planner_that_refuses_makes_the_fire_unreachable_with_its_words(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     from planners import PLANNERS, PlannerSpec, UnsupportedGridError
 
     def refuse(grid: Grid, start: object, goal: object, **_: object) -> Path:
-        raise UnsupportedGridError(planner="uniform-only", reason="the grid has weighted cells")
+        raise UnsupportedGridError(planner="uniform-only", reason="it always refuses")
 
     monkeypatch.setitem(
         PLANNERS,
@@ -370,9 +371,30 @@ def test_a_planner_that_cannot_run_here_makes_the_fire_unreachable_with_its_word
         async with running_gcs({"fake:1": rover}, grid, planner="uniform-only") as h:
             h.alert(8, 2)
             await h.until(lambda: h.incident("F1") and h.incident("F1")["state"] == "unreachable")
-            assert "weighted cells" in h.incident("F1")["reason"]
+            assert "always refuses" in h.incident("F1")["reason"]
             reply = await h.query("dispatch", {"vehicle": 1, "incident": "F1"})
             assert reply["error"]["code"] == "no_path"
             assert (await h.query("status"))["ok"]
 
     asyncio.run(scenario())
+
+
+def test_a_uniform_only_planner_gets_the_map_without_fire_costs(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from planners import PLANNERS, PlannerSpec, UnsupportedGridError, astar
+
+    def uniform_only(grid: Grid, start: Cell, goal: Cell, *, moves: object, **_: object) -> Path:
+        if not grid.uniform:
+            raise UnsupportedGridError(planner="uniform-only", reason="weighted cells")
+        return astar(grid, start, goal, moves=moves)  # type: ignore[arg-type]
+
+    monkeypatch.setitem(
+        PLANNERS,
+        "uniform-only",
+        PlannerSpec(name="uniform-only", summary="test", optimal=True, run=uniform_only),
+    )
+    grid = planning_grid(Grid.from_ascii("\n".join(["." * 12] * 4)), {(8, 2)})
+    found = approach_or_reason(grid, (0, 2), [(8, 2)], planner="uniform-only")
+    assert not isinstance(found, NoApproach)
+    assert found.goal == (7, 2)
