@@ -135,6 +135,7 @@ def test_bad_alerts_over_zenoh_are_counted_and_ground_control_goes_on() -> None:
                 return dict(alerts) if sum(alerts.values()) == 9 else None
 
             await h.until(counted)
+            await h.until(lambda: h.gcs.book.get("F1").state.value != "new")  # dispatched
             status = await h.query("status")
             assert status["ok"]
             assert status["result"]["alerts"] == {
