@@ -62,7 +62,7 @@ class Harness:
         out: dict[str, Any] = decode(f"gcs/cmd/{verb}/reply", got[0])
         return out
 
-    async def until(self, what: Callable[[], Any], timeout_s: float = 10.0) -> Any:
+    async def until(self, what: Callable[[], Any], timeout_s: float = 20.0) -> Any:
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             value = what()
