@@ -798,7 +798,10 @@ class GroundControl:
             "connection": t.connection,
             "held": t.held,
             "recalled": t.recalled,
-            "path": None if t.mission is None else [list(c) for c in t.mission.cells],
+            # The legs' ends, not every cell: this goes out with every state change.
+            "path": None
+            if t.mission is None
+            else [list(t.mission.cells[i]) for i in dict.fromkeys(t.mission.waypoint_index)],
             "status_texts": list(t.texts),
         }
 

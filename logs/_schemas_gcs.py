@@ -88,7 +88,8 @@ VEHICLE: dict[str, Any] = {
         "path": {
             "type": ["array", "null"],
             "items": _CELL,
-            "description": "the planned cells of its current mission",
+            "description": "its current mission's path as the cells where its legs end (the "
+            "legs between them are straight lines of planned cells)",
         },
         "connection": {"type": "string"},
         "held": {"type": "boolean"},

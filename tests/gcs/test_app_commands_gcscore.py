@@ -123,6 +123,11 @@ def test_hold_resume_and_planner() -> None:
             h.alert(18, 3)
             await h.until(lambda: h.incident("F1") and h.incident("F1")["state"] == "en_route")
             assert h.gcs.vehicles[1].mission is not None
+            (vehicle,) = (await h.query("vehicles"))["result"]["vehicles"]
+            assert vehicle["path"][0] == [0, 0]
+            end = vehicle["path"][-1]
+            assert max(abs(end[0] - 18), abs(end[1] - 3)) == 1
+            assert len(vehicle["path"]) <= 4  # the ends of its legs, not every cell
             reply = await h.query("hold", {"vehicle": 1})
             assert reply["result"] == {"vehicle": 1, "held": True, "incident": "F1"}
             assert rover.state.mode == "HOLD"
