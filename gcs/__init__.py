@@ -40,8 +40,8 @@ if TYPE_CHECKING:
         OperatorError,
     )
     from gcs._fire_mission import (
-        FireMission,
         MissionBuilder,
+        PlannedMission,
         fire_mission_from_items,
         interim_fire_mission,
     )
@@ -58,7 +58,6 @@ if TYPE_CHECKING:
     )
 
 _WHERE = {
-    "Alert": "gcs._alerts",
     "AlertError": "gcs._errors",
     "AlertIntake": "gcs._alerts",
     "Assignment": "gcs._dispatch",
@@ -68,7 +67,6 @@ _WHERE = {
     "Decision": "gcs._dispatch",
     "DecisionTiming": "gcs._app",
     "DispatchProblem": "gcs._dispatch",
-    "FireMission": "gcs._fire_mission",
     "GcsConfig": "gcs._app",
     "GcsError": "gcs._errors",
     "GroundControl": "gcs._app",
@@ -83,6 +81,7 @@ _WHERE = {
     "NoApproach": "gcs._dispatch",
     "NodeKeys": "gcs._signing",
     "OperatorError": "gcs._errors",
+    "PlannedMission": "gcs._fire_mission",
     "Refused": "gcs._alerts",
     "Rejection": "gcs._alerts",
     "StateChanged": "gcs._vehicle",
@@ -100,6 +99,7 @@ _WHERE = {
     "planning_grid": "gcs._dispatch",
     "run_ground_control": "gcs._app",
     "sign_alert": "gcs._signing",
+    "Alert": "gcs._alerts",
 }
 
 __all__ = [
@@ -113,7 +113,6 @@ __all__ = [
     "Decision",
     "DecisionTiming",
     "DispatchProblem",
-    "FireMission",
     "GcsConfig",
     "GcsError",
     "GroundControl",
@@ -128,6 +127,7 @@ __all__ = [
     "NoApproach",
     "NodeKeys",
     "OperatorError",
+    "PlannedMission",
     "Refused",
     "Rejection",
     "StateChanged",

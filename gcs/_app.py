@@ -38,7 +38,7 @@ from gcs._dispatch import (
     planning_grid,
 )
 from gcs._errors import GcsError, OperatorError
-from gcs._fire_mission import FireMission, MissionBuilder, interim_fire_mission
+from gcs._fire_mission import MissionBuilder, PlannedMission, interim_fire_mission
 from gcs._incidents import LIVE, WITH_VEHICLE, Incident, IncidentBook, IncidentState
 from gcs._replan import cell_ahead, path_cut, progress_index, reports_blocked
 from gcs._state import SavedState, load_state, save_state
@@ -115,7 +115,7 @@ class _Tracked:
     control: VehicleControl
     connection: str
     incident: str | None = None
-    mission: FireMission | None = None
+    mission: PlannedMission | None = None
     task: asyncio.Task[None] | None = None
     held: bool = False
     recalled: bool = False
@@ -442,7 +442,7 @@ class GroundControl:
             self._book_dirty = True
             log.warning("incident %s unreachable: %s", incident_id, reason)
 
-    def _build(self, sysid: int, incident: Incident, path: Path) -> FireMission | None:
+    def _build(self, sysid: int, incident: Incident, path: Path) -> PlannedMission | None:
         """The builder's mission, or None (logged, the pair not offered again) when it refuses
         the path: a builder is another package's code and must not stop ground control."""
         try:
@@ -492,7 +492,7 @@ class GroundControl:
         task.add_done_callback(done)
 
     async def _fly(
-        self, sysid: int, incident_id: str, mission: FireMission, *, replace: bool
+        self, sysid: int, incident_id: str, mission: PlannedMission, *, replace: bool
     ) -> None:
         """Upload, then start (or, replacing a mission on a moving vehicle, re-point it)."""
         t = self.vehicles[sysid]
@@ -741,7 +741,7 @@ class GroundControl:
         except (GcsError, TimeoutError) as exc:
             onboard = []
             log.warning("vehicle %d: cannot read its mission back: %s", sysid, exc)
-        mission: FireMission = saved["mission"]
+        mission: PlannedMission = saved["mission"]
         same = _same_mission(onboard, mission)
         seq = t.state.mission_seq
         if same and t.state.mode == "AUTO" and t.state.armed:
@@ -898,7 +898,7 @@ def aim_cell(incident: Incident, path: Path) -> Cell:
     return min(incident.cells, key=lambda c: (max(abs(c[0] - end[0]), abs(c[1] - end[1])), c))
 
 
-def _same_mission(onboard: Sequence[Any], mission: FireMission) -> bool:
+def _same_mission(onboard: Sequence[Any], mission: PlannedMission) -> bool:
     if len(onboard) != len(mission.items):
         return False
     for seq, (got, want) in enumerate(zip(onboard, mission.items, strict=True)):

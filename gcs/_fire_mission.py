@@ -29,7 +29,7 @@ Cell = tuple[int, int]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class FireMission:
+class PlannedMission:
     """The items to upload and how they map onto the planned path.
 
     ``waypoint_index[k]`` is the path index of item ``k`` for ``k <= arrive_seq``;
@@ -44,7 +44,7 @@ class FireMission:
     done_seq: int
 
 
-MissionBuilder = Callable[[Grid, Path, Cell, float], FireMission]
+MissionBuilder = Callable[[Grid, Path, Cell, float], PlannedMission]
 """``builder(grid, path, fire, extinguish_s)``: the mission that drives ``path`` (ending next
 to the burning cell ``fire``) and waits ``extinguish_s`` there while the pump runs."""
 
@@ -66,7 +66,7 @@ def turning_points(cells: Sequence[Cell]) -> list[int]:
     return keep
 
 
-def interim_fire_mission(grid: Grid, path: Path, fire: Cell, extinguish_s: float) -> FireMission:
+def interim_fire_mission(grid: Grid, path: Path, fire: Cell, extinguish_s: float) -> PlannedMission:
     """Waypoints to the approach cell, then a loiter while the pump runs.
 
     ``fire`` is where the pump aims; this builder has no item for it (ground control runs the
@@ -101,7 +101,7 @@ def interim_fire_mission(grid: Grid, path: Path, fire: Cell, extinguish_s: float
     return fire_mission_from_items(grid, path, items)
 
 
-def fire_mission_from_items(grid: Grid, path: Path, items: Sequence[MissionItem]) -> FireMission:
+def fire_mission_from_items(grid: Grid, path: Path, items: Sequence[MissionItem]) -> PlannedMission:
     """Read how an item list follows ``path``: where it arrives, where it is done.
 
     Any builder's list works (the ``missions`` package's puts speed and pump items in between):
@@ -138,7 +138,7 @@ def fire_mission_from_items(grid: Grid, path: Path, items: Sequence[MissionItem]
             cell = latlon_to_cell(grid.georef, item.lat_deg, item.lon_deg)
             at = max(at, where.get(cell, at))
         index.append(at)
-    return FireMission(
+    return PlannedMission(
         items=tuple(items),
         cells=tuple(path.cells),
         waypoint_index=tuple(index),

@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from gcs._fire_mission import FireMission
+from gcs._fire_mission import PlannedMission
 from gcs._incidents import Incident
 from missions import MissionItem, MissionType
 
@@ -41,10 +41,10 @@ class SavedState:
     next_number: int
     incidents: tuple[Incident, ...]
     obstacles: tuple[Cell, ...]
-    missions: Mapping[int, tuple[str | None, FireMission | None]]
+    missions: Mapping[int, tuple[str | None, PlannedMission | None]]
 
 
-def _mission_json(m: FireMission) -> dict[str, Any]:
+def _mission_json(m: PlannedMission) -> dict[str, Any]:
     return {
         "items": [{**asdict(i), "mission_type": int(i.mission_type)} for i in m.items],
         "cells": [list(c) for c in m.cells],
@@ -54,11 +54,11 @@ def _mission_json(m: FireMission) -> dict[str, Any]:
     }
 
 
-def _mission_from(obj: dict[str, Any]) -> FireMission:
+def _mission_from(obj: dict[str, Any]) -> PlannedMission:
     items = tuple(
         MissionItem(**{**i, "mission_type": MissionType(i["mission_type"])}) for i in obj["items"]
     )
-    return FireMission(
+    return PlannedMission(
         items=items,
         cells=tuple((int(c[0]), int(c[1])) for c in obj["cells"]),
         waypoint_index=tuple(int(i) for i in obj["waypoint_index"]),

@@ -7,7 +7,7 @@ import asyncio
 
 import pytest
 
-from gcs._fire_mission import FireMission, fire_mission_from_items, interim_fire_mission
+from gcs._fire_mission import PlannedMission, fire_mission_from_items, interim_fire_mission
 from missions import Cmd, Frame, MissionItem, MissionItemError
 from planners import Georef, Grid, Path, plan
 from tests.gcs._gcscore_harness import running_gcs
@@ -21,7 +21,9 @@ def relay(on: bool) -> MissionItem:
                        param2=1.0 if on else 0.0)  # fmt: skip
 
 
-def full_mission(grid: Grid, path: Path, fire: tuple[int, int], extinguish_s: float) -> FireMission:
+def full_mission(
+    grid: Grid, path: Path, fire: tuple[int, int], extinguish_s: float
+) -> PlannedMission:
     """home, speed, out leg, pump on, loiter, pump off, way back, RTL."""
     interim = interim_fire_mission(grid, path, fire, extinguish_s)
     home, *out_leg, loiter = interim.items
@@ -67,7 +69,9 @@ def test_ground_control_runs_a_missions_style_builder_to_the_end() -> None:
 def test_a_builder_that_refuses_does_not_stop_ground_control() -> None:
     grid = Grid.from_ascii("\n".join(["." * 30] * 6), georef=GEO)
 
-    def refusing(grid: Grid, path: Path, fire: tuple[int, int], extinguish_s: float) -> FireMission:
+    def refusing(
+        grid: Grid, path: Path, fire: tuple[int, int], extinguish_s: float
+    ) -> PlannedMission:
         raise MissionItemError(reason="the pump does not reach the fire")
 
     async def scenario() -> None:
