@@ -120,3 +120,29 @@ def test_incidents_are_published_on_change_and_a_repeat_is_acknowledged_again() 
             assert len(h.gcs.book) == 1
 
     asyncio.run(scenario())
+
+
+def test_two_fires_that_grow_together_keep_one_vehicle_the_other_is_freed() -> None:
+    grid = Grid.from_ascii("\n".join(["." * 30] * 5), georef=Georef(cell_size_m=4.0))
+
+    async def scenario() -> None:
+        west = FakeRover(sysid=1, grid=grid, cell=(0, 2), speedup=2.0)
+        east = FakeRover(sysid=2, grid=grid, cell=(29, 2), speedup=2.0)
+        async with running_gcs({"fake:1": west, "fake:2": east}, grid) as h:
+            h.alert(12, 2)
+            await h.until(lambda: h.incident("F1") and h.incident("F1")["vehicle"] == 1)
+            h.alert(16, 2)
+            await h.until(lambda: h.incident("F2") and h.incident("F2")["vehicle"] == 2)
+            h.alert(14, 2)  # not adjacent to either; then the cells between join them
+            await h.until(lambda: h.incident("F3"))
+            h.alert(13, 2)
+            h.alert(15, 2)
+            await h.until(lambda: len(h.incidents[-1]["incidents"]) == 1)
+            (merged,) = h.incidents[-1]["incidents"]
+            assert merged["id"] == "F1"
+            assert merged["vehicle"] == 1
+            assert sorted(map(tuple, merged["cells"])) == [(x, 2) for x in range(12, 17)]
+            await h.until(lambda: "rtl" in east.commands)  # freed, with no other fire: home
+            assert "rtl" not in west.commands
+
+    asyncio.run(scenario())
