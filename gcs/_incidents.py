@@ -198,11 +198,13 @@ class IncidentBook:
             cells.append(alert.cell)
         if alert.cell not in reporters:
             reporters.append(alert.cell)
+        oldest = min((keep, *absorbed), key=lambda i: i.first_seen_ns)
         merged = dataclasses.replace(
             keep,
             cells=tuple(cells),
             reported_by=tuple(reporters),
-            first_seen_ns=min([keep.first_seen_ns, *(o.first_seen_ns for o in absorbed)]),
+            first_seen_ns=oldest.first_seen_ns,
+            first_seen_sim_s=oldest.first_seen_sim_s,
         )
         self._store(merged)
         return Added(incident=merged, created=False, absorbed=absorbed)

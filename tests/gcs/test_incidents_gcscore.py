@@ -47,6 +47,7 @@ def test_a_cell_between_two_fires_merges_them_into_the_older() -> None:
     assert merged.incident.id == "F2"
     assert set(merged.incident.cells) == {(5, 5), (6, 5), (7, 5)}
     assert merged.incident.first_seen_ns == 50
+    assert merged.incident.first_seen_sim_s == 50 / 1e9
     assert [i.id for i in book.live()] == ["F2"]
 
 
