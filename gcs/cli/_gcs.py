@@ -61,7 +61,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def run_gcs(args: argparse.Namespace) -> int:
     from gcs._app import GcsConfig, GroundControl, run_ground_control
     from gcs._errors import GcsError
-    from logs import options_from_args
+    from logs import DEFAULT_ENDPOINT, options_from_args
     from planners import PLANNERS, Georef, Grid, PlanningError
 
     if args.planner not in PLANNERS:
@@ -106,6 +106,9 @@ def run_gcs(args: argparse.Namespace) -> int:
         where = ", ".join(zenoh.listen) or "an automatic loopback port"
         print(f"ground control: site {zenoh.site}, listening on {where}, "
               f"{len(gcs.vehicles)} vehicle(s)", flush=True)  # fmt: skip
+        if not zenoh.listen and not zenoh.connect:
+            print(f"fireline gcs: nothing can reach this ground control: give --listen "
+                  f"{DEFAULT_ENDPOINT} or --connect ENDPOINT", file=sys.stderr)  # fmt: skip
 
     async def main() -> None:
         task = asyncio.current_task()
