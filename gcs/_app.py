@@ -2,14 +2,16 @@
 
 One event loop, one :class:`asyncio.TaskGroup`. Zenoh delivers samples and queries on its own
 threads; each callback only hands the object to the loop (``loop.call_soon_threadsafe``), so
-every decision is taken on the loop, one at a time, and needs no lock. Planning is pure and
-CPU-bound: a decision round plans on a worker thread (``asyncio.to_thread``) over frozen grids
-and checks, back on the loop, that what it decided still holds.
+all state is the loop's and no thread shares it. Planning is pure and CPU-bound: a decision
+round plans on a worker thread (``asyncio.to_thread``) over frozen grids and checks, back on
+the loop, that what it decided still holds; ``decision_lock`` keeps a round and an operator
+command that changes assignments from interleaving across those awaits.
 
 Tasks: alert intake, the decision loop (woken by any change, and once a second for the
-timers), the operator queryables under ``gcs/cmd/``, one watcher per vehicle (its events), and
-one short task per mission upload. A vehicle's failure is caught in its own task and becomes an
-incident state with a reason; nothing a vehicle or a payload does ends the process.
+timers), the operator queryables under ``gcs/cmd/``, one link task per vehicle (open, watch its
+events, reopen with back-off), and one short task per upload or pump command. A vehicle's
+failure is caught in its own task and becomes an incident state with a reason; nothing a
+vehicle or a payload does ends the process.
 """
 
 from __future__ import annotations
