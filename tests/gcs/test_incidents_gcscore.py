@@ -4,8 +4,11 @@ cycle, published on gcs/incidents whenever they change."""
 from __future__ import annotations
 
 import asyncio
+import itertools
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from gcs._alerts import Alert
 from gcs._errors import IncidentStateError
@@ -147,3 +150,30 @@ def test_two_fires_that_grow_together_keep_one_vehicle_the_other_is_freed() -> N
             assert "rtl" not in west.commands
 
     asyncio.run(scenario())
+
+
+def _connected(cells: set[tuple[int, int]]) -> bool:
+    start = next(iter(cells))
+    seen, todo = {start}, [start]
+    while todo:
+        x, y = todo.pop()
+        for n in ((x + dx, y + dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)):
+            if n in cells and n not in seen:
+                seen.add(n)
+                todo.append(n)
+    return seen == cells
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 9), st.integers(0, 9)), max_size=40, unique=True))
+def test_incidents_are_exactly_the_clusters_of_burning_cells(cells: list[tuple[int, int]]) -> None:
+    book = IncidentBook()
+    for n, (x, y) in enumerate(cells):
+        book.add(alert(x, y, stamp_ns=100 + n))
+    live = book.live()
+    assert sorted(c for i in live for c in i.cells) == sorted(cells)  # each cell once
+    for incident in live:
+        assert _connected(set(incident.cells))
+        assert set(incident.reported_by) == set(incident.cells)
+    for a, b in itertools.combinations(live, 2):  # no two fires touch
+        assert all(max(abs(p[0] - q[0]), abs(p[1] - q[1])) > 1 for p in a.cells for q in b.cells)
