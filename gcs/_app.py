@@ -2,14 +2,16 @@
 
 One event loop, one :class:`asyncio.TaskGroup`. Zenoh delivers samples and queries on its own
 threads; each callback only hands the object to the loop (``loop.call_soon_threadsafe``), so
-every decision is taken on the loop, one at a time, and needs no lock. Planning is pure and
-CPU-bound: a decision round plans on a worker thread (``asyncio.to_thread``) over frozen grids
-and checks, back on the loop, that what it decided still holds.
+all state is the loop's and no thread shares it. Planning is pure and CPU-bound: a decision
+round plans on a worker thread (``asyncio.to_thread``) over frozen grids and checks, back on
+the loop, that what it decided still holds; ``decision_lock`` keeps a round and an operator
+command that changes assignments from interleaving across those awaits.
 
 Tasks: alert intake, the decision loop (woken by any change, and once a second for the
-timers), the operator queryables under ``gcs/cmd/``, one watcher per vehicle (its events), and
-one short task per mission upload. A vehicle's failure is caught in its own task and becomes an
-incident state with a reason; nothing a vehicle or a payload does ends the process.
+timers), the operator queryables under ``gcs/cmd/``, one link task per vehicle (open, watch its
+events, reopen with back-off), and one short task per upload or pump command. A vehicle's
+failure is caught in its own task and becomes an incident state with a reason; nothing a
+vehicle or a payload does ends the process.
 """
 
 from __future__ import annotations
@@ -32,20 +34,20 @@ from gcs._dispatch import (
     NEAR_FIRE_COST,
     AssignmentRule,
     NoApproach,
-    approach,
+    approach_or_reason,
     dispatch,
     nearest_by_path_cost,
     planning_grid,
 )
 from gcs._errors import GcsError, OperatorError
-from gcs._fire_mission import FireMission, MissionBuilder, interim_fire_mission
+from gcs._fire_mission import MissionBuilder, PlannedMission, interim_fire_mission
 from gcs._incidents import LIVE, WITH_VEHICLE, Incident, IncidentBook, IncidentState
 from gcs._replan import cell_ahead, path_cut, progress_index, reports_blocked
 from gcs._state import SavedState, load_state, save_state
 from gcs._vehicle import ItemReached, StateChanged, StatusText, VehicleControl, VehicleState
 from logs import PayloadError, ZenohOptions, encode, key, open_session, suffix_of
 from missions import Cmd, MissionError, MissionType, latlon_to_cell
-from planners import PLANNERS, Grid, Path
+from planners import PLANNERS, Grid, Path, PlanningError
 
 log = logging.getLogger("gcs")
 Cell = tuple[int, int]
@@ -115,7 +117,7 @@ class _Tracked:
     control: VehicleControl
     connection: str
     incident: str | None = None
-    mission: FireMission | None = None
+    mission: PlannedMission | None = None
     task: asyncio.Task[None] | None = None
     held: bool = False
     recalled: bool = False
@@ -346,7 +348,8 @@ class GroundControl:
             try:
                 async with self.decision_lock:
                     await self._round()
-            except GcsError as exc:  # a bad decision input must not stop ground control
+            except (GcsError, PlanningError, MissionError) as exc:
+                # A bad decision input must not stop ground control: the next round retries.
                 log.error("decision round failed: %s", exc)
             if self._book_dirty:
                 self._publish_incidents()
@@ -445,7 +448,7 @@ class GroundControl:
             self._book_dirty = True
             log.warning("incident %s unreachable: %s", incident_id, reason)
 
-    def _build(self, sysid: int, incident: Incident, path: Path) -> FireMission | None:
+    def _build(self, sysid: int, incident: Incident, path: Path) -> PlannedMission | None:
         """The builder's mission, or None (logged, the pair not offered again) when it refuses
         the path: a builder is another package's code and must not stop ground control."""
         try:
@@ -495,7 +498,7 @@ class GroundControl:
         task.add_done_callback(done)
 
     async def _fly(
-        self, sysid: int, incident_id: str, mission: FireMission, *, replace: bool
+        self, sysid: int, incident_id: str, mission: PlannedMission, *, replace: bool
     ) -> None:
         """Upload, then start (or, replacing a mission on a moving vehicle, re-point it)."""
         t = self.vehicles[sysid]
@@ -597,7 +600,7 @@ class GroundControl:
             why = cut.reason if cut else ("operator asked" if sysid in force else "fire moved")
             start = cell if cell is not None else t.mission.cells[at]
             found = await asyncio.to_thread(
-                approach, grid, start, incident.cells, planner=self.planner
+                approach_or_reason, grid, start, incident.cells, planner=self.planner
             )
             if isinstance(found, NoApproach):
                 reason = f"replanning vehicle {sysid} ({why}): {found.reason}"
@@ -744,7 +747,7 @@ class GroundControl:
         except (GcsError, TimeoutError) as exc:
             onboard = []
             log.warning("vehicle %d: cannot read its mission back: %s", sysid, exc)
-        mission: FireMission = saved["mission"]
+        mission: PlannedMission = saved["mission"]
         same = _same_mission(onboard, mission)
         seq = t.state.mission_seq
         if same and t.state.mode == "AUTO" and t.state.armed:
@@ -801,7 +804,10 @@ class GroundControl:
             "connection": t.connection,
             "held": t.held,
             "recalled": t.recalled,
-            "path": None if t.mission is None else [list(c) for c in t.mission.cells],
+            # The legs' ends, not every cell: this goes out with every state change.
+            "path": None
+            if t.mission is None
+            else [list(t.mission.cells[i]) for i in dict.fromkeys(t.mission.waypoint_index)],
             "status_texts": list(t.texts),
         }
 
@@ -898,7 +904,7 @@ def aim_cell(incident: Incident, path: Path) -> Cell:
     return min(incident.cells, key=lambda c: (max(abs(c[0] - end[0]), abs(c[1] - end[1])), c))
 
 
-def _same_mission(onboard: Sequence[Any], mission: FireMission) -> bool:
+def _same_mission(onboard: Sequence[Any], mission: PlannedMission) -> bool:
     if len(onboard) != len(mission.items):
         return False
     for seq, (got, want) in enumerate(zip(onboard, mission.items, strict=True)):

@@ -4,8 +4,11 @@ cycle, published on gcs/incidents whenever they change."""
 from __future__ import annotations
 
 import asyncio
+import itertools
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from gcs._alerts import Alert
 from gcs._errors import IncidentStateError
@@ -47,6 +50,7 @@ def test_a_cell_between_two_fires_merges_them_into_the_older() -> None:
     assert merged.incident.id == "F2"
     assert set(merged.incident.cells) == {(5, 5), (6, 5), (7, 5)}
     assert merged.incident.first_seen_ns == 50
+    assert merged.incident.first_seen_sim_s == 50 / 1e9
     assert [i.id for i in book.live()] == ["F2"]
 
 
@@ -120,3 +124,56 @@ def test_incidents_are_published_on_change_and_a_repeat_is_acknowledged_again() 
             assert len(h.gcs.book) == 1
 
     asyncio.run(scenario())
+
+
+def test_two_fires_that_grow_together_keep_one_vehicle_the_other_is_freed() -> None:
+    grid = Grid.from_ascii("\n".join(["." * 30] * 5), georef=Georef(cell_size_m=4.0))
+
+    async def scenario() -> None:
+        west = FakeRover(sysid=1, grid=grid, cell=(0, 2), speedup=2.0)
+        east = FakeRover(sysid=2, grid=grid, cell=(29, 2), speedup=2.0)
+        async with running_gcs({"fake:1": west, "fake:2": east}, grid) as h:
+            h.alert(12, 2)
+            await h.until(lambda: h.incident("F1") and h.incident("F1")["vehicle"] == 1)
+            h.alert(16, 2)
+            await h.until(lambda: h.incident("F2") and h.incident("F2")["vehicle"] == 2)
+            h.alert(14, 2)  # not adjacent to either; then the cells between join them
+            await h.until(lambda: h.incident("F3"))
+            h.alert(13, 2)
+            h.alert(15, 2)
+            await h.until(lambda: len(h.incidents[-1]["incidents"]) == 1)
+            (merged,) = h.incidents[-1]["incidents"]
+            assert merged["id"] == "F1"
+            assert merged["vehicle"] == 1
+            assert sorted(map(tuple, merged["cells"])) == [(x, 2) for x in range(12, 17)]
+            await h.until(lambda: "rtl" in east.commands)  # freed, with no other fire: home
+            assert "rtl" not in west.commands
+
+    asyncio.run(scenario())
+
+
+def _connected(cells: set[tuple[int, int]]) -> bool:
+    start = next(iter(cells))
+    seen, todo = {start}, [start]
+    while todo:
+        x, y = todo.pop()
+        for n in ((x + dx, y + dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)):
+            if n in cells and n not in seen:
+                seen.add(n)
+                todo.append(n)
+    return seen == cells
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 9), st.integers(0, 9)), max_size=40, unique=True))
+def test_incidents_are_exactly_the_clusters_of_burning_cells(cells: list[tuple[int, int]]) -> None:
+    book = IncidentBook()
+    for n, (x, y) in enumerate(cells):
+        book.add(alert(x, y, stamp_ns=100 + n))
+    live = book.live()
+    assert sorted(c for i in live for c in i.cells) == sorted(cells)  # each cell once
+    for incident in live:
+        assert _connected(set(incident.cells))
+        assert set(incident.reported_by) == set(incident.cells)
+    for a, b in itertools.combinations(live, 2):  # no two fires touch
+        assert all(max(abs(p[0] - q[0]), abs(p[1] - q[1])) > 1 for p in a.cells for q in b.cells)
