@@ -372,3 +372,38 @@ def test_alert_relay_fields_per_mode(relay: str) -> None:
         run.finish()
     expected = {"via": "corner", "corner": [8, 0]} if relay == "corner" else {"via": "direct"}
     assert alerts.of((7, 1))[0]["relay"] == expected
+
+
+@pytest.mark.parametrize(("period_s", "expect"), [(0.0, 0), (20.0, 48)])
+def test_readings_are_off_by_default_and_flow_at_their_rate(period_s: float, expect: int) -> None:
+    readings: list[dict[str, Any]] = []
+
+    def on_reading(sample: Any) -> None:
+        suffix = logs.suffix_of(SITE, str(sample.key_expr))
+        readings.append(logs.decode(suffix, sample.payload.to_bytes()))
+
+    subs: list[Any] = []
+    config = SimConfig(
+        fire=FireParams(step_s=10.0, burn_time_s=10.0),
+        readings_period_s=period_s,
+        duration_s=60.0,
+    )
+    assert SimConfig().readings_period_s == 0.0
+    with _running(
+        _open(4, 4),
+        config,
+        setup=lambda c: subs.append(
+            c.declare_subscriber(logs.key(SITE, "wsan/readings/**"), on_reading)
+        ),
+    ) as run:
+        summary = run.finish()
+        assert _wait(lambda: len(readings) >= expect)
+        time.sleep(0.2)
+    assert summary.readings_sent == expect
+    assert len(readings) == expect
+    if expect:
+        # Every node, at 20, 40 and 60 s.
+        assert sorted({r["sim_s"] for r in readings}) == [20.0, 40.0, 60.0]
+        every = {(x, y) for x in range(4) for y in range(4)}
+        assert {(r["x"], r["y"]) for r in readings} == every
+        assert all(abs(r["temperature_c"] - 25.0) < 5.0 for r in readings)
