@@ -79,6 +79,11 @@ WORLD: dict[str, Any] = {
         "extinguished_count": {"type": "integer", "minimum": 0},
         "cell_size_m": {"type": "number", "exclusiveMinimum": 0},
         "nodes_alive": {"type": "integer", "minimum": 0},
+        "nodes_failed": {
+            **_CELLS,
+            "description": "cells whose sensor node has failed (the coverage holes; the first "
+            "10,000)",
+        },
         "nodes_total": {"type": "integer", "minimum": 0},
         "alerts_sent": {"type": "integer", "minimum": 0},
         "blocked_added": _CELLS,

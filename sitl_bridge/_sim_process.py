@@ -40,6 +40,8 @@ from sitl_bridge._world import CommandError, PumpParams, Sample, VehicleTruth, W
 _log = logging.getLogger("sitl_bridge.sim")
 
 VERBS = ("ignite", "block", "wind", "fail")
+# sim/world lists at most this many failed nodes (the coverage holes a viewer draws).
+MAX_FAILED_LISTED = 10_000
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -82,6 +84,7 @@ class SimSummary:
     alerts_undeliverable: int
     readings_sent: int
     nodes_alive: int
+    node_alive: npt.NDArray[np.bool_]
     nodes_total: int
     bad_payloads: int
     step_ms_mean: float
@@ -226,6 +229,7 @@ class SimProcess:
             alerts_undeliverable=self.network.undeliverable,
             readings_sent=self.readings_sent,
             nodes_alive=self.network.alive_count(),
+            node_alive=self.network.alive.reshape(self.network.height, self.network.width).copy(),
             nodes_total=self.network.size,
             bad_payloads=self.bad_payloads,
             step_ms_mean=float(np.mean(steps)),
@@ -390,6 +394,8 @@ class SimProcess:
         now_ns = time.time_ns()
         obj = self.world.payload(stamp_ns=now_ns, sim_s=self.world.time_s)
         obj["nodes_alive"] = self.network.alive_count()
+        failed = np.flatnonzero(~self.network.alive)[:MAX_FAILED_LISTED]
+        obj["nodes_failed"] = [list(self.network.cell_of(int(i))) for i in failed]
         obj["nodes_total"] = self.network.size
         obj["alerts_sent"] = self.network.sent
         return obj

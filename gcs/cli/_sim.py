@@ -183,7 +183,8 @@ def _print_summary(summary: Any) -> None:
 
 
 def plot_fire(terrain: Any, summary: Any, out: Path) -> list[Path]:
-    """PNGs of the fire at each snapshot, and the burning and burnt counts over time."""
+    """PNGs of the fire at each snapshot, the failed nodes (when any failed), and the burning
+    and burnt counts over time."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -203,6 +204,19 @@ def plot_fire(terrain: Any, summary: Any, out: Path) -> list[Path]:
         ax.set_xlabel("x (cells east)")
         ax.set_ylabel("y (cells north)")
         path = out / f"fire_{int(sim_s):07d}s.png"
+        fig.tight_layout()
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        written.append(path)
+    if not summary.node_alive.all():
+        fig, ax = plt.subplots(figsize=(6, 6 * terrain.height / terrain.width + 0.5))
+        holes = ListedColormap(["#d81b60", "#e0e0e0"])
+        ax.imshow(summary.node_alive, origin="lower", cmap=holes, vmin=0, vmax=1)
+        dead = int((~summary.node_alive).sum())
+        ax.set_title(f"sensor coverage: {dead} failed nodes (magenta)")
+        ax.set_xlabel("x (cells east)")
+        ax.set_ylabel("y (cells north)")
+        path = out / "nodes.png"
         fig.tight_layout()
         fig.savefig(path, dpi=100)
         plt.close(fig)

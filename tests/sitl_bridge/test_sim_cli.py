@@ -34,6 +34,7 @@ def test_sim_runs_burns_and_draws(tmp_path: Path) -> None:
         "--ignite", "150,100@0",
         "--speedup", "400",
         "--duration", "200",
+        "--failure-rate", "500",
         "--plot", str(out),
         "--listen", logs.free_tcp_endpoint(),
     )  # fmt: skip
@@ -44,6 +45,9 @@ def test_sim_runs_burns_and_draws(tmp_path: Path) -> None:
     assert burning + burnt > 20
     assert (out / "counts.png").stat().st_size > 0
     assert len(list(out.glob("fire_*.png"))) >= 8
+    # Nodes failing at 500 per node-hour: about 1 in 40 in 200 s, drawn as coverage holes.
+    assert (out / "nodes.png").stat().st_size > 0
+    assert "nodes alive 58729/58729" not in done.stdout
 
 
 def test_sim_refuses_bad_input_with_a_message(tmp_path: Path) -> None:

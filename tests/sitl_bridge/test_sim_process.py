@@ -222,6 +222,10 @@ def test_node_failure_drops_its_liveliness_token() -> None:
         run.stop.set()
         summary = run.finish()
     assert summary.nodes_alive == 35
+    assert not summary.node_alive[5, 2]
+    # The coverage hole is in the ground truth too.
+    world = logs.decode("sim/world", logs.encode("sim/world", run.sim.world_payload()))
+    assert world["nodes_failed"] == [[2, 5]]
 
 
 def test_a_burst_of_alerts_is_not_lost() -> None:
