@@ -269,10 +269,6 @@ class SensorNetwork:
         )
         return out
 
-    def pending(self, i: int) -> bool:
-        """True while node ``i`` has an alert to send or repeat."""
-        return bool(self.alive[i] and self.alerting[i] and not self.acked[i])
-
     def alert(self, i: int, *, stamp_ns: int) -> dict[str, Any] | None:
         """The ``fireline.wsan.Alert`` payload of node ``i``, None when no relay can carry it."""
         relay = self.relay_fields(i)
