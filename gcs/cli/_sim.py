@@ -67,10 +67,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "--ignite",
         type=ignition,
-        action="append",
+        action="extend",
+        nargs="+",
         default=[],
         metavar="X,Y@T",
-        help="light cell X,Y at sim second T (repeatable; @T defaults to 0)",
+        help="light cell X,Y at sim second T (several, or repeat the flag; @T defaults to 0)",
     )
     p.add_argument("--speedup", type=float, default=1.0, help="sim seconds per wall second")
     p.add_argument(

@@ -31,7 +31,7 @@ def test_sim_runs_burns_and_draws(tmp_path: Path) -> None:
         "sim",
         "--map", str(MAP),
         "--wind", "5,270",
-        "--ignite", "150,100@0",
+        "--ignite", "150,100@0", "250,50@100",
         "--speedup", "400",
         "--duration", "200",
         "--failure-rate", "500",
