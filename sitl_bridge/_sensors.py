@@ -9,7 +9,8 @@ Temperature. A node reads ambient plus the heat of every burning cell within
 
     T = ambient_c + sum_burning fire_rise_c / (1 + (d / r)^2) + N(0, noise_c)
 
-with d the distance between cell centres and r = D/2 the sensing radius: the node at a
+with d the distance between cell centres and r = D/2 the sensing radius (the noise is read
+from a seeded table of deviates at a random offset each step, see ``__init__``): the node at a
 burning cell reads ``ambient + fire_rise_c``, its side neighbours a fifth of the rise. This is
 a modelling choice (an inverse-square fall-off of radiant heat, softened inside the sensing
 radius), not a measured curve; the parameters are in :class:`SensorParams`.
@@ -162,6 +163,12 @@ class SensorNetwork:
         xc, yc = self._x + 0.5 - width / 2, self._y + 0.5 - height / 2
         self.quadrant = np.where(yc >= 0, np.where(xc >= 0, 1, 2), np.where(xc < 0, 3, 4))
         self._kernel = self._heat_kernel()
+        # Noise: a million fresh Gaussian draws were half the cost of a 1000 x 1000 step, so
+        # each step reads the nodes' noise from a seeded table of deviates (twice the node
+        # count, at least 2^16) at a random offset: every reading is N(0, noise_c), nodes are
+        # independent of each other, and steps are shifted draws of the same table.
+        table = max(2 * n, 1 << 16)
+        self._noise = rng.standard_normal(table, dtype=np.float32) * np.float32(p.noise_c)
 
     # -- geometry --------------------------------------------------------------------------
 
@@ -237,8 +244,9 @@ class SensorNetwork:
     def sense(self, *, burning: npt.NDArray[np.intp], now_s: float, dt_s: float) -> None:
         """Every live node reads its temperature and applies the two alert rules."""
         p = self.params
-        noise = self.rng.standard_normal(self.size, dtype=np.float32) * np.float32(p.noise_c)
-        temp = (p.ambient_c + self.heat_c(burning)).astype(np.float32) + noise
+        start = int(self.rng.integers(0, self._noise.size - self.size + 1))
+        temp = self._noise[start : start + self.size] + np.float32(p.ambient_c)
+        np.add(temp, self.heat_c(burning), out=temp, casting="unsafe")
         self.temperature_c = temp
         alpha = np.float32(min(1.0, dt_s / p.rise_tau_s))
         self.ema_c += (temp - self.ema_c) * alpha
