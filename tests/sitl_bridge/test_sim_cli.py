@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -63,3 +64,27 @@ def test_sim_refuses_bad_input_with_a_message(tmp_path: Path) -> None:
     bad = _fireline("sim", "--map", str(MAP), "--ignite", "1,2@soon")
     assert bad.returncode == 2
     assert "X,Y@SECONDS" in bad.stderr
+
+
+def test_sim_stops_cleanly_on_sigterm_and_reports() -> None:
+    root = Path(__file__).parents[2]
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _RUN, "sim", "--map", str(MAP), "--ignite", "150,100",
+         "--speedup", "50", "--listen", logs.free_tcp_endpoint()],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=root,
+        env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"},
+    )  # fmt: skip
+    try:
+        assert proc.stdout is not None
+        assert "fireline sim:" in proc.stdout.readline()
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, err
+    assert "alerts sent" in out
