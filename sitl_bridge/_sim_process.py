@@ -40,6 +40,8 @@ from sitl_bridge._world import CommandError, PumpParams, Sample, VehicleTruth, W
 _log = logging.getLogger("sitl_bridge.sim")
 
 VERBS = ("ignite", "block", "wind", "fail")
+# sim/world lists at most this many failed nodes (the coverage holes a viewer draws).
+MAX_FAILED_LISTED = 10_000
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -82,6 +84,7 @@ class SimSummary:
     alerts_undeliverable: int
     readings_sent: int
     nodes_alive: int
+    node_alive: npt.NDArray[np.bool_]
     nodes_total: int
     bad_payloads: int
     step_ms_mean: float
@@ -129,6 +132,7 @@ class SimProcess:
         )
         self._zenoh = zenoh
         self._pending = sorted(config.ignitions, key=lambda i: i.at_s)
+        self._next_ignition = 0
         self._tokens: dict[tuple[int, int], Any] = {}
         self._alive_seen = -1
         self._snapshots: list[tuple[float, npt.NDArray[np.uint8]]] = []
@@ -226,6 +230,7 @@ class SimProcess:
             alerts_undeliverable=self.network.undeliverable,
             readings_sent=self.readings_sent,
             nodes_alive=self.network.alive_count(),
+            node_alive=self.network.alive.reshape(self.network.height, self.network.width).copy(),
             nodes_total=self.network.size,
             bad_payloads=self.bad_payloads,
             step_ms_mean=float(np.mean(steps)),
@@ -244,12 +249,20 @@ class SimProcess:
             self._snapshots.append((t, self.world.fire.state.copy()))
 
     def _ignite_scheduled(self) -> None:
-        while self._pending and self._pending[0].at_s <= self.world.time_s + 1e-9:
-            ignition = self._pending.pop(0)
+        """Light every scheduled ignition that is due, in one call (a scenario may hold
+        thousands)."""
+        due = []
+        while self._next_ignition < len(self._pending):
+            ignition = self._pending[self._next_ignition]
+            if ignition.at_s > self.world.time_s + 1e-9:
+                break
+            due.append(ignition.cell)
+            self._next_ignition += 1
+        if due:
             try:
-                self.world.ignite([ignition.cell])
+                self.world.ignite(due)
             except CommandError as exc:
-                _log.warning("scheduled ignition at %s s: %s", ignition.at_s, exc)
+                _log.warning("scheduled ignition at %s s: %s", self.world.time_s, exc)
 
     # -- inputs ----------------------------------------------------------------------------
 
@@ -339,6 +352,9 @@ class SimProcess:
         due = net.due(now_s=now_s)
         if not due.size:
             return
+        # Reliability: session.put takes the Rust default, Reliability::Reliable (a publisher
+        # declared with defaults reports RELIABLE). Declaring a publisher per alerting node to
+        # say so explicitly cut a 10,000-alert burst from 7,000 to 2,200 alerts/s.
         block = self._zenoh.CongestionControl.BLOCK
         high = self._zenoh.Priority.INTERACTIVE_HIGH
         stamp_ns = self.clock.wall_ns(net.sensed_s)
@@ -390,6 +406,8 @@ class SimProcess:
         now_ns = time.time_ns()
         obj = self.world.payload(stamp_ns=now_ns, sim_s=self.world.time_s)
         obj["nodes_alive"] = self.network.alive_count()
+        failed = np.flatnonzero(~self.network.alive)[:MAX_FAILED_LISTED]
+        obj["nodes_failed"] = [list(self.network.cell_of(int(i))) for i in failed]
         obj["nodes_total"] = self.network.size
         obj["alerts_sent"] = self.network.sent
         return obj
