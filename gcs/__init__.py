@@ -5,12 +5,11 @@ The names below are imported on first use (PEP 562 ``__getattr__``), not when th
 planners and the JSON Schema catalogue to load. Type checkers see ordinary imports.
 """
 
-from __future__ import annotations
+import importlib as _importlib
+from typing import TYPE_CHECKING as _TYPE_CHECKING
+from typing import Any as _Any
 
-import importlib
-from typing import TYPE_CHECKING, Any
-
-if TYPE_CHECKING:
+if _TYPE_CHECKING:
     from gcs._alerts import Alert, AlertIntake, Refused, Rejection
     from gcs._app import (
         DecisionTiming,
@@ -148,11 +147,11 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
+def __getattr__(name: str) -> _Any:
     module = _WHERE.get(name)
     if module is None:
         raise AttributeError(f"module 'gcs' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
+    value = getattr(_importlib.import_module(module), name)
     globals()[name] = value
     return value
 
