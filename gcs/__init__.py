@@ -42,6 +42,7 @@ if _TYPE_CHECKING:
         MissionBuilder,
         PlannedMission,
         fire_mission_from_items,
+        fire_response_builder,
         interim_fire_mission,
     )
     from gcs._incidents import Incident, IncidentBook, IncidentState
@@ -93,6 +94,7 @@ _WHERE = {
     "dispatch": "gcs._dispatch",
     "fire_mission_from_items": "gcs._fire_mission",
     "interim_fire_mission": "gcs._fire_mission",
+    "fire_response_builder": "gcs._fire_mission",
     "nearest_by_path_cost": "gcs._dispatch",
     "path_cut": "gcs._replan",
     "planning_grid": "gcs._dispatch",
@@ -138,6 +140,7 @@ __all__ = [
     "approach",
     "dispatch",
     "fire_mission_from_items",
+    "fire_response_builder",
     "interim_fire_mission",
     "nearest_by_path_cost",
     "path_cut",

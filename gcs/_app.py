@@ -40,7 +40,7 @@ from gcs._dispatch import (
     planning_grid,
 )
 from gcs._errors import GcsError, OperatorError
-from gcs._fire_mission import MissionBuilder, PlannedMission, interim_fire_mission
+from gcs._fire_mission import MissionBuilder, PlannedMission, fire_response_builder
 from gcs._incidents import LIVE, WITH_VEHICLE, Incident, IncidentBook, IncidentState
 from gcs._replan import cell_ahead, path_cut, progress_index, reports_blocked
 from gcs._state import SavedState, load_state, save_state
@@ -146,7 +146,7 @@ class GroundControl:
         session: Any,
         *,
         rule: AssignmentRule = nearest_by_path_cost,
-        builder: MissionBuilder = interim_fire_mission,
+        builder: MissionBuilder = fire_response_builder,
         verify: Verifier | None = None,
         clock_ns: Callable[[], int] = time.time_ns,
     ) -> None:
@@ -934,7 +934,7 @@ async def run_ground_control(
     factory: VehicleFactory,
     *,
     rule: AssignmentRule = nearest_by_path_cost,
-    builder: MissionBuilder = interim_fire_mission,
+    builder: MissionBuilder = fire_response_builder,
     verify: Verifier | None = None,
     started: Callable[[GroundControl], None] | None = None,
     created: Callable[[GroundControl], None] | None = None,

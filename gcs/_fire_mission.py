@@ -1,9 +1,10 @@
-"""The fire-response mission for a planned path: ground control's interim builder.
+"""Fire-response missions for a planned path: the builders ground control can fly.
 
-The ``missions`` package is to own cells -> waypoints (with its path simplification); until
-its fire-response builder lands, :func:`interim_fire_mission` builds the item list here, and
-:class:`gcs.GroundControl` takes any :data:`MissionBuilder` so the integrator swaps it in one
-place. The mission:
+:class:`gcs.GroundControl` takes any :data:`MissionBuilder`. The default,
+:func:`fire_response_builder`, is the ``missions`` package's fire response (speed, simplified
+waypoints, pump on, the wait at the fire, pump off, the way back, RTL).
+:func:`interim_fire_mission` is the bare alternative for a vehicle whose pump is not switched
+by its mission: ground control runs the pump itself. Its mission:
 
 - item 0: the vehicle's own cell (ArduPilot keeps item 0 as home and overwrites it, so it only
   has to be a valid position),
@@ -145,3 +146,31 @@ def fire_mission_from_items(grid: Grid, path: Path, items: Sequence[MissionItem]
         arrive_seq=arrive,
         done_seq=done,
     )
+
+
+def fire_response_builder(
+    grid: Grid, path: Path, fire: Cell, extinguish_s: float
+) -> PlannedMission:
+    """The mission ground control flies by default: the ``missions`` package's fire response.
+
+    Speed, the waypoints of the simplified path, pump on, the wait at the fire, pump off, the
+    path back and RTL at the base (ArduPilot's RTL drives straight home across anything in
+    the way, so the mission retraces the planned cells first). The path ends next to the fire,
+    so the pump must reach a diagonal neighbour: 1.5 cells.
+
+    >>> from planners import Grid, plan
+    >>> g = Grid.from_ascii('''
+    ... .....
+    ... ''')
+    >>> m = fire_response_builder(g, plan(g, (0, 0), (3, 0)), (4, 0), 30.0)
+    >>> Cmd(m.items[m.done_seq].command).name, Cmd(m.items[-1].command).name
+    ('NAV_LOITER_TIME', 'NAV_RETURN_TO_LAUNCH')
+    """
+    from missions import VehicleProfile, fire_response_mission
+
+    profile = VehicleProfile(
+        extinguish_time_s=float(max(1, round(extinguish_s))),
+        pump_reach_m=1.5 * grid.resolution_m,
+    )
+    built = fire_response_mission(grid, path, fire=fire, profile=profile)
+    return fire_mission_from_items(grid, path, built.upload_items())

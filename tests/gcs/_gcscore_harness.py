@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from gcs._app import GcsConfig, GroundControl, run_ground_control
+from gcs._fire_mission import interim_fire_mission
 from logs import ZenohOptions, decode, free_tcp_endpoint, key, open_session
 from tests.gcs._gcscore_rover import FakeRover, factory_for
 
@@ -107,7 +108,9 @@ async def running_gcs(
             verify=verify,
             started=started.set_result,
             **({} if rule is None else {"rule": rule}),
-            **({} if builder is None else {"builder": builder}),
+            # The in-test rover answers the bare mission (ground control runs the pump); tests of
+            # other layouts pass their builder.
+            builder=interim_fire_mission if builder is None else builder,
         )
     )
     client = None
