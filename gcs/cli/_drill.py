@@ -426,7 +426,7 @@ class _Drill:
                 if reply is None or not reply.get("ok"):
                     raise _PartFailedError(f"the simulator refused {verb} {cell}: {reply}")
                 if verb == "ignite":
-                    self.ignited.append((cell, round(reply.get("sim_s", now), 3)))
+                    self.ignited.append((cell, round(now, 3)))
             with observer.lock:
                 for sysid, track in observer.vehicles.items():
                     if track.points_m and sysid not in homes:
