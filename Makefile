@@ -14,8 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 drill: $(STAMP)
-	mkdir -p out
-	$(BIN)/fireline plan --map examples/forest.txt --start 2,2 --goal 43,20 --plot out/plan.png
+	$(BIN)/fireline drill --plot out/latest
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n 2

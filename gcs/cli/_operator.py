@@ -44,7 +44,10 @@ def _add(
     run: Callable[[argparse.Namespace], int],
 ) -> None:
     p = sub.add_parser(
-        name, help=help_text, description=help_text + ".", epilog=f"example: {example}"
+        name,
+        help=help_text,
+        description=help_text[0].upper() + help_text[1:] + ".",
+        epilog=f"example: {example}",
     )
     build(p)
     _common(p)
@@ -78,11 +81,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             help="wind speed in m/s and the compass direction it blows from",
         )
 
-    _add(sub, "status", "Show ground control's status", "fireline status", none, _gcs("status"))
+    _add(sub, "status", "show ground control's status", "fireline status", none, _gcs("status"))
     _add(
         sub,
         "incidents",
-        "List the fires ground control knows",
+        "list the fires ground control knows",
         "fireline incidents",
         none,
         _gcs("incidents"),
@@ -90,7 +93,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     _add(
         sub,
         "vehicles",
-        "List the vehicles and what they are doing",
+        "list the vehicles and what they are doing",
         "fireline vehicles",
         none,
         _gcs("vehicles"),
@@ -98,7 +101,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     _add(
         sub,
         "dispatch",
-        "Send a vehicle to a fire now",
+        "send a vehicle to a fire now",
         "fireline dispatch 1 42,57",
         dispatch,
         _gcs("dispatch"),
@@ -106,7 +109,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     _add(
         sub,
         "recall",
-        "Bring a vehicle home (RTL); its fire goes to another",
+        "bring a vehicle home (RTL); its fire goes to another",
         "fireline recall 1",
         vehicle,
         _gcs("recall"),
@@ -114,18 +117,18 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     _add(
         sub,
         "hold",
-        "Stop a vehicle where it is (or, with no vehicle, stop auto-dispatch)",
+        "stop a vehicle where it is (or, with no vehicle, stop auto-dispatch)",
         "fireline hold 2",
         optional_vehicle,
         _gcs("hold"),
     )
     _add(
-        sub, "resume", "Undo hold or recall", "fireline resume 2", optional_vehicle, _gcs("resume")
+        sub, "resume", "undo hold or recall", "fireline resume 2", optional_vehicle, _gcs("resume")
     )
     _add(
         sub,
         "planner",
-        "Show or set the planner ground control uses",
+        "show or set the planner ground control uses",
         "fireline planner jps",
         planner,
         _gcs("planner"),
@@ -133,7 +136,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     _add(
         sub,
         "ignite",
-        "Drills only: set cells on fire",
+        "drills only: set cells on fire",
         "fireline ignite 60,70",
         cells,
         _sim("ignite"),
@@ -141,16 +144,16 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     _add(
         sub,
         "block",
-        "Drills only: put an obstacle on cells (a fallen tree)",
+        "drills only: put an obstacle on cells (a fallen tree)",
         "fireline block 30,31 30,32",
         cells,
         _sim("block"),
     )
-    _add(sub, "wind", "Drills only: change the wind", "fireline wind 6,270", wind, _sim("wind"))
+    _add(sub, "wind", "drills only: change the wind", "fireline wind 6,270", wind, _sim("wind"))
     _add(
         sub,
         "watch",
-        "A live map of fire, vehicles and paths",
+        "a live map of fire, vehicles and paths",
         "fireline watch",
         _watch_args,
         run_watch,
