@@ -847,6 +847,18 @@ class RoverSim:
             result = ok if r.start_mission(int(p[0])) else failed
         elif command == mav.MAV_CMD_NAV_RETURN_TO_LAUNCH:
             result = ok if r.set_mode(Mode.RTL) else failed
+        elif command == mav.MAV_CMD_DO_REPOSITION and is_int:
+            # Rover: "go there" switches to GUIDED (ArduPilot takes it as COMMAND_INT only).
+            lat, lon = p[4] / 1e7, p[5] / 1e7
+            if not (-90 <= lat <= 90 and -180 <= lon <= 180) or (lat == 0 and lon == 0):
+                result = mav.MAV_RESULT_DENIED
+            elif r.mode != Mode.GUIDED and not r.set_mode(Mode.GUIDED):
+                result = failed
+            else:
+                r.set_guided_target(lat, lon)
+                if p[0] > 0:
+                    r.set_speed(p[0])
+                result = ok
         elif command == mav.MAV_CMD_DO_SET_HOME:
             result = self._set_home(p, p7, is_int=is_int, now=now)
         elif command == mav.MAV_CMD_DO_SET_RELAY:

@@ -254,3 +254,26 @@ def test_a_stream_turned_off_costs_no_cpu(gcs: Client, rover: RoverSim) -> None:
     # The rover's thread shares this process: with no busy loop it stays well under a core.
     used = time.process_time() - began - (time.thread_time() - began_cpu)
     assert used < 0.5
+
+
+def test_do_reposition_drives_there_in_guided(gcs: Client, rover: RoverSim) -> None:
+    gcs.wait_ready()
+    assert gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
+    lat, lon = grid_m_to_latlon(rover.georef, 10.0, 0.0)
+    gcs.send(
+        mav.MAVLink_command_int_message(
+            1, 1, mav.MAV_FRAME_GLOBAL, mav.MAV_CMD_DO_REPOSITION, 0, 0, -1, 0, 0, 0,
+            round(lat * 1e7), round(lon * 1e7), 0.0,
+        )
+    )  # fmt: skip
+    ack = gcs.recv("COMMAND_ACK", where=lambda m: m.command == mav.MAV_CMD_DO_REPOSITION)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED
+    assert gcs.recv("HEARTBEAT", where=lambda m: m.custom_mode == GUIDED) is not None
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and abs(rover.rover.x_m - 10.0) > 0.6:
+        time.sleep(0.05)
+    assert abs(rover.rover.x_m - 10.0) <= 0.6
+    # As COMMAND_LONG it is not taken, as on ArduPilot.
+    assert gcs.command(mav.MAV_CMD_DO_REPOSITION, -1, 0, 0, 0, lat, lon).result == (
+        mav.MAV_RESULT_UNSUPPORTED
+    )
