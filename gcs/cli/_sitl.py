@@ -163,10 +163,10 @@ def _attach(args: argparse.Namespace) -> int:
     from planners import Georef, Grid
     from sitl_bridge._rover_process import run_attach
 
-    if args.no_zenoh:
-        return fail("--attach feeds the world over Zenoh: drop --no-zenoh")
     if args.origin is None:
         return fail("--attach needs --origin LAT,LON (the map's south-west corner)")
+    if args.no_zenoh:
+        return fail("--attach feeds the world over Zenoh: drop --no-zenoh")
     georef = Georef(
         origin_lat_deg=args.origin[0], origin_lon_deg=args.origin[1], cell_size_m=args.cell_size
     )

@@ -77,6 +77,8 @@ def test_instance_n_listens_on_5760_plus_10n() -> None:
         (["--map", "/nonexistent.map", "--origin=-35,149"], "nonexistent"),
         (["--arming-delay", "-1"], "arming_delay_s"),
         (["--drop", "2"], "drop"),
+        (["--attach", "tcp:127.0.0.1:5760"], "--attach needs --origin"),
+        (["--attach", "tcp:127.0.0.1:5760", "--origin=-35,149", "--no-zenoh"], "drop --no-zenoh"),
     ],
 )
 def test_bad_options_exit_with_a_message(args: list[str], message: str) -> None:
