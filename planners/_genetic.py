@@ -125,10 +125,16 @@ def parse_obstacle_string(text: str, width: int, height: int) -> Grid:
 def inversion(chromosome: Chromosome) -> Chromosome:
     """7.4.6: bubble sort by x, swapping two successive genes only when out of order."""
     genes = list(chromosome)
+    xs = [gene.x for gene in genes]  # the sort key, read once
     for end in range(len(genes) - 1, 0, -1):
+        swapped = False
         for i in range(end):
-            if genes[i].x > genes[i + 1].x:
+            if xs[i] > xs[i + 1]:
                 genes[i], genes[i + 1] = genes[i + 1], genes[i]
+                xs[i], xs[i + 1] = xs[i + 1], xs[i]
+                swapped = True
+        if not swapped:  # in order: the remaining passes would swap nothing
+            break
     return genes
 
 
