@@ -490,7 +490,7 @@ def bench_replanning(maps: FsPath, trials: int, log: Callable[[str], None]) -> s
                 "D* Lite replan ms",
                 "fresh D* Lite ms",
                 "speed-up",
-                "fresh plan() (JPS) ms",
+                "fresh plan() (auto: JPS+) ms",
                 "speed-up vs plan()",
             ],
             rows,
