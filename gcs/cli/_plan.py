@@ -26,7 +26,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "--planner",
         default="auto",
-        help="planner name (see 'fireline planners'); auto: JPS on uniform grids, A* otherwise",
+        help="planner name (see 'fireline planners'); auto: JPS+/JPS if uniform, else A*",
     )
     p.add_argument("--metric", default="octile", choices=("octile", "hops"))
     p.add_argument("--corner-cutting", action="store_true", help="allow diagonals past corners")
