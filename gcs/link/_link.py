@@ -80,6 +80,22 @@ def _setup_signing(mav: Any, key: bytes, link_id: int = 0) -> None:
     mav.signing.timestamp = int((time.time() - _SIGNING_EPOCH_S) * 100_000)
 
 
+def _unsigned_only() -> Any:
+    """An ``allow_unsigned_callback`` that lets unsigned frames through but not badly signed
+    ones. pymavlink asks the same callback about both; a bad signature has just raised
+    ``badsig_count``, which is how the two are told apart."""
+    seen_bad = 0
+
+    def allow(mav: Any, msg_id: int) -> bool:
+        nonlocal seen_bad
+        if mav.signing.badsig_count != seen_bad:
+            seen_bad = mav.signing.badsig_count
+            return False
+        return True
+
+    return allow
+
+
 class _Closed:
     """Put on a link's queue to wake a waiting ``recv`` when the link closes."""
 
@@ -107,12 +123,13 @@ class MavlinkLink:
         self._parser = new_mavlink(system=system, component=component)
         if signing_key is not None:
             _setup_signing(self._mav, signing_key)
-            # Accept the vehicle's frames signed with the same key; unsigned ones are also
-            # accepted so a vehicle that does not sign still talks (ArduPilot does the same
-            # on a link whose key it has not been given).
+            # Frames signed with this key are accepted, frames signed with any other key are
+            # dropped; unsigned frames are accepted, so a vehicle that does not sign still
+            # reports (what signing protects is the vehicle, which must refuse our unsigned
+            # commands; ground control's own frames are always signed).
             _setup_signing(self._parser, signing_key)
             self._parser.signing.sign_outgoing = False
-            self._parser.signing.allow_unsigned_callback = lambda _mav, _msgid: True
+            self._parser.signing.allow_unsigned_callback = _unsigned_only()
         self._queue: asyncio.Queue[Message | _Closed] = asyncio.Queue()
         self._loop: asyncio.AbstractEventLoop | None = None
         self._stop = threading.Event()

@@ -258,3 +258,38 @@ def test_frames_are_mirrored_on_zenoh() -> None:
     assert frame.get_type() == "HEARTBEAT"  # the exact bytes the vehicle sent
     state = next(data for k, data in received if k.endswith("vehicles/4"))
     assert decode("gcs/vehicles/4", state)["mode"] == "HOLD"
+
+
+def test_a_signed_link_drops_frames_signed_with_another_key() -> None:
+    async def main() -> None:
+        vehicle = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        vehicle.bind(("127.0.0.1", 0))
+        vehicle.settimeout(2.0)
+        port = vehicle.getsockname()[1]
+
+        def signer(key: bytes, ahead: int) -> object:
+            mav = m.MAVLink(None, srcSystem=5, srcComponent=1)
+            mav.signing.secret_key = key
+            mav.signing.sign_outgoing = True
+            now = int((time.time() - 1420070400) * 100_000)  # 10 us units since 2015
+            mav.signing.timestamp = now + ahead
+            return mav
+
+        # pymavlink records a stream's timestamp before it checks the signature, so the
+        # genuine frame must carry a later timestamp than the forged one to be taken.
+        bad, good = signer(b"x" * 32, 0), signer(b"k" * 32, 1000)
+        try:
+            async with MavlinkLink(f"udpout:127.0.0.1:{port}", signing_key=b"k" * 32) as link:
+                link.send(m.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3))
+                data, addr = await asyncio.to_thread(vehicle.recvfrom, 1024)
+                assert data[2] & 0x01  # our frames are signed
+                vehicle.sendto(_heartbeat(bad), addr)  # forged: another key
+                vehicle.sendto(_heartbeat(good), addr)
+                msg = await asyncio.wait_for(link.recv(), 2.0)
+                assert msg.get_signed()  # the forged one never reached the loop
+                with pytest.raises(TimeoutError):
+                    await asyncio.wait_for(link.recv(), 0.3)
+        finally:
+            vehicle.close()
+
+    asyncio.run(main())
