@@ -54,7 +54,16 @@ from sitl_bridge._mission_server import (
     RequestOut,
     Stored,
 )
-from sitl_bridge._rover import SKID_STEER, Mode, Obstacles, Reached, Rover, RoverProfile, Text
+from sitl_bridge._rover import (
+    SKID_STEER,
+    Mode,
+    Obstacles,
+    Reached,
+    Rover,
+    RoverProfile,
+    Text,
+    VehicleEvent,
+)
 from sitl_bridge._rover_errors import RoverConfigError
 
 log = logging.getLogger(__name__)
@@ -99,6 +108,7 @@ SUPPORTED_MESSAGES = frozenset(
 # More than this waiting for a slow client and telemetry is dropped (ArduPilot: no payload space).
 MAX_BACKLOG_BYTES = 256 * 1024
 TICK_S = 0.01
+CATCH_UP_INTERVALS = 3
 CAPABILITIES = (
     mav.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
     | mav.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
@@ -294,6 +304,12 @@ class RoverSim:
         link.sock.close()
         self._links.pop(link.link_id, None)
 
+    def __enter__(self) -> RoverSim:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
     @property
     def link_count(self) -> int:
         return len(self._links)
@@ -316,9 +332,23 @@ class RoverSim:
         """Poll until ``stop`` is set, then close."""
         try:
             while not stop.is_set():
-                self.poll(TICK_S)
+                self.poll(self._wait_s())
         finally:
             self.close()
+
+    def _wait_s(self) -> float:
+        """Wall time until the next telemetry message is due (at most one tick)."""
+        now = self.clock.sim_s()
+        soonest = min(
+            (
+                link.next_due_s.get(msg_id, now)
+                for link in self._links.values()
+                for msg_id, interval in link.intervals_s.items()
+                if interval is not None
+            ),
+            default=now + TICK_S * self.clock.speedup,
+        )
+        return max(0.0, min(TICK_S, self.clock.wall_delay_s(soonest - now)))
 
     def poll(self, timeout_s: float) -> None:
         """Wait up to ``timeout_s`` for traffic, then advance the vehicle and send what is due."""
@@ -336,12 +366,7 @@ class RoverSim:
                     self._handle(link, msg)
         now = self.clock.sim_s()
         self._apply_world()
-        for event in self.rover.step(now):
-            if isinstance(event, Text):
-                self._statustext(event.severity, event.text)
-            elif isinstance(event, Reached):
-                self._broadcast(self._channel_msg("mission_item_reached", event.seq))
-                self._broadcast_mission_current()
+        self._emit(self.rover.step(now))
         if self.rover.home != self._announced_home:
             # Set by the estimate becoming ready, DO_SET_HOME, or a mission's DO_SET_HOME.
             self._home_changed()
@@ -426,13 +451,9 @@ class RoverSim:
         for link in list(self._links.values()):
             self._send(link, msg)
 
-    def _channel_msg(self, name: str, *args: Any) -> Any:
-        # Building a message needs no channel state; packing (per link) numbers it.
-        cls = getattr(mav, f"MAVLink_{name}_message")
-        return cls(*args)
-
     def _statustext(self, severity: int, text: str) -> None:
-        self._broadcast(self._channel_msg("statustext", severity, text.encode()[:50], 0, 0))
+        # Built once, packed per link (each link numbers its own frames).
+        self._broadcast(mav.MAVLink_statustext_message(severity, text.encode()[:50], 0, 0))
 
     # ---- the world over Zenoh ------------------------------------------------------------
 
@@ -485,8 +506,10 @@ class RoverSim:
                     continue
                 due = link.next_due_s.get(msg_id, now)
                 if now >= due:
-                    # Catch up without bursts after a stall.
-                    link.next_due_s[msg_id] = max(due + interval, now)
+                    # Catch up after a short stall (the host was busy); after a long one, skip
+                    # what was missed rather than send a burst.
+                    late = now - due > CATCH_UP_INTERVALS * interval
+                    link.next_due_s[msg_id] = now if late else due + interval
                     msg = self._message(msg_id, now)
                     if msg is not None:
                         self._send(link, msg)
@@ -781,9 +804,15 @@ class RoverSim:
                 link.next_due_s[msg_id] = now
 
     def _flush_events(self) -> None:
-        for event in self.rover.events():
+        self._emit(self.rover.events())
+
+    def _emit(self, events: list[VehicleEvent]) -> None:
+        for event in events:
             if isinstance(event, Text):
                 self._statustext(event.severity, event.text)
+            elif isinstance(event, Reached):
+                self._broadcast(mav.MAVLink_mission_item_reached_message(event.seq))
+                self._broadcast_mission_current()
 
     # ---- commands ------------------------------------------------------------------------
 
@@ -818,6 +847,18 @@ class RoverSim:
             result = ok if r.start_mission(int(p[0])) else failed
         elif command == mav.MAV_CMD_NAV_RETURN_TO_LAUNCH:
             result = ok if r.set_mode(Mode.RTL) else failed
+        elif command == mav.MAV_CMD_DO_REPOSITION and is_int:
+            # Rover: "go there" switches to GUIDED (ArduPilot takes it as COMMAND_INT only).
+            lat, lon = p[4] / 1e7, p[5] / 1e7
+            if not (-90 <= lat <= 90 and -180 <= lon <= 180) or (lat == 0 and lon == 0):
+                result = mav.MAV_RESULT_DENIED
+            elif r.mode != Mode.GUIDED and not r.set_mode(Mode.GUIDED):
+                result = failed
+            else:
+                r.set_guided_target(lat, lon)
+                if p[0] > 0:
+                    r.set_speed(p[0])
+                result = ok
         elif command == mav.MAV_CMD_DO_SET_HOME:
             result = self._set_home(p, p7, is_int=is_int, now=now)
         elif command == mav.MAV_CMD_DO_SET_RELAY:
