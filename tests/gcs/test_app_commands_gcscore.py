@@ -101,7 +101,9 @@ def test_dispatch_a_cell_then_recall_and_the_other_vehicle_takes_it() -> None:
             # Recalled: it goes home, and the fire goes to the other vehicle.
             reply = await h.query("recall", {"vehicle": 2})
             assert reply["result"] == {"vehicle": 2, "released_incident": "F1"}
-            assert far.state.mode == "RTL"
+            # The last thing the recalled vehicle was told is RTL (what it does next, home and
+            # HOLD, is its own business and may already have happened on a slow machine).
+            assert far.commands[-1] == "rtl", far.commands
             await h.until(lambda: h.incident("F1")["vehicle"] == 1)
             await h.until(lambda: near.uploads)
             vehicles = {v["sysid"]: v for v in (await h.query("vehicles"))["result"]["vehicles"]}

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import itertools
 import socket
 import time
 from collections.abc import Iterator
+from typing import Any
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mav
@@ -99,21 +101,31 @@ def test_command_int_is_handled_like_command_long(gcs: Client, rover: RoverSim) 
     assert gcs.download()[0].x == round(lat * 1e7)
 
 
+def _median_gap_ms(messages: list[Any]) -> float:
+    stamps = [m.time_boot_ms for m in messages]
+    gaps = sorted(b - a for a, b in itertools.pairwise(stamps))
+    assert len(gaps) >= 5, stamps
+    return float(gaps[len(gaps) // 2])
+
+
 def test_message_interval_is_set_per_link(gcs: Client, rover: RoverSim) -> None:
     msg_id = mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT
     # 5 Hz of vehicle time: 50 per wall second at 10x.
     ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 200_000)
     assert ack.result == mav.MAV_RESULT_ACCEPTED
     gcs.collect("GLOBAL_POSITION_INT", 0.1)
-    n = len(gcs.collect("GLOBAL_POSITION_INT", 1.0))
-    assert 40 <= n <= 60
+    # Rates are read off the vehicle's own clock (time_boot_ms), which a loaded machine slows
+    # down together with the rover: the wall-clock count would not be.
+    assert _median_gap_ms(gcs.collect("GLOBAL_POSITION_INT", 1.0)) == pytest.approx(200, abs=30)
     gcs.send(mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_GET_MESSAGE_INTERVAL, 0,
                                               msg_id, 0, 0, 0, 0, 0, 0))  # fmt: skip
     assert gcs.recv("MESSAGE_INTERVAL").interval_us == 200_000
     with Client(rover.port, sysid=250) as other:
         other.collect("GLOBAL_POSITION_INT", 0.1)
-        # The other link still has the default 4 Hz: about 40 per wall second.
-        assert 30 <= len(other.collect("GLOBAL_POSITION_INT", 1.0)) <= 50
+        # The other link still has the default 4 Hz.
+        assert _median_gap_ms(other.collect("GLOBAL_POSITION_INT", 1.0)) == pytest.approx(
+            250, abs=30
+        )
     ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, -1)
     assert ack.result == mav.MAV_RESULT_ACCEPTED
     gcs.collect("GLOBAL_POSITION_INT", 0.1)

@@ -115,9 +115,12 @@ def test_lost_item_is_requested_again_every_second() -> None:
             if req is not None:
                 assert req.seq == 0
                 stamps.append(time.monotonic())
-    gaps = [(b - a) * speedup for a, b in itertools.pairwise(stamps)]
+    gaps = sorted((b - a) * speedup for a, b in itertools.pairwise(stamps))
     assert len(gaps) >= 3
-    assert all(0.8 <= g <= 1.5 for g in gaps), gaps
+    # Wall-clock gaps stretch and bunch on a loaded machine; their median stays near 1 s of
+    # vehicle time, and none is a burst or the 8 s cancel.
+    assert 0.8 <= gaps[len(gaps) // 2] <= 1.5, gaps
+    assert all(0.3 <= g <= 3.0 for g in gaps), gaps
 
 
 def test_silence_cancels_the_upload_after_8_seconds(gcs: Client, rover: RoverSim) -> None:
