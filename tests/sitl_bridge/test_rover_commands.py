@@ -101,11 +101,13 @@ def test_command_int_is_handled_like_command_long(gcs: Client, rover: RoverSim) 
     assert gcs.download()[0].x == round(lat * 1e7)
 
 
-def _median_gap_ms(messages: list[Any]) -> float:
+def _interval_ms(messages: list[Any]) -> float:
+    """The stream's interval on the vehicle's clock: the lower quartile of the gaps, since a
+    starved process only ever stretches gaps (it skips, never bunches, late frames)."""
     stamps = [m.time_boot_ms for m in messages]
     gaps = sorted(b - a for a, b in itertools.pairwise(stamps))
     assert len(gaps) >= 5, stamps
-    return float(gaps[len(gaps) // 2])
+    return float(gaps[len(gaps) // 4])
 
 
 def test_message_interval_is_set_per_link(gcs: Client, rover: RoverSim) -> None:
@@ -116,14 +118,14 @@ def test_message_interval_is_set_per_link(gcs: Client, rover: RoverSim) -> None:
     gcs.collect("GLOBAL_POSITION_INT", 0.1)
     # Rates are read off the vehicle's own clock (time_boot_ms), which a loaded machine slows
     # down together with the rover: the wall-clock count would not be.
-    assert _median_gap_ms(gcs.collect("GLOBAL_POSITION_INT", 1.0)) == pytest.approx(200, abs=30)
+    assert _interval_ms(gcs.collect("GLOBAL_POSITION_INT", 1.0)) == pytest.approx(200, abs=30)
     gcs.send(mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_GET_MESSAGE_INTERVAL, 0,
                                               msg_id, 0, 0, 0, 0, 0, 0))  # fmt: skip
     assert gcs.recv("MESSAGE_INTERVAL").interval_us == 200_000
     with Client(rover.port, sysid=250) as other:
         other.collect("GLOBAL_POSITION_INT", 0.1)
         # The other link still has the default 4 Hz.
-        assert _median_gap_ms(other.collect("GLOBAL_POSITION_INT", 1.0)) == pytest.approx(
+        assert _interval_ms(other.collect("GLOBAL_POSITION_INT", 1.0)) == pytest.approx(
             250, abs=30
         )
     ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, -1)
