@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 import socket
 import time
 from collections.abc import Iterator
@@ -101,33 +100,34 @@ def test_command_int_is_handled_like_command_long(gcs: Client, rover: RoverSim) 
     assert gcs.download()[0].x == round(lat * 1e7)
 
 
-def _interval_ms(messages: list[Any]) -> float:
-    """The stream's interval on the vehicle's clock: the lower quartile of the gaps, since a
-    starved process only ever stretches gaps (it skips, never bunches, late frames)."""
+def _rate_hz(messages: list[Any]) -> float:
+    """Messages per second of the vehicle's own clock (``time_boot_ms``), which a loaded
+    machine slows down together with the rover: a wall-clock count would not be."""
     stamps = [m.time_boot_ms for m in messages]
-    gaps = sorted(b - a for a, b in itertools.pairwise(stamps))
-    assert len(gaps) >= 5, stamps
-    return float(gaps[len(gaps) // 4])
+    assert len(stamps) >= 6, stamps
+    return (len(stamps) - 1) / ((stamps[-1] - stamps[0]) / 1000)
+
+
+def _interval_us(client: Client, msg_id: int) -> int:
+    client.send(mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_GET_MESSAGE_INTERVAL, 0,
+                                                 msg_id, 0, 0, 0, 0, 0, 0))  # fmt: skip
+    return int(client.recv("MESSAGE_INTERVAL").interval_us)
 
 
 def test_message_interval_is_set_per_link(gcs: Client, rover: RoverSim) -> None:
     msg_id = mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT
-    # 5 Hz of vehicle time: 50 per wall second at 10x.
-    ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 200_000)
+    # 10 Hz of vehicle time on this link; the default is 4 Hz.
+    ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 100_000)
     assert ack.result == mav.MAV_RESULT_ACCEPTED
+    assert _interval_us(gcs, msg_id) == 100_000
     gcs.collect("GLOBAL_POSITION_INT", 0.1)
-    # Rates are read off the vehicle's own clock (time_boot_ms), which a loaded machine slows
-    # down together with the rover: the wall-clock count would not be.
-    assert _interval_ms(gcs.collect("GLOBAL_POSITION_INT", 1.0)) == pytest.approx(200, abs=30)
-    gcs.send(mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_GET_MESSAGE_INTERVAL, 0,
-                                              msg_id, 0, 0, 0, 0, 0, 0))  # fmt: skip
-    assert gcs.recv("MESSAGE_INTERVAL").interval_us == 200_000
+    # Loose bounds: a starved rover skips or bunches frames, but never turns 10 Hz into 4.
+    assert 7.0 <= _rate_hz(gcs.collect("GLOBAL_POSITION_INT", 1.0)) <= 13.0
     with Client(rover.port, sysid=250) as other:
+        # The other link keeps the default.
+        assert _interval_us(other, msg_id) == 250_000
         other.collect("GLOBAL_POSITION_INT", 0.1)
-        # The other link still has the default 4 Hz.
-        assert _interval_ms(other.collect("GLOBAL_POSITION_INT", 1.0)) == pytest.approx(
-            250, abs=30
-        )
+        assert 2.5 <= _rate_hz(other.collect("GLOBAL_POSITION_INT", 1.0)) <= 5.5
     ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, -1)
     assert ack.result == mav.MAV_RESULT_ACCEPTED
     gcs.collect("GLOBAL_POSITION_INT", 0.1)
