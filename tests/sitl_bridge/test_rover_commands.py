@@ -143,7 +143,8 @@ def test_request_data_stream_starts_and_stops_a_stream(gcs: Client) -> None:
     assert gcs.collect("ATTITUDE", 0.4) == []
     gcs.send(mav.MAVLink_request_data_stream_message(1, 1, mav.MAV_DATA_STREAM_EXTRA1, 2, 1))
     gcs.collect("ATTITUDE", 0.1)
-    assert 12 <= len(gcs.collect("ATTITUDE", 1.0)) <= 28
+    # 2 Hz of vehicle time, within loose bounds (see _rate_hz).
+    assert 1.2 <= _rate_hz(gcs.collect("ATTITUDE", 1.0)) <= 3.0
 
 
 def test_every_client_sees_the_whole_stream(gcs: Client, rover: RoverSim) -> None:

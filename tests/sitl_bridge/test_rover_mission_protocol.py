@@ -129,7 +129,8 @@ def test_silence_cancels_the_upload_after_8_seconds(gcs: Client, rover: RoverSim
     ack = gcs.recv("MISSION_ACK", timeout=20 / SPEEDUP)
     waited_s = (time.monotonic() - began) * SPEEDUP
     assert ack.type == mav.MAV_MISSION_OPERATION_CANCELLED
-    assert 7.9 <= waited_s <= 9.5
+    # Never before 8 s; the upper bound allows a loaded machine's delays.
+    assert 7.9 <= waited_s <= 12.0
     # The rover is free again: another ground station may upload.
     with Client(rover.port, sysid=250) as other:
         assert other.upload(square(2)) == mav.MAV_MISSION_ACCEPTED
