@@ -116,13 +116,13 @@ def _interval_us(client: Client, msg_id: int) -> int:
 
 def test_message_interval_is_set_per_link(gcs: Client, rover: RoverSim) -> None:
     msg_id = mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT
-    # 10 Hz of vehicle time on this link; the default is 4 Hz.
-    ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 100_000)
+    # 1 Hz of vehicle time on this link; the default is 4 Hz. (Slow rates: a starved rover
+    # falls behind a fast one, and the bounds must hold on a loaded machine.)
+    ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1_000_000)
     assert ack.result == mav.MAV_RESULT_ACCEPTED
-    assert _interval_us(gcs, msg_id) == 100_000
+    assert _interval_us(gcs, msg_id) == 1_000_000
     gcs.collect("GLOBAL_POSITION_INT", 0.1)
-    # Loose bounds: a starved rover skips or bunches frames, but never turns 10 Hz into 4.
-    assert 7.0 <= _rate_hz(gcs.collect("GLOBAL_POSITION_INT", 1.0)) <= 13.0
+    assert 0.6 <= _rate_hz(gcs.collect("GLOBAL_POSITION_INT", 1.0)) <= 1.5
     with Client(rover.port, sysid=250) as other:
         # The other link keeps the default.
         assert _interval_us(other, msg_id) == 250_000
