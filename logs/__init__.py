@@ -11,6 +11,7 @@ from logs._inspect import LogInfo, TimelineEvent, cat, export_tlog, info
 from logs._keys import KEY_BYTES, generate_key_file, read_key_file
 from logs._live import FoxgloveLive
 from logs._mavlink_decode import DecodedFrame, MavlinkStream
+from logs._mavlink_signing import enable_signing, refresh_signing_clock, signing_timestamp
 from logs._read import ChannelInfo, RecordedMessage, ordered_messages, read_messages
 from logs._record_process import Capture, RecordingReport, record, recording_metadata
 from logs._recorder import ChannelSpec, Recorder
@@ -67,6 +68,7 @@ __all__ = [
     "check_site",
     "config_json",
     "decode",
+    "enable_signing",
     "encode",
     "export_tlog",
     "free_tcp_endpoint",
@@ -82,7 +84,9 @@ __all__ = [
     "record",
     "recording_metadata",
     "recover",
+    "refresh_signing_clock",
     "replay",
     "schema_for",
+    "signing_timestamp",
     "suffix_of",
 ]

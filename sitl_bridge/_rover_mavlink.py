@@ -6,8 +6,11 @@ intervals (``SET_MESSAGE_INTERVAL`` and ``REQUEST_DATA_STREAM`` act on the link 
 ArduPilot's per-channel stream rates do). Replies to the mission protocol and to commands go to
 the link that asked; STATUSTEXT goes to all. A UDP destination (``--out``) is one more link.
 
-Each link has its own pymavlink ``MAVLink`` object (sequence numbers, parser), which is where
-MAVLink signing will attach (``MAVLink.signing``/``setup_signing``) per link.
+Each link has its own pymavlink ``MAVLink`` object (sequence numbers, parser). With a signing
+key (``RoverConfig.signing_key``, ``--signing-key``) every link signs what it sends and drops
+unsigned, badly signed and replayed frames before they reach the vehicle
+(:func:`logs.enable_signing`); the links share one table of stream timestamps, so a signed frame
+captured on one connection and replayed on another is still old.
 
 One thread runs everything with ``selectors``: no lock is needed, and the vehicle, the mission
 protocol and the links see one order of events. Vehicle time (physics, telemetry rates, the
@@ -32,7 +35,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from logs import SimClock
+from logs import SimClock, enable_signing, refresh_signing_clock
 from missions import ItemInt, MissionType, latlon_to_grid_m
 from planners import Georef, Grid
 from sitl_bridge._impairment import ImpairedQueue, Impairment
@@ -139,6 +142,8 @@ class RoverConfig:
     out_udp: tuple[str, int] | None = None
     impairment: Impairment = field(default_factory=Impairment)
     port: int | None = None  # None: 5760 + 10 * instance; 0: any free port
+    # The MAVLink 2 signing secret (32 bytes); kept out of repr so it never reaches a log.
+    signing_key: bytes | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         if not 0 <= self.instance <= 253:
@@ -152,6 +157,10 @@ class RoverConfig:
         if not (math.isfinite(self.arming_delay_s) and self.arming_delay_s >= 0):
             raise RoverConfigError(
                 option="arming_delay_s", value=self.arming_delay_s, reason="must be >= 0"
+            )
+        if self.signing_key is not None and len(self.signing_key) != 32:
+            raise RoverConfigError(
+                option="signing_key", value=len(self.signing_key), reason="must be 32 bytes"
             )
         if self.out_udp is not None and self.out_udp[0] != "127.0.0.1":
             raise RoverConfigError(
@@ -245,6 +254,8 @@ class RoverSim:
         self._last_pump = False
         self._links: dict[int, _Link] = {}
         self._link_ids = 0
+        self._streams: dict[tuple[int, int, int], int] = {}  # signing: last stamp per stream
+        self.frames_refused: dict[str, int] = {}  # signing: dropped frames by reason
         self._sel = selectors.DefaultSelector()
         self._listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         self._listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -279,11 +290,20 @@ class RoverSim:
             # One seeded generator per direction and link: the same run drops the same frames.
             rx = ImpairedQueue(imp, random.Random(f"{imp.seed}/{link_id}/rx"))
             tx = ImpairedQueue(imp, random.Random(f"{imp.seed}/{link_id}/tx"))
+        channel = _channel(self.sysid)
+        if self.config.signing_key is not None:
+            enable_signing(
+                channel,
+                self.config.signing_key,
+                link_id=link_id % 256,
+                streams=self._streams,
+                on_reject=self._refused,
+            )
         link = _Link(
             link_id=link_id,
             sock=sock,
             udp_peer=udp_peer,
-            channel=_channel(self.sysid),
+            channel=channel,
             rx=rx,
             tx=tx,
         )
@@ -294,6 +314,12 @@ class RoverSim:
         self._links[link_id] = link
         self._sel.register(sock, selectors.EVENT_READ, link_id)
         return link
+
+    def _refused(self, reason: str) -> None:
+        first = not self.frames_refused
+        self.frames_refused[reason] = self.frames_refused.get(reason, 0) + 1
+        if first:
+            log.warning("rover %d: refused a %s MAVLink frame (signing is on)", self.sysid, reason)
 
     def _close_link(self, link: _Link) -> None:
         if link.closed:
@@ -438,6 +464,7 @@ class RoverSim:
     def _send(self, link: _Link, msg: Any) -> None:
         if link.closed or len(link.outbuf) > MAX_BACKLOG_BYTES:
             return
+        refresh_signing_clock(link.channel)
         frame = msg.pack(link.channel)
         # pymavlink numbers frames in MAVLink.send(), not in pack(): a GCS counts lost frames
         # by this sequence.

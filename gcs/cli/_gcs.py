@@ -50,7 +50,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="time a vehicle pumps at a fire (default 30)")  # fmt: skip
     p.add_argument("--max-alert-age", type=float, default=300.0, metavar="S",
                    help="refuse alerts sensed longer ago than this (default 300)")  # fmt: skip
-    p.add_argument("--signing-key", metavar="FILE", help="MAVLink 2 signing key (64 hex)")
+    p.add_argument("--signing-key", metavar="FILE",
+                   help="MAVLink 2 signing key file (fireline keygen): sign commands, "
+                   "refuse unsigned telemetry")  # fmt: skip
     p.add_argument("--alert-keys", metavar="FILE",
                    help="JSON of sensor-node keys: refuse alerts not signed by one")  # fmt: skip
     p.add_argument("--log-level", default="INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
@@ -61,7 +63,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def run_gcs(args: argparse.Namespace) -> int:
     from gcs._app import GcsConfig, GroundControl, run_ground_control
     from gcs._errors import GcsError
-    from logs import DEFAULT_ENDPOINT, options_from_args
+    from logs import DEFAULT_ENDPOINT, LogError, options_from_args
     from planners import PLANNERS, Georef, Grid, PlanningError
 
     if args.planner not in PLANNERS:
@@ -96,6 +98,8 @@ def run_gcs(args: argparse.Namespace) -> int:
             return fail(str(exc))
     try:
         factory, created = _link_factory(args)
+    except LogError as exc:  # the signing key file
+        return fail(str(exc))
     except (ImportError, OSError, ValueError) as exc:
         return fail(f"cannot open vehicle links: {exc}")
     logging.basicConfig(
@@ -145,7 +149,9 @@ def _link_factory(args: argparse.Namespace) -> tuple[Any, Any]:
     # Imported by name: the link is another part of the build (gcs.link), plugged in here.
     link: Any = importlib.import_module("gcs.link")
 
-    key = link.load_signing_key(args.signing_key) if args.signing_key else None
+    from logs import read_key_file
+
+    key = read_key_file(args.signing_key) if args.signing_key else None
     holder: list[Any] = []
 
     def on_frame(direction: str, sysid: int, frame: bytes) -> None:

@@ -52,7 +52,9 @@ def _connect_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--sysid", type=int, help="the vehicle's system id (default: the first heard)")
     p.add_argument(
-        "--signing-key", metavar="FILE", help="MAVLink 2 signing key (32 bytes, hex or passphrase)"
+        "--signing-key",
+        metavar="FILE",
+        help="MAVLink 2 signing key file (64 hex, mode 600: fireline keygen)",
     )
     p.add_argument(
         "--timeout", type=float, default=10.0, metavar="S", help="wait this long for the vehicle"
@@ -160,7 +162,8 @@ def _run(args: argparse.Namespace, body: Callable[[Any], Any]) -> int:
 async def _session(args: argparse.Namespace, body: Callable[[Any], Any]) -> int:
     from contextlib import ExitStack
 
-    from gcs.link import connect, load_signing_key
+    from gcs.link import connect
+    from logs import read_key_file
 
     with ExitStack() as stack:
         on_frame = None
@@ -177,7 +180,7 @@ async def _session(args: argparse.Namespace, body: Callable[[Any], Any]) -> int:
 
             async with MavsdkMissionRaw(args.connect, timeout_s=args.timeout) as client:
                 return int(await body(client))
-        key = load_signing_key(args.signing_key) if args.signing_key else None
+        key = read_key_file(args.signing_key) if args.signing_key else None
         async with connect(
             args.connect,
             sysid=args.sysid,

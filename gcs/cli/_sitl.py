@@ -73,6 +73,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--duplicate", type=float, default=0.0, metavar="P")
     p.add_argument("--reorder", type=float, default=0.0, metavar="P")
     p.add_argument("--impair-seed", type=int, default=0, metavar="N")
+    p.add_argument(
+        "--signing-key",
+        metavar="FILE",
+        help="MAVLink 2 signing key file (fireline keygen): sign telemetry, ignore unsigned, "
+        "badly signed and replayed commands and missions",
+    )
     p.add_argument("--no-zenoh", action="store_true", help="do not join Zenoh at all")
     p.add_argument(
         "--attach",
@@ -85,7 +91,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run_sitl(args: argparse.Namespace) -> int:
-    from logs import SimClock, options_from_args
+    from logs import LogError, SimClock, options_from_args, read_key_file
     from planners import Georef, Grid, PlanningError
     from sitl_bridge import ACKERMANN, SKID_STEER, Impairment, RoverConfig, RoverError
     from sitl_bridge._rover_process import run_rover
@@ -140,6 +146,7 @@ def run_sitl(args: argparse.Namespace) -> int:
             out_udp=args.out,
             impairment=impairment,
             port=args.port,
+            signing_key=read_key_file(args.signing_key) if args.signing_key else None,
             **extra,
         )
         clock = SimClock(
@@ -150,10 +157,14 @@ def run_sitl(args: argparse.Namespace) -> int:
 
         def ready(sim: object) -> None:
             port = getattr(sim, "port", None)
-            print(f"fireline sitl: rover sysid {config.sysid} on tcp:127.0.0.1:{port}", flush=True)
+            signed = ", signed" if config.signing_key is not None else ""
+            print(
+                f"fireline sitl: rover sysid {config.sysid} on tcp:127.0.0.1:{port}{signed}",
+                flush=True,
+            )
 
         return run_rover(config, clock, zenoh=zenoh, on_ready=ready)
-    except (RoverError, PlanningError, ValueError, OSError) as exc:
+    except (RoverError, PlanningError, LogError, ValueError, OSError) as exc:
         print(f"fireline sitl: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
 

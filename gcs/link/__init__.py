@@ -7,7 +7,7 @@
 
 from gcs.link._codec import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from gcs.link._connection import Connection, parse_connection
-from gcs.link._link import FakeLink, Link, MavlinkLink, load_signing_key
+from gcs.link._link import FakeLink, Link, MavlinkLink
 from gcs.link._mavsdk import MavsdkMissionRaw, mavsdk_url
 from gcs.link._messages import (
     GotAck,
@@ -77,7 +77,6 @@ __all__ = [
     "compare_items",
     "connect",
     "last_driven",
-    "load_signing_key",
     "mavsdk_url",
     "mode_name",
     "mode_number",

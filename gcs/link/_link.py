@@ -14,23 +14,19 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import hashlib
 import random
 import socket
 import threading
-import time
-from pathlib import Path
 from types import TracebackType
 from typing import Any, Protocol, Self
 
 from gcs._errors import LinkError
 from gcs.link._codec import GCS_COMPONENT_ID, GCS_SYSTEM_ID, Message, new_mavlink
 from gcs.link._connection import Connection, parse_connection
+from logs import enable_signing, refresh_signing_clock
 
 _READ_TIMEOUT_S = 0.2  # how often the reader thread looks at the stop flag
 _RECONNECT_S = 0.5
-# MAVLink 2 signing timestamps count 10 us since 2015-01-01 (the MAVLink signing spec).
-_SIGNING_EPOCH_S = 1420070400
 
 
 class Link(Protocol):
@@ -46,38 +42,6 @@ class Link(Protocol):
     async def recv(self) -> Message: ...
 
     def close(self) -> None: ...
-
-
-def load_signing_key(path: str | Path) -> bytes:
-    """A MAVLink 2 signing key from a file: 32 raw bytes, 64 hex digits, or a passphrase
-    (hashed with SHA-256, as MAVProxy's ``signing setup`` does).
-
-    Raises :class:`LinkError` if the file cannot be read or is empty.
-    """
-    try:
-        data = Path(path).read_bytes()
-    except OSError as exc:
-        raise LinkError(connection=str(path), reason=f"cannot read signing key: {exc}") from None
-    if len(data) == 32:
-        return data
-    text = data.strip()
-    if not text:
-        raise LinkError(connection=str(path), reason="the signing key file is empty")
-    try:
-        if len(text) == 64:
-            return bytes.fromhex(text.decode("ascii"))
-    except (UnicodeDecodeError, ValueError):
-        pass
-    return hashlib.sha256(text).digest()
-
-
-def _setup_signing(mav: Any, key: bytes, link_id: int = 0) -> None:
-    mav.signing.secret_key = key
-    mav.signing.link_id = link_id
-    mav.signing.sign_outgoing = True
-    # The timestamp must not go backwards between sessions with the same key; wall time is
-    # the spec's choice here (this is a wire field, not a timeout).
-    mav.signing.timestamp = int((time.time() - _SIGNING_EPOCH_S) * 100_000)
 
 
 class _Closed:
@@ -105,14 +69,12 @@ class MavlinkLink:
         self.connection: Connection = parse_connection(connection)
         self._mav = new_mavlink(system=system, component=component)
         self._parser = new_mavlink(system=system, component=component)
+        self.frames_refused: dict[str, int] = {}  # by reason, when signing is on
         if signing_key is not None:
-            _setup_signing(self._mav, signing_key)
-            # Accept the vehicle's frames signed with the same key; unsigned ones are also
-            # accepted so a vehicle that does not sign still talks (ArduPilot does the same
-            # on a link whose key it has not been given).
-            _setup_signing(self._parser, signing_key)
-            self._parser.signing.sign_outgoing = False
-            self._parser.signing.allow_unsigned_callback = lambda _mav, _msgid: True
+            # With a key, only the vehicle's correctly signed, fresh frames are telemetry:
+            # unsigned, badly signed and replayed frames are dropped and counted.
+            enable_signing(self._mav, signing_key)
+            enable_signing(self._parser, signing_key, on_reject=self._refused)
         self._queue: asyncio.Queue[Message | _Closed] = asyncio.Queue()
         self._loop: asyncio.AbstractEventLoop | None = None
         self._stop = threading.Event()
@@ -129,6 +91,10 @@ class MavlinkLink:
     @property
     def name(self) -> str:
         return self.connection.text
+
+    def _refused(self, reason: str) -> None:
+        # The reader thread; a dict update under the GIL, read by tests and status.
+        self.frames_refused[reason] = self.frames_refused.get(reason, 0) + 1
 
     async def open(self) -> Self:
         """Open the connection and start the reader thread; raises :class:`LinkError`."""
@@ -250,6 +216,7 @@ class MavlinkLink:
     # -- the loop side -------------------------------------------------------------------------
 
     def send(self, msg: Message) -> bytes:
+        refresh_signing_clock(self._mav)
         buf = bytes(msg.pack(self._mav))
         self._mav.seq = (self._mav.seq + 1) % 256
         try:

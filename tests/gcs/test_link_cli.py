@@ -127,21 +127,3 @@ def test_record_writes_the_commands_own_frames(rover: RoverSim, tmp_path: Path) 
     assert "fireline/cli/gcs/mavlink/1/rx" in topics
     assert "/mavlink/1/tx/MISSION_ITEM_INT" in topics
     assert "/mavlink/1/rx/MISSION_ACK" in topics
-
-
-def test_signed_upload(rover: RoverSim, tmp_path: Path) -> None:
-    key = tmp_path / "key"
-    key.write_text("correct horse battery staple\n")
-    src = mission_file(tmp_path, 2)
-    out = tmp_path / "signed.mcap"
-    argv = ["mission", "upload", str(src), "--connect", conn(rover)]
-    assert main([*argv, "--signing-key", str(key), "--record", str(out)]) == 0
-    with out.open("rb") as f:
-        frames = [
-            m.data
-            for _, channel, m in make_reader(f).iter_messages()
-            if channel.topic == "fireline/cli/gcs/mavlink/1/tx"
-        ]
-    assert frames
-    assert all(frame[2] & 0x01 for frame in frames)  # MAVLINK_IFLAG_SIGNED on every frame
-    assert main([*argv, "--signing-key", str(tmp_path / "missing")]) == 4

@@ -8,7 +8,6 @@ import os
 import socket
 import threading
 import time
-from pathlib import Path
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as m
@@ -21,7 +20,6 @@ from gcs.link import (
     MavlinkLink,
     MavlinkVehicle,
     ZenohMirror,
-    load_signing_key,
     mavsdk_url,
     parse_connection,
 )
@@ -69,25 +67,6 @@ def test_bad_connection_strings_say_what_is_expected(text: str) -> None:
 def test_mavsdk_spelling() -> None:
     assert mavsdk_url("udpout:127.0.0.1:14551") == "udpout://127.0.0.1:14551"
     assert mavsdk_url("serial:/dev/ttyUSB0:115200") == "serial:///dev/ttyUSB0:115200"
-
-
-def test_signing_keys(tmp_path: Path) -> None:
-    raw = tmp_path / "raw"
-    raw.write_bytes(bytes(range(32)))
-    hexed = tmp_path / "hex"
-    hexed.write_text(bytes(range(32)).hex() + "\n")
-    phrase = tmp_path / "phrase"
-    phrase.write_text("fireline\n")
-    assert load_signing_key(raw) == bytes(range(32))
-    assert load_signing_key(hexed) == bytes(range(32))
-    assert len(load_signing_key(phrase)) == 32
-    assert load_signing_key(phrase) != load_signing_key(raw)
-    empty = tmp_path / "empty"
-    empty.write_text("  \n")
-    with pytest.raises(LinkError, match="empty"):
-        load_signing_key(empty)
-    with pytest.raises(LinkError, match="cannot read"):
-        load_signing_key(tmp_path / "absent")
 
 
 def _heartbeat(mav: object) -> bytes:
