@@ -5,6 +5,7 @@ inspection and replay.
 of keys and schemas.
 """
 
+from logs._alert_keys import AlertSigner, alert_mac, canonical, read_alert_keys, sign_alert
 from logs._clock import SimClock
 from logs._errors import KeyFileError, LogError, PayloadError, RecordingError
 from logs._inspect import LogInfo, TimelineEvent, cat, export_tlog, info
@@ -42,6 +43,7 @@ __all__ = [
     "KEY_BYTES",
     "MAX_PAYLOAD_BYTES",
     "PREFIX",
+    "AlertSigner",
     "Capture",
     "ChannelInfo",
     "ChannelSpec",
@@ -63,6 +65,8 @@ __all__ = [
     "TimelineEvent",
     "ZenohOptions",
     "add_zenoh_arguments",
+    "alert_mac",
+    "canonical",
     "cat",
     "catalogue",
     "check_site",
@@ -79,6 +83,7 @@ __all__ = [
     "open_session",
     "options_from_args",
     "ordered_messages",
+    "read_alert_keys",
     "read_key_file",
     "read_messages",
     "record",
@@ -87,6 +92,7 @@ __all__ = [
     "refresh_signing_clock",
     "replay",
     "schema_for",
+    "sign_alert",
     "signing_timestamp",
     "suffix_of",
 ]

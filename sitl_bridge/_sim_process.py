@@ -25,6 +25,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -105,6 +106,9 @@ class SimProcess:
         Site and endpoints of the Zenoh session.
     clock : logs.SimClock
         The drill's shared clock.
+    sign_alert : callable, optional
+        Adds a node's signature to each alert before it is sent (:class:`logs.AlertSigner`);
+        None sends alerts unsigned.
     """
 
     def __init__(
@@ -114,10 +118,12 @@ class SimProcess:
         config: SimConfig,
         options: logs.ZenohOptions,
         clock: logs.SimClock,
+        sign_alert: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
     ) -> None:
         import zenoh
 
         self.config, self.options, self.clock = config, options, clock
+        self._sign_alert = sign_alert
         self.site = options.site
         self.world = World.create(
             terrain, seed=config.seed, fire=config.fire, wind=config.wind, pump=config.pump
@@ -363,6 +369,8 @@ class SimProcess:
             if payload is None:
                 net.mark_undeliverable(i, now_s=now_s)
                 continue
+            if self._sign_alert is not None:
+                payload = self._sign_alert(payload)
             suffix = f"wsan/alerts/{payload['x']}/{payload['y']}"
             data = logs.encode(suffix, payload, validate=False)
             self.session.put(self._key(suffix), data, congestion_control=block, priority=high)

@@ -83,6 +83,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--relay", choices=("cluster_head", "corner", "direct"), default="cluster_head")
     for flag, default, metavar, help_ in _NUMBERS:
         p.add_argument(flag, type=float, default=default, metavar=metavar, help=help_)
+    p.add_argument(
+        "--alert-keys",
+        metavar="FILE",
+        help="JSON of sensor-node keys (the file given to fireline gcs --alert-keys): "
+        "each node signs its alerts with its own key, or the file's shared key",
+    )
     logs.add_zenoh_arguments(p)
     p.set_defaults(run=run_sim)
 
@@ -128,7 +134,10 @@ def run_sim(args: argparse.Namespace) -> int:
             else logs.SimClock(epoch_ns=args.epoch_ns, speedup=args.speedup)
         )
         options = logs.options_from_args(args)
-    except (PlanningError, ValueError, FileNotFoundError) as exc:
+        signer = (
+            logs.AlertSigner(logs.read_alert_keys(args.alert_keys)) if args.alert_keys else None
+        )
+    except (PlanningError, ValueError, FileNotFoundError, logs.LogError) as exc:
         return fail(str(exc))
     for x, y, _ in args.ignite:
         if not (0 <= x < terrain.width and 0 <= y < terrain.height):
@@ -139,7 +148,9 @@ def run_sim(args: argparse.Namespace) -> int:
     stop = threading.Event()
     previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        with SimProcess(terrain, config=config, options=options, clock=clock) as sim:
+        with SimProcess(
+            terrain, config=config, options=options, clock=clock, sign_alert=signer
+        ) as sim:
             print(
                 f"fireline sim: {terrain.width} x {terrain.height} cells, "
                 f"{sim.network.size} nodes, site {options.site!r}, speed-up {clock.speedup:g}",
