@@ -72,10 +72,6 @@ def read_alert_keys(path: str | Path) -> dict[str, bytes]:
         raise KeyFileError(path=str(p), reason=f"not JSON ({exc})") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise KeyFileError(path=str(p), reason=f"cannot read: {exc}") from None
-    if mode & (stat.S_IRWXG | stat.S_IRWXO):
-        raise KeyFileError(
-            path=str(p), reason=f"mode {stat.S_IMODE(mode):o} lets others read it; chmod 600"
-        )
     if not isinstance(raw, dict) or not raw:
         raise KeyFileError(path=str(p), reason="expected an object of key id -> 64 hex")
     keys = {}
@@ -83,6 +79,11 @@ def read_alert_keys(path: str | Path) -> dict[str, bytes]:
         if not isinstance(secret, str) or not _HEX64.match(secret):
             raise KeyFileError(path=str(p), reason=f"key {key_id!r} is not 64 hex characters")
         keys[str(key_id)] = bytes.fromhex(secret)
+    # Checked last: a malformed file is reported as such whatever its mode.
+    if mode & (stat.S_IRWXG | stat.S_IRWXO):
+        raise KeyFileError(
+            path=str(p), reason=f"mode {stat.S_IMODE(mode):o} lets others read it; chmod 600"
+        )
     return keys
 
 

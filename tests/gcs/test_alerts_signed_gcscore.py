@@ -26,13 +26,15 @@ def alert(x: int, y: int) -> dict[str, object]:
 def test_keys_file_errors_are_named(tmp_path: Path) -> None:
     path = tmp_path / "keys.json"
     path.write_text(json.dumps({"3,4": "ab"}))
-    path.chmod(0o600)  # a keys file others can read is refused too
     with pytest.raises(ValueError, match="key '3,4' is not 64 hex"):
         NodeKeys.from_file(str(path))
     path.write_text("[")
     with pytest.raises(ValueError, match="not JSON"):
         NodeKeys.from_file(str(path))
     path.write_text(json.dumps({"site": SITE_KEY.hex()}))
+    with pytest.raises(ValueError, match="chmod 600"):
+        NodeKeys.from_file(str(path))  # a keys file others can read is refused
+    path.chmod(0o600)
     assert NodeKeys.from_file(str(path)).keys == {"site": SITE_KEY}
 
 

@@ -23,7 +23,7 @@ from tests.gcs._gcscore_harness import SITE, alert_payload, running_gcs
 from tests.gcs._gcscore_rover import FakeRover
 
 FIRE = (3, 4)
-TRAP = (9, 9)
+TRAP = (11, 11)  # 8 cells from the fire: the fire cannot reach it during the test
 
 
 def keys_file(tmp_path: Path, keys: dict[str, bytes]) -> Path:
@@ -76,8 +76,8 @@ def test_sim_signed_alerts_dispatch_and_a_forged_one_does_not(
                 await asyncio.to_thread(thread.join, 30.0)
                 sim.close()
             cells = {c for i in h.gcs.book.all() for c in i.cells}
-            assert FIRE in cells or any(abs(x - FIRE[0]) <= 1 and abs(y - FIRE[1]) <= 1
-                                        for x, y in cells)  # fmt: skip
+            # The real fire's cells (it may have spread a little before its first alert).
+            assert cells and all(max(abs(x - FIRE[0]), abs(y - FIRE[1])) <= 4 for x, y in cells)
             assert TRAP not in cells
             assert h.gcs.intake.counts["accepted"] >= 1
             assert h.gcs.intake.counts["forged"] == 2

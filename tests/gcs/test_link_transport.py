@@ -1,5 +1,5 @@
 """The transports: connection strings, TCP reconnection, UDP in and out, serial (a pty),
-signing keys, the Zenoh frame mirror, and the package's exports."""
+the Zenoh frame mirror, and the package's exports."""
 
 from __future__ import annotations
 
