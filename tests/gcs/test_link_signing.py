@@ -158,3 +158,21 @@ def test_bad_key_files_are_refused_before_connecting(
     for path, reason in ((loose, "chmod 600"), (phrase, "64 hex"), (tmp_path / "no", "no such")):
         assert main([*argv, str(path)]) == 1
         assert reason in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["gcs", "sitl"])
+def test_ground_control_and_the_rover_refuse_a_readable_key_file(
+    command: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    loose = tmp_path / "loose.key"
+    loose.write_text("cd" * 32 + "\n")
+    os.chmod(loose, 0o640)
+    argv = {
+        "gcs": ["gcs", "--map", "tests/data/movingai/arena2.map", "--vehicle",
+                "tcp:127.0.0.1:9"],
+        "sitl": ["sitl", "--port", "0", "--no-zenoh"],
+    }[command]  # fmt: skip
+    assert main([*argv, "--signing-key", str(loose)]) == 1
+    err = capsys.readouterr().err
+    assert "chmod 600" in err
+    assert "cd" * 32 not in err  # the secret is not echoed back
