@@ -5,12 +5,14 @@ inspection and replay.
 of keys and schemas.
 """
 
+from logs._alert_keys import AlertSigner, alert_mac, canonical, read_alert_keys, sign_alert
 from logs._clock import SimClock
 from logs._errors import KeyFileError, LogError, PayloadError, RecordingError
 from logs._inspect import LogInfo, TimelineEvent, cat, export_tlog, info
 from logs._keys import KEY_BYTES, generate_key_file, read_key_file
 from logs._live import FoxgloveLive
 from logs._mavlink_decode import DecodedFrame, MavlinkStream
+from logs._mavlink_signing import enable_signing, refresh_signing_clock, signing_timestamp
 from logs._read import ChannelInfo, RecordedMessage, ordered_messages, read_messages
 from logs._record_process import Capture, RecordingReport, record, recording_metadata
 from logs._recorder import ChannelSpec, Recorder
@@ -41,6 +43,7 @@ __all__ = [
     "KEY_BYTES",
     "MAX_PAYLOAD_BYTES",
     "PREFIX",
+    "AlertSigner",
     "Capture",
     "ChannelInfo",
     "ChannelSpec",
@@ -62,11 +65,14 @@ __all__ = [
     "TimelineEvent",
     "ZenohOptions",
     "add_zenoh_arguments",
+    "alert_mac",
+    "canonical",
     "cat",
     "catalogue",
     "check_site",
     "config_json",
     "decode",
+    "enable_signing",
     "encode",
     "export_tlog",
     "free_tcp_endpoint",
@@ -77,12 +83,16 @@ __all__ = [
     "open_session",
     "options_from_args",
     "ordered_messages",
+    "read_alert_keys",
     "read_key_file",
     "read_messages",
     "record",
     "recording_metadata",
     "recover",
+    "refresh_signing_clock",
     "replay",
     "schema_for",
+    "sign_alert",
+    "signing_timestamp",
     "suffix_of",
 ]

@@ -32,6 +32,9 @@ def test_keys_file_errors_are_named(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="not JSON"):
         NodeKeys.from_file(str(path))
     path.write_text(json.dumps({"site": SITE_KEY.hex()}))
+    with pytest.raises(ValueError, match="chmod 600"):
+        NodeKeys.from_file(str(path))  # a keys file others can read is refused
+    path.chmod(0o600)
     assert NodeKeys.from_file(str(path)).keys == {"site": SITE_KEY}
 
 
