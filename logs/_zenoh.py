@@ -124,7 +124,13 @@ def add_zenoh_arguments(parser: Any, *, mode: Mode = "peer") -> None:
         help="Zenoh endpoint to listen on (repeatable; default tcp/127.0.0.1:<free port>)",
     )
     parser.add_argument("--zenoh-config", metavar="FILE", help="Zenoh JSON5 configuration file")
-    parser.set_defaults(zenoh_mode=mode)
+    # A part on another machine joins a router as a client: no listening, no peer links.
+    parser.add_argument(
+        "--zenoh-mode",
+        choices=("peer", "client"),
+        default=mode,
+        help=f"Zenoh mode (default {mode}; client: only through the --connect router)",
+    )
 
 
 def options_from_args(args: Any, *, mode: Mode | None = None) -> ZenohOptions:
