@@ -44,6 +44,6 @@ def test_bench_refuses_a_directory_without_scenarios(tmp_path: Path, capsys) -> 
     assert "no .map.scen files" in capsys.readouterr().err
 
 
-def test_bench_needs_a_benchmark_name() -> None:
+def test_bench_refuses_an_unknown_benchmark_option() -> None:
     with pytest.raises(SystemExit):
-        main(["bench"])
+        main(["bench", "planners", "--no-such-option"])

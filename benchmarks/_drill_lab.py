@@ -1,0 +1,416 @@
+"""A drill for benchmarks: the drill's parts, with ground control in this process.
+
+The simulator, the recorder and one rover per vehicle run as their own ``fireline`` processes
+(the drill's supervisor starts and stops them), joined by a Zenoh router this process opens on
+loopback. Ground control runs here, as ``fireline gcs`` runs it (``run_ground_control`` with the
+real MAVLink link over TCP), so that a benchmark can read its decision timings and swap its
+assignment rule -- neither of which the ``fireline gcs`` process publishes. Ignitions go through
+``sim/cmd/ignite`` as in ``fireline drill``; the fire is watched on ``sim/world`` and
+``gcs/incidents`` (the drill's observer).
+
+Used by ``forest_scale.py`` and ``outcome.py``; not a benchmark itself.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import importlib
+import json
+import logging
+import math
+import os
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from gcs._app import GcsConfig, GroundControl, run_ground_control
+from gcs._dispatch import Assignment, AssignmentRule, DispatchProblem, nearest_by_path_cost
+from gcs.cli._supervisor import Supervisor
+from logs import SimClock, ZenohOptions, free_tcp_endpoint, key, open_session, suffix_of
+from missions import cell_to_latlon
+from planners import Georef, Grid
+from sitl_bridge._forest import generate_forest
+
+Cell = tuple[int, int]
+ORIGIN = (-35.363261, 149.165230)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LabDrill:
+    """One drill: the map, the vehicles, the fires, the fire's physics and the clock."""
+
+    width: int
+    height: int
+    map_seed: int
+    obstacle_density: float = 0.12
+    cell_size_m: float = 10.0
+    vehicles: tuple[Cell, ...]
+    ignitions: tuple[tuple[Cell, float], ...]  # (cell, drill seconds after ready)
+    wind_m_s: float = 2.0
+    wind_from_deg: float = 225.0
+    seed: int = 1
+    speedup: float = 30.0
+    horizon_s: float = 1800.0
+    fire_step_s: float = 60.0
+    burn_time_s: float = 60.0
+    pump_reach_m: float = 40.0
+    extinguish_time_s: float = 5.0
+    pumping_s: float = 30.0
+    planner: str = "auto"
+    record: bool = True
+
+
+@dataclass(slots=True)
+class LabResult:
+    outcome: str  # "all out", "horizon", or "failed: ..."
+    drill_s: float
+    wall_s: float
+    ever_burning: int
+    burnt: int
+    burning_at_end: int
+    incidents: list[dict[str, Any]]
+    decision_ms: list[float]
+    accepted: list[dict[str, Any]]  # per dispatch: alert->accepted ms, items
+    peak_rss_mib: float
+    rss_by_part_mib: dict[str, float]
+    world_rows: list[tuple[float, int, int]] = field(default_factory=list)
+    # Drill clock minus the world's own time, sampled as the world arrives (sim seconds).
+    world_lag_s: list[float] = field(default_factory=list)
+    # Ground control's alert intake: outcomes counted, and the deepest its queue got.
+    alert_counts: dict[str, int] = field(default_factory=dict)
+    alert_backlog_max: int = 0
+
+
+def straight_line(problem: DispatchProblem) -> tuple[Assignment, ...]:
+    """Greedy on straight-line distance, vehicle cell to the fire's nearest cell.
+
+    The peer of ground control's own rule (planned path cost): the same greedy order, but by
+    the crow's distance, ignoring walls and water. A pick the planner cannot reach falls to
+    the next pair.
+    """
+    pairs = sorted(
+        (
+            min(math.dist(problem.vehicle_cells[v], c) for c in problem.incident_cells[i]),
+            k,
+            v,
+            i,
+        )
+        for k, i in enumerate(problem.incidents)
+        for v in problem.vehicles
+    )
+    taken_v: set[int] = set()
+    taken_i: set[str] = set()
+    out: list[Assignment] = []
+    for _, _, v, i in pairs:
+        if v in taken_v or i in taken_i or problem.cost(v, i) is None:
+            continue
+        taken_v.add(v)
+        taken_i.add(i)
+        out.append(Assignment(sysid=v, incident=i))
+    return tuple(out)
+
+
+RULES: dict[str, AssignmentRule] = {
+    "path_cost": nearest_by_path_cost,
+    "straight_line": straight_line,
+}
+
+
+@dataclass
+class _World:
+    """The fire as ``sim/world`` shows it, parsed lightly.
+
+    The drill's observer validates every payload against its schema; here it would run on
+    Zenoh's threads, in ground control's process, on payloads of thousands of cells, and
+    take the GIL from the ground control being measured. The incidents come from ground
+    control's own book instead.
+    """
+
+    site: str
+    lock: threading.Lock = field(default_factory=threading.Lock)
+    world: dict[str, Any] = field(default_factory=dict)
+    ever_burning: set[Cell] = field(default_factory=set)
+    growth: list[tuple[float, int, int]] = field(default_factory=list)
+
+    def on_sample(self, sample: Any) -> None:
+        if suffix_of(self.site, str(sample.key_expr)) != "sim/world":
+            return
+        obj = json.loads(bytes(sample.payload.to_bytes()))
+        with self.lock:
+            self.world = obj
+            self.ever_burning.update((c[0], c[1]) for c in obj["burning"])
+            burning = obj.get("burning_count", len(obj["burning"]))
+            self.growth.append((obj["sim_s"], burning, obj.get("burnt_count", 0)))
+
+
+def _rss_mib(pid: int) -> float:
+    with contextlib.suppress(OSError):
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    return 0.0
+
+
+def write_map(drill: LabDrill, path: Path) -> Path:
+    keep = [*drill.vehicles, *(c for c, _ in drill.ignitions)]
+    path.write_text(
+        generate_forest(
+            drill.width,
+            drill.height,
+            seed=drill.map_seed,
+            obstacle_density=drill.obstacle_density,
+            clear=keep,
+        ),
+        encoding="ascii",
+    )
+    return path
+
+
+def run_lab(
+    drill: LabDrill,
+    run_dir: Path,
+    *,
+    rule: AssignmentRule = nearest_by_path_cost,
+    progress: Callable[[str], None] | None = None,
+    ready_timeout_s: float = 180.0,
+) -> LabResult:
+    """Run one drill to its end (every fire out and seen out) or its horizon."""
+    return asyncio.run(_run(drill, run_dir, rule, progress, ready_timeout_s))
+
+
+async def _run(
+    drill: LabDrill,
+    run_dir: Path,
+    rule: AssignmentRule,
+    progress: Callable[[str], None] | None,
+    ready_timeout_s: float,
+) -> LabResult:
+    site = "lab"
+    run_dir.mkdir(parents=True, exist_ok=True)
+    # A fresh ground control: no incidents restored from an earlier run in this folder.
+    (run_dir / "gcs-state.json").unlink(missing_ok=True)
+    map_path = write_map(drill, run_dir / "forest.map")
+    georef = Georef(
+        origin_lat_deg=ORIGIN[0], origin_lon_deg=ORIGIN[1], cell_size_m=drill.cell_size_m
+    )
+    grid = await asyncio.to_thread(Grid.from_file, str(map_path), georef=georef)
+    clock = SimClock(speedup=drill.speedup)
+    router = free_tcp_endpoint()
+    session = await asyncio.to_thread(
+        open_session, ZenohOptions(site=site, mode="router", listen=(router,))
+    )
+    observer = _World(site=site)
+    subs = [session.declare_subscriber(key(site, "sim/world"), observer.on_sample)]
+    common = ["--site", site, "--zenoh-mode", "client", "--connect", router]
+    tclock = ["--speedup", f"{drill.speedup:g}", "--epoch-ns", str(clock.epoch_ns)]
+    geo = ["--map", str(map_path), f"--origin={ORIGIN[0]},{ORIGIN[1]}",
+           "--cell-size", f"{drill.cell_size_m:g}"]  # fmt: skip
+    wall0 = time.monotonic()
+    rss_peak = 0.0
+    rss_parts: dict[str, float] = {}
+    decision_ms: list[float] = []
+    accepted: list[dict[str, Any]] = []
+    outcome = "horizon"
+    ignited: list[tuple[Cell, float]] = []
+    perf_to_wall = time.time_ns() - time.perf_counter_ns()
+    world_lag: list[float] = []
+    ready_s = 0.0
+    incidents: list[dict[str, Any]] = []
+    alert_counts: dict[str, int] = {}
+    backlog = 0
+    # Ground control's log beside the parts' logs (it runs here, not as a child).
+    (run_dir / "logs").mkdir(parents=True, exist_ok=True)
+    handler = logging.FileHandler(run_dir / "logs" / "gcs.log")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(name)s %(levelname)s %(message)s"))
+    gcs_log = logging.getLogger("gcs")
+    gcs_log.addHandler(handler)
+    gcs_log.setLevel(logging.INFO)
+    gcs_log.propagate = False
+    with Supervisor(run_dir / "logs") as sup:
+        if drill.record:
+            sup.start("record", ["record", *common, "--out", str(run_dir / "drill.mcap")])
+        sup.start(
+            "sim",
+            ["sim", *common, *tclock, "--map", str(map_path),
+             "--cell-size", f"{drill.cell_size_m:g}", "--seed", str(drill.seed),
+             "--step", f"{drill.fire_step_s:g}", "--burn-time", f"{drill.burn_time_s:g}",
+             "--pump-reach", f"{drill.pump_reach_m:g}",
+             "--extinguish-time", f"{drill.extinguish_time_s:g}",
+             "--wind", f"{drill.wind_m_s:g},{drill.wind_from_deg:g}"],
+        )  # fmt: skip
+        connections = []
+        for i, cell in enumerate(drill.vehicles):
+            port = int(free_tcp_endpoint().rsplit(":", 1)[1])
+            lat, lon = cell_to_latlon(georef, cell)
+            sup.start(
+                f"sitl{i}",
+                ["sitl", "-I", str(i), "--port", str(port), f"--home={lat:.7f},{lon:.7f},0,0",
+                 *common, *tclock, *geo],
+            )  # fmt: skip
+            connections.append(f"tcp:127.0.0.1:{port}")
+        link: Any = importlib.import_module("gcs.link")
+        config = GcsConfig(
+            grid=grid,
+            connections=tuple(connections),
+            zenoh=ZenohOptions(site=site, mode="client", connect=(router,)),
+            planner=drill.planner,
+            state_file=str(run_dir / "gcs-state.json"),
+            extinguish_s=drill.pumping_s,
+        )
+        ready: asyncio.Future[GroundControl] = asyncio.get_running_loop().create_future()
+        gcs_task = asyncio.create_task(
+            run_ground_control(
+                config,
+                lambda c: link.connect(c),
+                rule=rule,
+                started=lambda g: ready.done() or ready.set_result(g),
+            )
+        )
+        try:
+            gcs = await asyncio.wait_for(asyncio.shield(ready), ready_timeout_s)
+            deadline = time.monotonic() + ready_timeout_s
+            # Ready: every vehicle linked, and the simulator publishing its world.
+            while not all(t.state.link == "ok" for t in gcs.vehicles.values()) or not (
+                observer.world
+            ):
+                _check(sup)
+                if time.monotonic() > deadline:
+                    raise TimeoutError("the vehicles never linked")
+                await asyncio.sleep(0.2)
+            ready_s = clock.sim_s()
+            events = sorted((ready_s + at, c) for c, at in drill.ignitions)
+            seen_timings = 0
+            last_world = None
+            last_print = 0.0
+            last_rss = 0.0
+            while True:
+                _check(sup)
+                now = clock.sim_s()
+                while events and events[0][0] <= now:
+                    _, cell = events.pop(0)
+                    reply = await asyncio.to_thread(_ignite, session, site, cell)
+                    if not reply or not reply.get("ok"):
+                        raise RuntimeError(f"the simulator refused to ignite {cell}: {reply}")
+                    ignited.append((cell, now))
+                timings = list(gcs.timings)
+                for t in timings[seen_timings:]:
+                    if not t.received_perf_ns:
+                        continue  # an incident restored from a state file: no alert timed
+                    mission = gcs.vehicles[t.sysid].mission
+                    decision_ms.append(t.latency_s * 1e3)
+                    accepted.append(
+                        {
+                            "incident": t.incident,
+                            "sysid": t.sysid,
+                            "received_wall_ns": t.received_perf_ns + perf_to_wall,
+                            "items": len(mission.items) if mission else None,
+                        }
+                    )
+                seen_timings = len(timings)
+                with observer.lock:
+                    w_now = observer.world.get("sim_s")
+                if w_now is not None and w_now != last_world:
+                    world_lag.append(clock.sim_s() - float(w_now))
+                    last_world = w_now
+                backlog = max(backlog, gcs._alerts.qsize())
+                if time.monotonic() - last_rss >= 1.0:
+                    parts = {c.name: _rss_mib(c.process.pid) for c in sup.children}
+                    parts["lab (router, ground control)"] = _rss_mib(os.getpid())
+                    total = sum(parts.values())
+                    if total > rss_peak:
+                        rss_peak, rss_parts = total, parts
+                    last_rss = time.monotonic()
+                if _all_out(observer, ignited, len(drill.ignitions)):
+                    outcome = "all out"
+                    break
+                if now >= ready_s + drill.horizon_s:
+                    break
+                if progress and time.monotonic() - last_print > 5:
+                    with observer.lock:
+                        w = dict(observer.world)
+                    states = [i.state.value for i in gcs.book.all()]
+                    progress(
+                        f"drill {now - ready_s:7.0f} s | burning {w.get('burning_count', '?')} "
+                        f"burnt {w.get('burnt_count', '?')} | incidents {states}"
+                    )
+                    last_print = time.monotonic()
+                await asyncio.sleep(0.05)
+            for a in accepted:
+                inc = gcs.book.get(a["incident"])
+                acc = getattr(inc, "accepted_ns", None)
+                a["alert_to_accepted_ms"] = (
+                    (acc - a["received_wall_ns"]) / 1e6 if acc and a["received_wall_ns"] else None
+                )
+            alert_counts = dict(gcs.intake.counts)
+            incidents = [
+                {"id": i.id, "state": i.state.value, "vehicle": i.vehicle, "cells": len(i.cells)}
+                for i in gcs.book.all()
+            ]
+        except (TimeoutError, RuntimeError) as exc:
+            outcome = f"failed: {exc}"
+        finally:
+            for s in subs:
+                s.undeclare()
+            gcs_task.cancel()
+            with contextlib.suppress(asyncio.CancelledError, Exception):
+                await gcs_task
+        drill_s = clock.sim_s() - ready_s
+    await asyncio.to_thread(session.close)
+    gcs_log.removeHandler(handler)
+    handler.close()
+    with observer.lock:
+        world = dict(observer.world)
+        ever = len(observer.ever_burning)
+        rows = list(observer.growth)
+    return LabResult(
+        outcome=outcome,
+        drill_s=drill_s,
+        wall_s=time.monotonic() - wall0,
+        ever_burning=ever,
+        burnt=int(world.get("burnt_count", 0)),
+        burning_at_end=int(world.get("burning_count", len(world.get("burning", [])))),
+        incidents=incidents,
+        decision_ms=decision_ms,
+        accepted=accepted,
+        peak_rss_mib=rss_peak,
+        rss_by_part_mib=rss_parts,
+        world_rows=rows,
+        world_lag_s=world_lag,
+        alert_counts=alert_counts,
+        alert_backlog_max=backlog,
+    )
+
+
+def _check(sup: Supervisor) -> None:
+    dead = sup.dead()
+    if dead:
+        c = dead[0]
+        tail = c.log_path.read_text(errors="replace").strip().splitlines()[-5:]
+        raise RuntimeError(f"{c.name} exited with {c.process.returncode}: " + " | ".join(tail))
+
+
+def _ignite(session: Any, site: str, cell: Cell) -> dict[str, Any] | None:
+    """Strike a match through ``sim/cmd/ignite``; the simulator's reply (None: no answer)."""
+    request = json.dumps({"version": 1, "cells": [list(cell)]}).encode()
+    for _ in range(3):  # a loaded machine can miss a query's timeout; the reply says why
+        for reply in session.get(key(site, "sim/cmd/ignite"), payload=request, timeout=5.0):
+            sample = reply.ok if reply.ok is not None else reply.err
+            out: dict[str, Any] = json.loads(bytes(sample.payload.to_bytes()))
+            return out
+    return None
+
+
+def _all_out(observer: _World, ignited: Sequence[tuple[Cell, float]], want: int) -> bool:
+    if len(ignited) < want:
+        return False
+    with observer.lock:
+        world = observer.world
+        if not world or world["sim_s"] <= max(at for _, at in ignited):
+            return False
+        if any(c not in observer.ever_burning for c, _ in ignited):
+            return False
+        return not world.get("burning_count", len(world["burning"]))
