@@ -1,20 +1,21 @@
 """Forest scale: a 1000 x 1000 forest of 10 m cells, 8 vehicles, 20 ignitions, at 10x.
 
-The drill's parts (``fireline sim`` with its million sensor nodes in bulk, one ``fireline sitl``
-per vehicle, ``fireline record``) run as their own processes, joined through a Zenoh router on
-loopback; ground control runs in this process (``benchmarks/_drill_lab.py``) so that its own
-decision timings can be read. Measured:
+``fireline drill`` itself, on a scenario written here (a generated 1000 x 1000 map, a million
+sensor nodes simulated in bulk by ``fireline sim``, 8 rovers at bases spread over the forest,
+20 ignitions), every part its own process joined through the drill's Zenoh router on loopback.
+Measured from outside, as an operator would:
 
-- real-time factor: the drill clock runs at ``--speedup``; how far the world's published time
-  falls behind it (a simulator that cannot keep up lags more and more);
-- decision latency: ground control's Zenoh callback receiving the alert to the chosen
-  vehicle's mission upload starting (``GroundControl.timings``), median / p99 / max;
-- alert to mission accepted (the vehicle's MISSION_ACK), against the pacing floor of an
-  ArduPilot rover (its items x 21 ms, the figure the issue gives);
-- memory: the peak over the drill of the summed RSS of every process (the parts, and this
-  process with the router and ground control), sampled every second from /proc.
-
-Run (about 3-5 minutes wall at the defaults)::
+- real time: drill seconds reached against wall seconds (the drill clock runs at
+  ``--speedup``; the report's ``ended_s`` against its ``wall_s``), and how many of the
+  ignitions the drill got to strike;
+- decision latency, from the drill's report: the first alert's sensor stamp
+  (``first_alert_s``) to ground control's dispatch stamp (``dispatched_s``, taken as the
+  mission upload starts), in wall milliseconds (drill seconds / speed-up). It includes the
+  alert's trip through the router, so it bounds ground control's own decision time from above;
+- alert to mission accepted (``mission_accepted_s``, the rover's MISSION_ACK), the same way,
+  against an ArduPilot rover's pacing floor (items x 21 ms, the issue's figure);
+- memory: the peak over the drill of the summed RSS of the drill's whole process tree,
+  sampled every second from /proc.
 
     PYTHONPATH=$PWD .venv/bin/python benchmarks/forest_scale.py [--quick] [--write]
 
@@ -26,9 +27,11 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
-import statistics
+import signal
+import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -54,7 +57,6 @@ def _sibling(name: str) -> Any:
 
 
 sections = _sibling("_sections")
-lab = _sibling("_drill_lab")
 
 HEADING = "Forest scale"
 ARDUPILOT_S_PER_ITEM = 0.021
@@ -66,7 +68,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ignitions", type=int, default=20)
     p.add_argument("--speedup", type=float, default=10.0)
     p.add_argument("--every", type=float, default=30.0, help="drill seconds between ignitions")
-    p.add_argument("--horizon", type=float, default=1200.0, help="drill seconds after ready")
+    p.add_argument("--horizon", type=float, default=900.0, help="drill seconds (duration_s)")
     p.add_argument("--seed", type=int, default=12)
     p.add_argument("--quick", action="store_true", help="200 x 200, 4 vehicles, 5 fires")
     p.add_argument("--json", type=Path, help="write the raw numbers here")
@@ -79,34 +81,86 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def drill_for(args: argparse.Namespace) -> Any:
+def scenario_toml(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
     size, nveh, nign, horizon = args.size, args.vehicles, args.ignitions, args.horizon
     if args.quick:
         size, nveh, nign, horizon = 200, 4, 5, 300.0
     rng = np.random.default_rng(args.seed)
-    # Vehicles at bases spread over the forest (a 10 km forest is not served from one corner);
-    # fires anywhere, each at least 20 cells from any base.
+    # Bases spread over the forest (a 10 km forest is not served from one corner); fires
+    # anywhere at least 20 cells from every base.
     side = int(np.ceil(np.sqrt(nveh)))
     step = size / side
-    vehicles = tuple(
-        (int(step * (i % side + 0.5)), int(step * (i // side + 0.5))) for i in range(nveh)
-    )
+    vehicles = [(int(step * (i % side + 0.5)), int(step * (i // side + 0.5))) for i in range(nveh)]
     fires: list[tuple[tuple[int, int], float]] = []
     while len(fires) < nign:
         c = (int(rng.integers(5, size - 5)), int(rng.integers(5, size - 5)))
         if min(np.hypot(c[0] - v[0], c[1] - v[1]) for v in vehicles) >= 20:
             fires.append((c, 5.0 + args.every * len(fires)))
-    return lab.LabDrill(
-        width=size,
-        height=size,
-        map_seed=args.seed,
-        vehicles=vehicles,
-        ignitions=tuple(fires),
-        speedup=args.speedup,
-        horizon_s=horizon,
-        fire_step_s=10.0,
-        burn_time_s=60.0,
-    )
+    lines = [
+        'name = "forest-scale"',
+        f"seed = {args.seed}",
+        f"speedup = {args.speedup:g}",
+        f"duration_s = {horizon:g}",
+        'planner = "auto"',
+        "[map]",
+        f"generate = {{ width = {size}, height = {size}, seed = {args.seed}, "
+        "obstacle_density = 0.12 }",
+        "origin = [-35.363261, 149.165230]",
+        "cell_size_m = 10.0",
+        "[base]",
+        f"cell = [{vehicles[0][0]}, {vehicles[0][1]}]",
+        *(f"[[vehicles]]\ncell = [{x}, {y}]" for x, y in vehicles),
+        *(f"[[ignitions]]\ncell = [{x}, {y}]\nat_s = {t:g}" for (x, y), t in fires),
+        "[wind]\nspeed_m_s = 2.0\nfrom_deg = 225.0",
+        "[fire]\nstep_s = 10.0\nburn_time_s = 60.0",
+        "[pump]\nreach_m = 40.0\nextinguish_time_s = 5.0\npumping_s = 30.0",
+    ]
+    meta = {"size": size, "vehicles": nveh, "ignitions": nign, "horizon_s": horizon}
+    return "\n".join(lines) + "\n", meta
+
+
+def _tree(root: int) -> list[int]:
+    """``root`` and every process descended from it (from /proc)."""
+    children: dict[int, list[int]] = {}
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        children.setdefault(int(fields[1]), []).append(int(d.name))
+    out, todo = [], [root]
+    while todo:
+        pid = todo.pop()
+        out.append(pid)
+        todo.extend(children.get(pid, []))
+    return out
+
+
+def _rss_mib(pid: int) -> float:
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return 0.0
+
+
+def _name(pid: int) -> str:
+    try:
+        argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+    except OSError:
+        return "?"
+    words = [a.decode(errors="replace") for a in argv if a]
+    if "gcs.cli" in words:
+        i = words.index("gcs.cli")
+        return " ".join(
+            words[i + 1 : i + 2]
+            + (words[i + 2 : i + 4] if words[i + 1 : i + 2] == ["sitl"] else [])
+        )
+    return words[0].rsplit("/", 1)[-1] if words else "?"
 
 
 def pct(values: list[float], q: float) -> float:
@@ -114,112 +168,114 @@ def pct(values: list[float], q: float) -> float:
 
 
 def main(args: argparse.Namespace) -> int:
-    drill = drill_for(args)
+    from logs import free_tcp_endpoint
+
+    toml, meta = scenario_toml(args)
     with tempfile.TemporaryDirectory(prefix="fireline-forest-") as tmp:
-        result = lab.run_lab(
-            drill, Path(tmp), progress=lambda m: print(m, file=sys.stderr, flush=True)
-        )
-    if result.outcome.startswith("failed"):
-        print(f"forest_scale: {result.outcome}", file=sys.stderr)
-        return 1
-    dec = result.decision_ms
-    acc = [a for a in result.accepted if a.get("alert_to_accepted_ms") is not None]
-    ratios = [
-        a["alert_to_accepted_ms"] / (a["items"] * ARDUPILOT_S_PER_ITEM * 1e3)
-        for a in acc
-        if a["items"]
-    ]
-    lag = result.world_lag_s
-    raw = {
-        "drill": {
-            "size": drill.width,
-            "vehicles": len(drill.vehicles),
-            "ignitions": len(drill.ignitions),
-            "speedup": drill.speedup,
-            "horizon_s": drill.horizon_s,
-        },
-        "outcome": result.outcome,
-        "drill_s": result.drill_s,
-        "wall_s": result.wall_s,
-        "decision_ms": dec,
-        "accepted": result.accepted,
-        "world_lag_s": lag,
-        "peak_rss_mib": result.peak_rss_mib,
-        "rss_by_part_mib": result.rss_by_part_mib,
-        "ever_burning": result.ever_burning,
-        "incidents": result.incidents,
-        "alert_counts": result.alert_counts,
-        "alert_backlog_max": result.alert_backlog_max,
-    }
+        scenario = Path(tmp) / "forest.toml"
+        scenario.write_text(toml, encoding="utf-8")
+        report_path = Path(tmp) / "report.json"
+        command = [sys.executable, "-m", "gcs.cli", "drill", "--scenario", str(scenario),
+                   "--out", str(Path(tmp) / "run"), "--report", str(report_path),
+                   "--listen", free_tcp_endpoint(), "--quiet"]  # fmt: skip
+        wall_limit_s = meta["horizon_s"] / args.speedup + 300.0
+        began = time.monotonic()
+        drill = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        peak, peak_parts = 0.0, {}
+        interrupted = False
+        try:
+            while drill.poll() is None:
+                parts: dict[str, float] = {}
+                for pid in _tree(drill.pid):
+                    name = "drill (its router, the observer)" if pid == drill.pid else _name(pid)
+                    parts[name] = parts.get(name, 0.0) + _rss_mib(pid)
+                total = sum(parts.values())
+                if total > peak:
+                    peak, peak_parts = total, parts
+                if time.monotonic() - began > wall_limit_s and not interrupted:
+                    # The drill stops its parts on SIGINT and still writes its report.
+                    drill.send_signal(signal.SIGINT)
+                    interrupted = True
+                time.sleep(1.0)
+        finally:
+            if drill.poll() is None:
+                drill.send_signal(signal.SIGINT)
+                drill.wait(60)
+        output = drill.stdout.read().decode(errors="replace") if drill.stdout else ""
+        if not report_path.exists():
+            print(f"forest_scale: the drill wrote no report:\n{output[-3000:]}", file=sys.stderr)
+            return 1
+        report = json.loads(report_path.read_text())
+    s = report["summary"]
+    speed = report["speedup"]
+    dec, acc, n_acc = [], [], 0
+    for inc in report["incidents"]:
+        a = inc.get("first_alert_s")
+        if a is None:
+            continue
+        if inc.get("dispatched_s") is not None:
+            dec.append((inc["dispatched_s"] - a) / speed * 1e3)
+        if inc.get("mission_accepted_s") is not None:
+            acc.append((inc["mission_accepted_s"] - a) / speed * 1e3)
+            n_acc += 1
+    drill_s = report["ended_s"] - report["ready_s"]
+    factor = drill_s / max(report["wall_s"], 1e-9)
+    raw = {"meta": meta, "report": report, "peak_rss_mib": peak, "rss_parts_mib": peak_parts,
+           "decision_ms": dec, "accepted_ms": acc}  # fmt: skip
     if args.json:
         args.json.write_text(json.dumps(raw, indent=1) + "\n", encoding="utf-8")
-    n = drill.width
+    n = meta["size"]
+    floor_ms = 15 * ARDUPILOT_S_PER_ITEM * 1e3
     rows = [
-        ("what", "how measured", "result", "target"),
         (
             "real time",
-            f"drill clock at {drill.speedup:g}x; drill clock minus the world's time on each "
-            "sim/world (published every 0.5 s wall)",
-            f"lag median {pct(lag, 50):.1f} s, max {max(lag, default=float('nan')):.1f} s "
-            f"drill time over {result.drill_s:.0f} s ({result.wall_s:.0f} s wall incl. start)",
-            f"{drill.speedup:g}x kept: lag bounded",
+            "the drill's report: drill seconds from ready to the end (`ended_s - ready_s`) "
+            "against the whole run's wall seconds (`wall_s`, start-up included)",
+            f"{drill_s:.0f} drill s in {report['wall_s']:.0f} wall s = {factor:.1f}x overall "
+            f"(clock at {speed:g}x); {s['fires']}/{meta['ignitions']} ignitions struck; "
+            f"outcome: {report['outcome']}",
+            f"{args.speedup:g}x or faster",
         ),
         (
             "decision latency",
-            "ground control's alert callback to mission upload start (GroundControl.timings), "
-            f"{len(dec)} dispatches",
+            "report: first alert's sensor stamp to ground control's dispatch stamp (mission "
+            f"upload start), drill s / speed-up; {len(dec)} dispatches",
             f"median {pct(dec, 50):.0f} ms, p99 {pct(dec, 99):.0f} ms, max "
             f"{max(dec, default=float('nan')):.0f} ms",
             "p99 < 50 ms",
         ),
         (
             "alert to mission accepted",
-            "alert callback to the rover's MISSION_ACK (incident accepted_ns); ratio to the "
-            f"items x 21 ms an ArduPilot rover paces, {len(acc)} missions",
-            f"median {pct([a['alert_to_accepted_ms'] for a in acc], 50):.0f} ms "
-            f"(median {statistics.median([a['items'] for a in acc]) if acc else 0:.0f} items); "
-            f"ratio median {pct(ratios, 50):.2f}, max {max(ratios, default=float('nan')):.2f}",
-            "ratio < 1.2",
+            "report: first alert's stamp to the rover's MISSION_ACK (`mission_accepted_s`); "
+            f"{n_acc} missions",
+            f"median {pct(acc, 50):.0f} ms, p99 {pct(acc, 99):.0f} ms (ArduPilot's floor for "
+            f"a 15-item mission: {floor_ms:.0f} ms)",
+            "< 1.2 x items x 21 ms",
         ),
         (
             "memory",
-            "peak over the drill of the summed VmRSS of every process, sampled each second",
-            f"{result.peak_rss_mib / 1024:.2f} GiB",
+            "peak over the drill of the summed VmRSS of the drill's process tree, each second",
+            f"{peak / 1024:.2f} GiB",
             "< 4 GiB",
         ),
     ]
-    alerts = sum(result.alert_counts.values())
-    rows.append(
-        (
-            "alert intake",
-            "ground control's AlertIntake.counts (every alert it read, by outcome) and the "
-            "deepest its queue got (sampled every 50 ms)",
-            f"{alerts:,} alerts ({alerts / max(result.wall_s, 1e-9):,.0f}/s wall); "
-            + ", ".join(f"{k} {v:,}" for k, v in sorted(result.alert_counts.items()))
-            + f"; queue up to {result.alert_backlog_max:,}",
-            "-",
-        )
-    )
-    parts = ", ".join(f"{k} {v:.0f}" for k, v in sorted(result.rss_by_part_mib.items()))
+    parts_text = ", ".join(f"{k} {v:.0f}" for k, v in sorted(peak_parts.items()))
     body = "\n".join(
         [
-            f"A {n} x {n} forest of {drill.cell_size_m:g} m cells ({n * n:,} sensor nodes "
-            f"simulated in bulk by `fireline sim`), {len(drill.vehicles)} vehicles (one "
-            f"`fireline sitl` each, at bases spread over the forest), "
-            f"{len(drill.ignitions)} ignitions {args.every:g} s apart over `sim/cmd/ignite`, "
-            f"wind {drill.wind_m_s:g} m/s, fire step {drill.fire_step_s:g} s, drill horizon "
-            f"{drill.horizon_s:g} s at {drill.speedup:g}x; every part its own process joined "
-            "through one Zenoh router on loopback (clients), ground control in the benchmark's "
-            f"process (to read its timings). Outcome: {result.outcome}; "
-            f"{result.ever_burning:,} cells burnt, {result.burning_at_end:,} burning at the end, "
-            f"{sum(i['state'] == 'out' for i in result.incidents)}/{len(result.incidents)} "
-            "incidents out.",
+            f"`fireline drill` on a generated {n} x {n} forest of 10 m cells ({n * n:,} sensor "
+            f"nodes in bulk in `fireline sim`), {meta['vehicles']} rovers (one `fireline sitl` "
+            f"each, at bases spread over the forest), {meta['ignitions']} ignitions "
+            f"{args.every:g} s apart, wind 2 m/s, fire step 10 s, duration "
+            f"{meta['horizon_s']:g} drill s at {args.speedup:g}x; every part its own process, "
+            f"joined by the drill's router on loopback. Cells burnt {s['cells_ever_burning']:,}, "
+            f"burning at the end {s['burning_at_end']}, incidents out "
+            f"{s['incidents_out']}/{s['incidents']}.",
             "",
-            "| " + " | ".join(rows[0]) + " |",
+            "| what | how measured | result | target |",
             "|---|---|---|---|",
-            *("| " + " | ".join(r) + " |" for r in rows[1:]),
+            *("| " + " | ".join(r) + " |" for r in rows),
             "",
-            f"Memory at the peak, MiB by process: {parts}.",
+            f"Memory at the peak, MiB by process: {parts_text}.",
             "",
             sections.machine(),
             "",
