@@ -119,6 +119,25 @@ def scenario_toml(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
     return "\n".join(lines) + "\n", meta
 
 
+# ``fireline drill`` as a library, with one change: its queries to the simulator wait up to
+# QUERY_S instead of 3 s. A simulator stepping a million nodes on a loaded 2-core machine
+# answers ``sim/cmd/ignite`` between steps, later than 3 s, and the drill would stop with
+# "the simulator refused ignite ...: None" (measured: so it did, at 1000 x 1000).
+QUERY_S = 30.0
+_PATIENT_DRILL = f"""
+import sys
+from gcs.cli import _drill
+from gcs.cli._main import main
+
+class Patient(_drill._Drill):
+    def _query(self, session, suffix, request, timeout_s=3.0):
+        return super()._query(session, suffix, request, timeout_s=max(timeout_s, {QUERY_S}))
+
+_drill._Drill = Patient
+sys.exit(main(["drill", *sys.argv[1:]]))
+"""
+
+
 def _tree(root: int) -> list[int]:
     """``root`` and every process descended from it (from /proc)."""
     children: dict[int, list[int]] = {}
@@ -175,7 +194,7 @@ def main(args: argparse.Namespace) -> int:
         scenario = Path(tmp) / "forest.toml"
         scenario.write_text(toml, encoding="utf-8")
         report_path = Path(tmp) / "report.json"
-        command = [sys.executable, "-m", "gcs.cli", "drill", "--scenario", str(scenario),
+        command = [sys.executable, "-c", _PATIENT_DRILL, "--scenario", str(scenario),
                    "--out", str(Path(tmp) / "run"), "--report", str(report_path),
                    "--listen", free_tcp_endpoint(), "--quiet"]  # fmt: skip
         wall_limit_s = meta["horizon_s"] / args.speedup + 300.0
@@ -206,6 +225,9 @@ def main(args: argparse.Namespace) -> int:
             print(f"forest_scale: the drill wrote no report:\n{output[-3000:]}", file=sys.stderr)
             return 1
         report = json.loads(report_path.read_text())
+    if report["outcome"].startswith("failed"):
+        print(f"forest_scale: the drill {report['outcome']}", file=sys.stderr)
+        return 1
     s = report["summary"]
     speed = report["speedup"]
     dec, acc, n_acc = [], [], 0
@@ -218,8 +240,6 @@ def main(args: argparse.Namespace) -> int:
         if inc.get("mission_accepted_s") is not None:
             acc.append((inc["mission_accepted_s"] - a) / speed * 1e3)
             n_acc += 1
-    drill_s = report["ended_s"] - report["ready_s"]
-    factor = drill_s / max(report["wall_s"], 1e-9)
     raw = {"meta": meta, "report": report, "peak_rss_mib": peak, "rss_parts_mib": peak_parts,
            "decision_ms": dec, "accepted_ms": acc}  # fmt: skip
     if args.json:
@@ -229,11 +249,11 @@ def main(args: argparse.Namespace) -> int:
     rows = [
         (
             "real time",
-            "the drill's report: drill seconds from ready to the end (`ended_s - ready_s`) "
-            "against the whole run's wall seconds (`wall_s`, start-up included)",
-            f"{drill_s:.0f} drill s in {report['wall_s']:.0f} wall s = {factor:.1f}x overall "
-            f"(clock at {speed:g}x); {s['fires']}/{meta['ignitions']} ignitions struck; "
-            f"outcome: {report['outcome']}",
+            "the drill clock runs at the speed-up from the wall clock; the drill's outcome "
+            "says whether it reached its duration, `wall_s` how long the whole run took "
+            "(start-up and the orderly stop of every part included)",
+            f"{report['outcome']} at {meta['horizon_s']:g} drill s, {report['wall_s']:.0f} s "
+            f"wall; {s['fires']}/{meta['ignitions']} ignitions struck",
             f"{args.speedup:g}x or faster",
         ),
         (

@@ -72,6 +72,8 @@ class Entry:
     full: tuple[str, ...]
     quick: tuple[str, ...]
     how: str
+    # (peer column, Fireline column): a ratio column added to every table that has both.
+    ratio: tuple[str, str] | None = None
 
 
 ENTRIES: tuple[Entry, ...] = (
@@ -86,7 +88,8 @@ ENTRIES: tuple[Entry, ...] = (
     Entry(name="upload", kind="script", target="upload.py", heading="Mission upload",
           full=("--trials", "5", "--markdown"),
           quick=("--trials", "1", "--markdown", "--sizes", "10", "--losses", "0", "0.1"),
-          how="Fireline's client and MAVSDK against the same simulated rover, same seeds"),
+          how="Fireline's client and MAVSDK against the same simulated rover, same seeds",
+          ratio=("mavsdk median s", "fireline median s")),
     Entry(name="gcs_latency", kind="script", target="gcs_latency.py", heading="Ground control",
           full=("--sizes", "100", "1000", "--trials", "50", "20"),
           quick=("--sizes", "100", "--trials", "10"),
@@ -239,11 +242,45 @@ def write_section(path: Path, heading: str, body: str) -> None:
     path.write_text("\n".join(new + lines[end:]).rstrip("\n") + "\n", encoding="utf-8")
 
 
+def add_ratio(lines: list[str], peer: str, ours: str) -> list[str]:
+    """Add a ``peer / ours`` column to each Markdown table with both columns.
+
+    >>> add_ratio(["| n | ours | peer |", "|---|---|---|", "| 1 | 2.0 | 3.0 |", "| 2 | 1 | - |"],
+    ...           "peer", "ours")
+    ['| n | ours | peer | peer / ours |', '|---|---|---|---|', '| 1 | 2.0 | 3.0 | 1.50 |', \
+'| 2 | 1 | - | - |']
+    """
+    out: list[str] = []
+    cols: tuple[int, int] | None = None
+    for line in lines:
+        if not line.startswith("|"):
+            cols = None
+            out.append(line)
+            continue
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if cols is None and peer in cells and ours in cells:
+            cols = (cells.index(peer), cells.index(ours))
+            out.append(line.rstrip() + f" {peer.split()[0]} / {ours.split()[0]} |")
+        elif cols is None:
+            out.append(line)
+        elif set(line.replace("|", "").strip()) <= set("-: "):
+            out.append(line.rstrip() + ("---:|" if ":" in line else "---|"))
+        else:
+            try:
+                value = f"{float(cells[cols[0]]) / float(cells[cols[1]]):.2f}"
+            except (ValueError, ZeroDivisionError, IndexError):
+                value = "-"
+            out.append(line.rstrip() + f" {value} |")
+    return out
+
+
 def section_body(entry: Entry, output: str, command: Sequence[str], seconds: float) -> str:
     """A script's Markdown output as its section: its own heading dropped, then how it ran."""
     lines = output.strip("\n").splitlines()
     if lines and lines[0].strip() == f"## {entry.heading}":
         lines = lines[1:]
+    if entry.ratio is not None:
+        lines = add_ratio(lines, *entry.ratio)
     if not any(line.startswith("|") for line in lines):
         # Plain columns, not a Markdown table: kept as printed.
         lines = ["```", *lines, "```"]
