@@ -119,10 +119,11 @@ def scenario_toml(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
     return "\n".join(lines) + "\n", meta
 
 
-# ``fireline drill`` as a library, with one change: its queries to the simulator wait up to
-# QUERY_S instead of 3 s. A simulator stepping a million nodes on a loaded 2-core machine
-# answers ``sim/cmd/ignite`` between steps, later than 3 s, and the drill would stop with
-# "the simulator refused ignite ...: None" (measured: so it did, at 1000 x 1000).
+# ``fireline drill`` as a library, with two changes for a million cells: it is ready only once
+# the simulator has published its first world (building a 1000 x 1000 world takes longer than
+# ground control and the rovers take to link, and the first ignition then went unanswered:
+# "the simulator refused ignite ...: None", measured), and its queries to the simulator wait
+# up to QUERY_S instead of 3 s (the simulator answers between steps of a million nodes).
 QUERY_S = 30.0
 _PATIENT_DRILL = f"""
 import sys
@@ -132,6 +133,24 @@ from gcs.cli._main import main
 class Patient(_drill._Drill):
     def _query(self, session, suffix, request, timeout_s=3.0):
         return super()._query(session, suffix, request, timeout_s=max(timeout_s, {QUERY_S}))
+
+    def _wait_ready(self, session, sup):
+        # Also wait for the simulator's first world: a million cells take longer to build
+        # than ground control and the rovers take to link.
+        import threading, time
+        from logs import key
+        seen = threading.Event()
+        sub = session.declare_subscriber(key(self.args.site, "sim/world"), lambda s: seen.set())
+        try:
+            super()._wait_ready(session, sup)
+            deadline = time.monotonic() + 300
+            while not seen.wait(0.5):
+                self._check_alive(sup)
+                if time.monotonic() > deadline:
+                    raise _drill._PartFailedError("the simulator never published its world")
+        finally:
+            sub.undeclare()
+        return self.clock.sim_s()
 
 _drill._Drill = Patient
 sys.exit(main(["drill", *sys.argv[1:]]))
