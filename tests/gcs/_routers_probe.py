@@ -56,14 +56,17 @@ def main() -> int:
         request = json.dumps({"version": 1, "cells": [cell]}).encode()
         deadline = start + args.timeout
         ignited = False
+        asked = start
         while not ignited and time.monotonic() < deadline:
+            # The alert can overtake the reply: the ignition counts from the request.
+            asked = time.monotonic()
             for reply in session.get(key(args.site, "sim/cmd/ignite"), payload=request, timeout=2):
                 if reply.ok is not None:
                     ignited = bool(json.loads(bytes(reply.ok.payload.to_bytes())).get("ok"))
             if not ignited:
                 time.sleep(0.3)
         if ignited:
-            seen["ignited_s"] = time.monotonic() - start
+            seen["ignited_s"] = asked - start
             done.wait(max(0.0, deadline - time.monotonic()))
         for s in subs:
             s.undeclare()
