@@ -1,0 +1,334 @@
+"""Forest scale: a 1000 x 1000 forest of 10 m cells, 8 vehicles, 20 ignitions, at 10x.
+
+``fireline drill`` itself, on a scenario written here (a generated 1000 x 1000 map, a million
+sensor nodes simulated in bulk by ``fireline sim``, 8 rovers at bases spread over the forest,
+20 ignitions), every part its own process joined through the drill's Zenoh router on loopback.
+Measured from outside, as an operator would:
+
+- real time: drill seconds reached against wall seconds (the drill clock runs at
+  ``--speedup``; the report's ``ended_s`` against its ``wall_s``), and how many of the
+  ignitions the drill got to strike;
+- decision latency, from the drill's report: the first alert's sensor stamp
+  (``first_alert_s``) to ground control's dispatch stamp (``dispatched_s``, taken as the
+  mission upload starts), in wall milliseconds (drill seconds / speed-up). It includes the
+  alert's trip through the router, so it bounds ground control's own decision time from above;
+- alert to mission accepted (``mission_accepted_s``, the rover's MISSION_ACK), the same way,
+  against an ArduPilot rover's pacing floor (items x 21 ms, the issue's figure);
+- memory: the peak over the drill of the summed RSS of the drill's whole process tree,
+  sampled every second from /proc.
+
+    PYTHONPATH=$PWD .venv/bin/python benchmarks/forest_scale.py [--quick] [--write]
+
+or ``fireline bench --only forest_scale``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+# Run as a script, benchmarks/ is first on the path, and its planners.py would shadow the
+# planners package: the repository root takes its place.
+_HERE = Path(__file__).resolve().parent
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+sys.path.insert(0, str(_HERE.parent))
+
+
+def _sibling(name: str) -> Any:
+    # benchmarks/ is not a package, and its planners.py would shadow the planners package.
+    mod = f"fireline_bench_{name}"
+    if mod not in sys.modules:
+        spec = importlib.util.spec_from_file_location(mod, Path(__file__).with_name(f"{name}.py"))
+        assert spec is not None
+        assert spec.loader is not None
+        sys.modules[mod] = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(sys.modules[mod])
+    return sys.modules[mod]
+
+
+sections = _sibling("_sections")
+
+HEADING = "Forest scale"
+ARDUPILOT_S_PER_ITEM = 0.021
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--size", type=int, default=1000, help="map cells a side (default 1000)")
+    p.add_argument("--vehicles", type=int, default=8)
+    p.add_argument("--ignitions", type=int, default=20)
+    p.add_argument("--speedup", type=float, default=10.0)
+    p.add_argument("--every", type=float, default=30.0, help="drill seconds between ignitions")
+    p.add_argument("--horizon", type=float, default=900.0, help="drill seconds (duration_s)")
+    p.add_argument("--seed", type=int, default=12)
+    p.add_argument("--quick", action="store_true", help="200 x 200, 4 vehicles, 5 fires")
+    p.add_argument("--json", type=Path, help="write the raw numbers here")
+    p.add_argument(
+        "--write",
+        type=Path,
+        nargs="?",
+        const=sections.REPO / "BENCHMARKS.md",
+        help="replace the '## Forest scale' section of BENCHMARKS.md (default: the repo's)",
+    )
+
+
+def scenario_toml(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
+    size, nveh, nign, horizon = args.size, args.vehicles, args.ignitions, args.horizon
+    if args.quick:
+        size, nveh, nign, horizon = 200, 4, 5, 300.0
+    rng = np.random.default_rng(args.seed)
+    # Bases spread over the forest (a 10 km forest is not served from one corner); fires
+    # anywhere at least 20 cells from every base.
+    side = int(np.ceil(np.sqrt(nveh)))
+    step = size / side
+    vehicles = [(int(step * (i % side + 0.5)), int(step * (i // side + 0.5))) for i in range(nveh)]
+    fires: list[tuple[tuple[int, int], float]] = []
+    while len(fires) < nign:
+        c = (int(rng.integers(5, size - 5)), int(rng.integers(5, size - 5)))
+        if min(np.hypot(c[0] - v[0], c[1] - v[1]) for v in vehicles) >= 20:
+            fires.append((c, 5.0 + args.every * len(fires)))
+    lines = [
+        'name = "forest-scale"',
+        f"seed = {args.seed}",
+        f"speedup = {args.speedup:g}",
+        f"duration_s = {horizon:g}",
+        'planner = "auto"',
+        "[map]",
+        f"generate = {{ width = {size}, height = {size}, seed = {args.seed}, "
+        "obstacle_density = 0.12 }",
+        "origin = [-35.363261, 149.165230]",
+        "cell_size_m = 10.0",
+        "[base]",
+        f"cell = [{vehicles[0][0]}, {vehicles[0][1]}]",
+        *(f"[[vehicles]]\ncell = [{x}, {y}]" for x, y in vehicles),
+        *(f"[[ignitions]]\ncell = [{x}, {y}]\nat_s = {t:g}" for (x, y), t in fires),
+        "[wind]\nspeed_m_s = 2.0\nfrom_deg = 225.0",
+        "[fire]\nstep_s = 10.0\nburn_time_s = 60.0",
+        "[pump]\nreach_m = 40.0\nextinguish_time_s = 5.0\npumping_s = 30.0",
+    ]
+    meta = {"size": size, "vehicles": nveh, "ignitions": nign, "horizon_s": horizon}
+    return "\n".join(lines) + "\n", meta
+
+
+# ``fireline drill`` as a library, with two changes for a million cells: it is ready only once
+# the simulator has published its first world (building a 1000 x 1000 world takes longer than
+# ground control and the rovers take to link, and the first ignition then went unanswered:
+# "the simulator refused ignite ...: None", measured), and its queries to the simulator wait
+# up to QUERY_S instead of 3 s (the simulator answers between steps of a million nodes).
+QUERY_S = 30.0
+_PATIENT_DRILL = f"""
+import sys
+from gcs.cli import _drill
+from gcs.cli._main import main
+
+class Patient(_drill._Drill):
+    def _query(self, session, suffix, request, timeout_s=3.0):
+        return super()._query(session, suffix, request, timeout_s=max(timeout_s, {QUERY_S}))
+
+    def _wait_ready(self, session, sup):
+        # Also wait for the simulator's first world: a million cells take longer to build
+        # than ground control and the rovers take to link.
+        import threading, time
+        from logs import key
+        seen = threading.Event()
+        sub = session.declare_subscriber(key(self.args.site, "sim/world"), lambda s: seen.set())
+        try:
+            super()._wait_ready(session, sup)
+            deadline = time.monotonic() + 300
+            while not seen.wait(0.5):
+                self._check_alive(sup)
+                if time.monotonic() > deadline:
+                    raise _drill._PartFailedError("the simulator never published its world")
+        finally:
+            sub.undeclare()
+        return self.clock.sim_s()
+
+_drill._Drill = Patient
+sys.exit(main(["drill", *sys.argv[1:]]))
+"""
+
+
+def _tree(root: int) -> list[int]:
+    """``root`` and every process descended from it (from /proc)."""
+    children: dict[int, list[int]] = {}
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        children.setdefault(int(fields[1]), []).append(int(d.name))
+    out, todo = [], [root]
+    while todo:
+        pid = todo.pop()
+        out.append(pid)
+        todo.extend(children.get(pid, []))
+    return out
+
+
+def _rss_mib(pid: int) -> float:
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return 0.0
+
+
+def _name(pid: int) -> str:
+    try:
+        argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+    except OSError:
+        return "?"
+    words = [a.decode(errors="replace") for a in argv if a]
+    if "gcs.cli" in words:
+        i = words.index("gcs.cli")
+        return " ".join(
+            words[i + 1 : i + 2]
+            + (words[i + 2 : i + 4] if words[i + 1 : i + 2] == ["sitl"] else [])
+        )
+    return words[0].rsplit("/", 1)[-1] if words else "?"
+
+
+def pct(values: list[float], q: float) -> float:
+    return float(np.percentile(np.asarray(values), q)) if values else float("nan")
+
+
+def main(args: argparse.Namespace) -> int:
+    from logs import free_tcp_endpoint
+
+    toml, meta = scenario_toml(args)
+    with tempfile.TemporaryDirectory(prefix="fireline-forest-") as tmp:
+        scenario = Path(tmp) / "forest.toml"
+        scenario.write_text(toml, encoding="utf-8")
+        report_path = Path(tmp) / "report.json"
+        command = [sys.executable, "-c", _PATIENT_DRILL, "--scenario", str(scenario),
+                   "--out", str(Path(tmp) / "run"), "--report", str(report_path),
+                   "--listen", free_tcp_endpoint(), "--quiet"]  # fmt: skip
+        wall_limit_s = meta["horizon_s"] / args.speedup + 300.0
+        began = time.monotonic()
+        drill = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        peak, peak_parts = 0.0, {}
+        interrupted = False
+        try:
+            while drill.poll() is None:
+                parts: dict[str, float] = {}
+                for pid in _tree(drill.pid):
+                    name = "drill (its router, the observer)" if pid == drill.pid else _name(pid)
+                    parts[name] = parts.get(name, 0.0) + _rss_mib(pid)
+                total = sum(parts.values())
+                if total > peak:
+                    peak, peak_parts = total, parts
+                if time.monotonic() - began > wall_limit_s and not interrupted:
+                    # The drill stops its parts on SIGINT and still writes its report.
+                    drill.send_signal(signal.SIGINT)
+                    interrupted = True
+                time.sleep(1.0)
+        finally:
+            if drill.poll() is None:
+                drill.send_signal(signal.SIGINT)
+                drill.wait(60)
+        output = drill.stdout.read().decode(errors="replace") if drill.stdout else ""
+        if not report_path.exists():
+            print(f"forest_scale: the drill wrote no report:\n{output[-3000:]}", file=sys.stderr)
+            return 1
+        report = json.loads(report_path.read_text())
+    if report["outcome"].startswith("failed"):
+        print(f"forest_scale: the drill {report['outcome']}", file=sys.stderr)
+        return 1
+    s = report["summary"]
+    speed = report["speedup"]
+    dec, acc, n_acc = [], [], 0
+    for inc in report["incidents"]:
+        a = inc.get("first_alert_s")
+        if a is None:
+            continue
+        if inc.get("dispatched_s") is not None:
+            dec.append((inc["dispatched_s"] - a) / speed * 1e3)
+        if inc.get("mission_accepted_s") is not None:
+            acc.append((inc["mission_accepted_s"] - a) / speed * 1e3)
+            n_acc += 1
+    raw = {"meta": meta, "report": report, "peak_rss_mib": peak, "rss_parts_mib": peak_parts,
+           "decision_ms": dec, "accepted_ms": acc}  # fmt: skip
+    if args.json:
+        args.json.write_text(json.dumps(raw, indent=1) + "\n", encoding="utf-8")
+    n = meta["size"]
+    floor_ms = 15 * ARDUPILOT_S_PER_ITEM * 1e3
+    rows = [
+        (
+            "real time",
+            "the drill clock runs at the speed-up from the wall clock; the drill's outcome "
+            "says whether it reached its duration, `wall_s` how long the whole run took "
+            "(start-up and the orderly stop of every part included)",
+            f"{report['outcome']} at {meta['horizon_s']:g} drill s, {report['wall_s']:.0f} s "
+            f"wall; {s['fires']}/{meta['ignitions']} ignitions struck",
+            f"{args.speedup:g}x or faster",
+        ),
+        (
+            "decision latency",
+            "report: first alert's sensor stamp to ground control's dispatch stamp (mission "
+            f"upload start), drill s / speed-up; {len(dec)} dispatches",
+            f"median {pct(dec, 50):.0f} ms, p99 {pct(dec, 99):.0f} ms, max "
+            f"{max(dec, default=float('nan')):.0f} ms",
+            "p99 < 50 ms",
+        ),
+        (
+            "alert to mission accepted",
+            "report: first alert's stamp to the rover's MISSION_ACK (`mission_accepted_s`); "
+            f"{n_acc} missions",
+            f"median {pct(acc, 50):.0f} ms, p99 {pct(acc, 99):.0f} ms (ArduPilot's floor for "
+            f"a 15-item mission: {floor_ms:.0f} ms)",
+            "< 1.2 x items x 21 ms",
+        ),
+        (
+            "memory",
+            "peak over the drill of the summed VmRSS of the drill's process tree, each second",
+            f"{peak / 1024:.2f} GiB",
+            "< 4 GiB",
+        ),
+    ]
+    parts_text = ", ".join(f"{k} {v:.0f}" for k, v in sorted(peak_parts.items()))
+    body = "\n".join(
+        [
+            f"`fireline drill` on a generated {n} x {n} forest of 10 m cells ({n * n:,} sensor "
+            f"nodes in bulk in `fireline sim`), {meta['vehicles']} rovers (one `fireline sitl` "
+            f"each, at bases spread over the forest), {meta['ignitions']} ignitions "
+            f"{args.every:g} s apart, wind 2 m/s, fire step 10 s, duration "
+            f"{meta['horizon_s']:g} drill s at {args.speedup:g}x; every part its own process, "
+            f"joined by the drill's router on loopback. Cells burnt {s['cells_ever_burning']:,}, "
+            f"burning at the end {s['burning_at_end']}, incidents out "
+            f"{s['incidents_out']}/{s['incidents']}.",
+            "",
+            "| what | how measured | result | target |",
+            "|---|---|---|---|",
+            *("| " + " | ".join(r) + " |" for r in rows),
+            "",
+            f"Memory at the peak, MiB by process: {parts_text}.",
+            "",
+            sections.machine(),
+            "",
+            "Reproduce: `PYTHONPATH=$PWD .venv/bin/python benchmarks/forest_scale.py --write` "
+            "(or `fireline bench --only forest_scale`).",
+        ]
+    )
+    print(body)
+    if args.write:
+        sections.write_section(args.write, HEADING, body)
+    return 0
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    sys.exit(main(parser.parse_args()))
