@@ -227,9 +227,23 @@ def ordered_messages(
         wanted = [c.topic for c in channels.values() if topic_matches(c.topic, topics)]
         if not wanted:
             return
-        for _, channel, message in reader.iter_messages(
+        messages = reader.iter_messages(
             topics=wanted, starting_at=start_ns, ending_before=end_ns, log_time_order=True
-        ):
+        )
+        while True:
+            # A whole summary does not vouch for the chunks: one can still be corrupt (found by
+            # the fault fuzz, tests/logs/test_faults_fuzz_mcap.py). Messages already yielded
+            # cannot be taken back, so the reader stops with the typed error, not a mix.
+            try:
+                _, channel, message = next(messages)
+            except StopIteration:
+                return
+            except (*_tail_errors(), KeyError, IndexError) as exc:  # a record naming no channel
+                raise RecordingError(
+                    path=str(path),
+                    reason=f"damaged chunk ({type(exc).__name__}: {exc}); "
+                    "'fireline log recover' keeps the intact records",
+                ) from None
             yield RecordedMessage(
                 channel=channels[channel.id],
                 log_time_ns=message.log_time,
