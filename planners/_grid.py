@@ -21,6 +21,19 @@ Cell = tuple[int, int]
 BoolArray = npt.NDArray[np.bool_]
 FloatArray = npt.NDArray[np.float64]
 
+# Above this a grid is refused before any array is allocated: 10^8 cells of bool and float
+# state is several GiB across a planner's arrays, enough to swap a 24 GiB machine. Map files
+# check it before reading (planners/_mapfiles.py), a Grid built in memory here.
+MAX_CELLS = 50_000_000
+
+
+def _check_cells(shape: tuple[int, ...]) -> None:
+    if len(shape) == 2 and shape[0] * shape[1] > MAX_CELLS:
+        raise ValueError(
+            f"a {shape[1]} x {shape[0]} grid has {shape[0] * shape[1]} cells, more than the "
+            f"{MAX_CELLS} a planner can hold in memory"
+        )
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Georef:
@@ -86,6 +99,7 @@ class Grid:
         occupied = np.asarray(self.occupied)
         if occupied.ndim != 2 or occupied.shape[0] < 1 or occupied.shape[1] < 1:
             raise ValueError(f"occupancy must be a non-empty 2-D array, got shape {occupied.shape}")
+        _check_cells(occupied.shape)
         occupied = _frozen(occupied.astype(np.bool_))
         object.__setattr__(self, "occupied", occupied)
         blocked = occupied
@@ -109,7 +123,11 @@ class Grid:
         cost: npt.ArrayLike | None = None,
         georef: Georef | None = None,
     ) -> Grid:
-        """A grid from an array indexed ``[y, x]`` with row 0 the southern row."""
+        """A grid from an array indexed ``[y, x]`` with row 0 the southern row.
+
+        Raises ``ValueError`` for more than ``MAX_CELLS`` cells, before converting anything.
+        """
+        _check_cells(np.shape(occupied))
         return cls(
             occupied=np.asarray(occupied, dtype=np.bool_),
             cost=None if cost is None else np.asarray(cost, dtype=np.float64),

@@ -15,15 +15,12 @@ from pathlib import Path as FsPath
 import numpy as np
 
 from planners._errors import MapFormatError
-from planners._grid import Cell, Georef, Grid
+from planners._grid import MAX_CELLS, Cell, Georef, Grid
 
 _PASSABLE = frozenset(".GS")
 _BLOCKED = frozenset("@OTW")
 _ASCII_FREE = frozenset(".SGo*+x")
 _ASCII_BLOCKED = frozenset("#@")
-# Above this a map is refused before any array is allocated: 10^8 cells of bool and float
-# state is several GiB across a planner's arrays, enough to swap a 24 GiB machine.
-MAX_CELLS = 50_000_000
 
 
 def _check_size(source: str, width: int, height: int) -> None:
@@ -134,12 +131,17 @@ def read_map(path: str | FsPath, *, georef: Georef | None = None) -> Grid:
 
 def _read_npy(p: FsPath, georef: Georef | None) -> Grid:
     try:
-        array = np.load(p, allow_pickle=False)
+        # Mapped, not read: the header's shape is checked before the cells are loaded.
+        mapped = np.load(p, allow_pickle=False, mmap_mode="r")
     except (ValueError, OSError) as exc:
         raise MapFormatError(source=str(p), reason=f"not a .npy array: {exc}") from None
-    if array.ndim != 2:
-        raise MapFormatError(source=str(p), reason=f"expected a 2-D array, got shape {array.shape}")
-    _check_size(str(p), array.shape[1], array.shape[0])
+    if mapped.ndim != 2:
+        raise MapFormatError(
+            source=str(p), reason=f"expected a 2-D array, got shape {mapped.shape}"
+        )
+    _check_size(str(p), mapped.shape[1], mapped.shape[0])
+    array = np.array(mapped)
+    del mapped
     if array.dtype == np.bool_:
         return Grid(occupied=array, georef=georef or Georef())
     if not np.issubdtype(array.dtype, np.number):
