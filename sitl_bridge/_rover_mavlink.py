@@ -183,6 +183,11 @@ class _Link:
     closed: bool = False
 
 
+def _same_command(a: tuple[Any, ...], b: tuple[Any, ...]) -> bool:
+    # NaN parameters ("no change") compare equal to themselves here.
+    return all(x == y or (x != x and y != y) for x, y in zip(a, b, strict=True))
+
+
 def _channel(sysid: int) -> Any:
     channel = mav.MAVLink(None, srcSystem=sysid, srcComponent=1)
     channel.robust_parsing = True
@@ -238,6 +243,13 @@ class RoverSim:
                     reason=f"is in cell {cell}, an obstacle or off the map",
                 )
         self.missions = MissionServer(request_int=config.request_int)
+        # The last command from each ground station and the result it got: a retransmission
+        # (the same command and parameters again with a higher ``confirmation``, or the very
+        # same frame duplicated by the radio) is ACKed again, not executed again.
+        self._last_command: dict[tuple[int, int, int], tuple[tuple[Any, ...], int, int, int, int]]
+        self._last_command = {}
+        self._frames_from: dict[tuple[int, int, int], int] = {}
+        self._acked: int | None = None
         self.world_updates = world_updates
         self.publish = publish
         self.publish_period_s = publish_period_s
@@ -675,13 +687,33 @@ class RoverSim:
     def _handle_one(self, link: _Link, msg: Any) -> None:
         kind = msg.get_type()
         src = Peer(link=link.link_id, sysid=msg.get_srcSystem(), compid=msg.get_srcComponent())
+        peer = (link.link_id, src.sysid, src.compid)
+        self._frames_from[peer] = self._frames_from.get(peer, 0) + 1
         incoming = self._mission_incoming(kind, msg, src)
         if incoming is not None:
             self._dispatch(self.missions.on_message(incoming, now_s=self.clock.sim_s()))
             return
         if kind == "COMMAND_LONG":
             params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6)
+            what = (msg.command, *params, msg.param7)
+            peer = (link.link_id, src.sysid, src.compid)
+            last = self._last_command.get(peer)
+            seq, confirmation = msg.get_seq(), msg.confirmation
+            # The frame sequence wraps at 256: the same number is a duplicate only while fewer
+            # frames than that have come from the peer since.
+            frames = self._frames_from.get(peer, 0)
+            if (
+                last is not None
+                and _same_command(last[0], what)
+                and frames - last[1] < 128
+                and (confirmation > last[3] or (seq == last[2] and confirmation == last[3]))
+            ):
+                self._ack(link, src, msg.command, last[4])
+                return
+            self._acked = None
             self._command(link, src, msg.command, params, msg.param7, is_int=False)
+            if self._acked is not None:
+                self._last_command[peer] = (what, frames, seq, confirmation, self._acked)
         elif kind == "COMMAND_INT":
             params = (msg.param1, msg.param2, msg.param3, msg.param4, float(msg.x), float(msg.y))
             self._command(link, src, msg.command, params, msg.z, is_int=True)
@@ -817,6 +849,7 @@ class RoverSim:
     # ---- commands ------------------------------------------------------------------------
 
     def _ack(self, link: _Link, src: Peer, command: int, result: int) -> None:
+        self._acked = result
         ack = mav.MAVLink_command_ack_message(command, result, 0, 0, src.sysid, src.compid)
         self._send(link, ack)
 

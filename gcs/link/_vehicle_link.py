@@ -17,6 +17,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import dataclasses
+import logging
 import math
 import re
 import struct
@@ -66,7 +67,11 @@ FrameCallback = Callable[[Direction, int, bytes], None]
 
 LOST_AFTER_S = 3.0
 HEARTBEAT_PERIOD_S = 1.0
+log = logging.getLogger(__name__)
+
 COMMAND_RETRIES = 5
+# Whole uploads started over when the vehicle cancels one for silence (a lossy radio).
+UPLOAD_ATTEMPTS = 3
 MIN_COMMAND_TIMEOUT_S = 0.5
 # SET_MODE is confirmed by a HEARTBEAT, and those come at 1 Hz: wait a little longer.
 MODE_TIMEOUT_S = 1.5
@@ -502,7 +507,16 @@ class MavlinkVehicle:
         mission_type = MissionType(mission_type)
         wire = self._encode(items, mission_type)
         async with self._mission_lock:
-            await self._upload(wire, mission_type)
+            for attempt in range(UPLOAD_ATTEMPTS):
+                try:
+                    await self._upload(wire, mission_type)
+                    break
+                except MissionTransferError as exc:
+                    # The vehicle gave up waiting (its 8 s without an item, lost to the radio):
+                    # the link's fault, not a refusal. Its store is unchanged; start over.
+                    if exc.result != "OPERATION_CANCELLED" or attempt == UPLOAD_ATTEMPTS - 1:
+                        raise
+                    log.warning("upload cancelled by the vehicle (a lossy link?); starting over")
             back = await self._download(mission_type)
         difference = compare_items(wire, back, skip_home=mission_type is MissionType.MISSION)
         if difference:
