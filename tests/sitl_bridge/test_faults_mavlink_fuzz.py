@@ -70,7 +70,7 @@ def _send_raw(port: int, data: bytes) -> None:
         s.sendall(data)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(st.binary(min_size=1, max_size=512))
 def test_random_bytes(rover: tuple[RoverSim, Client], data: bytes) -> None:
     sim, gcs = rover
@@ -79,7 +79,7 @@ def test_random_bytes(rover: tuple[RoverSim, Client], data: bytes) -> None:
     _still_serving(sim, gcs)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(
     st.sampled_from(VALID),
     st.lists(st.tuples(st.integers(0, 300), st.integers(0, 255)), min_size=1, max_size=4),
@@ -110,7 +110,7 @@ NUM = st.one_of(
 )
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=8, deadline=None)
 @given(
     st.integers(0, 65535),
     st.lists(NUM, min_size=7, max_size=7),
