@@ -173,17 +173,24 @@ def main(argv: list[str] | None = None) -> int:
         args.json.write_text(json.dumps(samples))
     print(f"drill of {args.hours} h at {args.speedup}x, {len(cells)} ignitions: "
           f"{wall_s:.0f} s wall, exit {drill.returncode}")  # fmt: skip
-    head = ("process", "RSS first MiB", "RSS last MiB", "fds first", "fds last")
-    print(f"{head[0]:<12} {head[1]:>14} {head[2]:>13} {head[3]:>10} {head[4]:>9}")
-    bad = drill.returncode != 0
+    head = ("process", "RSS first MiB", "RSS mid MiB", "RSS last MiB", "fds first", "fds last")
+    print(f"{head[0]:<12} {head[1]:>14} {head[2]:>12} {head[3]:>13} {head[4]:>10} {head[5]:>9}")
+    # Exit 2 is the drill's "not every fire is out" (a drill result, not a fault of this soak).
+    bad = drill.returncode not in (0, 2)
+    mid: dict[str, float] = {}
+    for row in samples:
+        name, t = str(row["process"]), float(row["t_s"])  # type: ignore[arg-type]
+        if name in first and t <= (first[name][0] + last[name][0]) / 2:
+            mid[name] = float(row["rss_kib"])  # type: ignore[arg-type]
     for name in sorted(first):
         t0, rss0, fd0 = first[name]
         t1, rss1, fd1 = last[name]
         grew = (rss1 - rss0) / 1024 > args.max_rss_growth_mib or fd1 - fd0 > args.max_fd_growth
         bad |= grew and t1 - t0 > args.sample_s
-        print(f"{name:<12} {rss0 / 1024:>14.1f} {rss1 / 1024:>13.1f} {fd0:>10} {fd1:>9}"
+        print(f"{name:<12} {rss0 / 1024:>14.1f} {mid.get(name, rss0) / 1024:>12.1f} "
+              f"{rss1 / 1024:>13.1f} {fd0:>10} {fd1:>9}"
               f"{'  GREW' if grew else ''}")  # fmt: skip
-    if drill.returncode != 0:
+    if drill.returncode not in (0, 2):
         print(err[-2000:], file=sys.stderr)
     return 1 if bad else 0
 
