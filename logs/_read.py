@@ -230,6 +230,7 @@ def ordered_messages(
         messages = reader.iter_messages(
             topics=wanted, starting_at=start_ns, ending_before=end_ns, log_time_order=True
         )
+        damaged: tuple[type[BaseException], ...] = (*_tail_errors(), KeyError, IndexError)
         while True:
             # A whole summary does not vouch for the chunks: one can still be corrupt (found by
             # the fault fuzz, tests/logs/test_faults_fuzz_mcap.py). Messages already yielded
@@ -238,7 +239,7 @@ def ordered_messages(
                 _, channel, message = next(messages)
             except StopIteration:
                 return
-            except (*_tail_errors(), KeyError, IndexError) as exc:  # a record naming no channel
+            except damaged as exc:  # KeyError, IndexError: a record naming no channel
                 raise RecordingError(
                     path=str(path),
                     reason=f"damaged chunk ({type(exc).__name__}: {exc}); "

@@ -53,10 +53,9 @@ from planners._fast import (
     one_to_many,
 )
 from planners._genetic import GeneticPath, genetic, parse_obstacle_string
-from planners._grid import Georef, Grid
+from planners._grid import MAX_CELLS, Georef, Grid
 from planners._line import LinePath, line
 from planners._mapfiles import (
-    MAX_CELLS,
     Scenario,
     parse_scenarios,
     read_map,
