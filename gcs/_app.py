@@ -40,14 +40,27 @@ from gcs._dispatch import (
     planning_grid,
 )
 from gcs._errors import GcsError, OperatorError
-from gcs._fire_mission import MissionBuilder, PlannedMission, fire_response_builder
+from gcs._fire_mission import (
+    MissionBuilder,
+    PlannedMission,
+    fire_response_builder,
+    turning_points,
+)
 from gcs._incidents import LIVE, WITH_VEHICLE, Incident, IncidentBook, IncidentState
 from gcs._replan import cell_ahead, path_cut, progress_index, reports_blocked
 from gcs._state import SavedState, load_state, save_state
 from gcs._vehicle import ItemReached, StateChanged, StatusText, VehicleControl, VehicleState
 from logs import PayloadError, ZenohOptions, encode, key, open_session, suffix_of
-from missions import Cmd, MissionError, MissionType, latlon_to_cell
-from planners import PLANNERS, Grid, Path, PlanningError
+from missions import (
+    Cmd,
+    Frame,
+    MissionError,
+    MissionItem,
+    MissionType,
+    cell_to_latlon,
+    latlon_to_cell,
+)
+from planners import PLANNERS, Grid, Path, PlanningError, UnsupportedGridError, plan
 
 log = logging.getLogger("gcs")
 Cell = tuple[int, int]
@@ -56,6 +69,7 @@ VehicleFactory = Callable[[str], AbstractAsyncContextManager[VehicleControl]]
 The CLI passes ``gcs.link``'s; tests pass an in-process vehicle."""
 
 S = IncidentState
+PUBLISH_GAP_S = 0.2
 VERBS = ("status", "incidents", "vehicles", "dispatch", "recall", "hold", "resume", "replan",
          "planner")  # fmt: skip
 
@@ -78,12 +92,18 @@ class GcsConfig:
     # late (or missed a sample) learns it without waiting for the next change.
     incidents_period_s: float = 5.0
     reconnect_s: float = 1.0
+    # After a vehicle has pumped, this long (seconds) without a fresh report from the fire's
+    # cells means it is out; a node repeats an unacknowledged alert every 10 s of its time.
+    check_s: float = 25.0
+    # A vehicle that failed a mission is not offered that incident again for this long.
+    refuse_s: float = 5.0
 
     def __post_init__(self) -> None:
         for name in ("extinguish_s", "max_alert_age_s", "max_alert_skew_s", "lost_grace_s"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be a number >= 0, got {getattr(self, name)}")
-        for name in ("command_timeout_s", "arm_deadline_s", "incidents_period_s", "reconnect_s"):
+        for name in ("command_timeout_s", "arm_deadline_s", "incidents_period_s", "reconnect_s",
+                     "check_s", "refuse_s"):  # fmt: skip
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be a number > 0, got {getattr(self, name)}")
         if not self.near_fire_cost >= 1:
@@ -124,6 +144,12 @@ class _Tracked:
     needs_home: bool = False
     lost_since_s: float | None = None
     connected: bool = True
+    # The first cell it was seen in: where a planned way home leads (its launch point).
+    home_cell: Cell | None = None
+    pump_by_gcs: bool = False
+    # The vehicle flies ``mission`` (uploaded and started): until then its progress reports
+    # belong to the mission it flew before, whose item numbers mean other things.
+    started: bool = False
     texts: deque[str] = field(default_factory=lambda: deque(maxlen=10))
 
     @property
@@ -175,7 +201,9 @@ class GroundControl:
         self.auto_held = False
         self.started_s = 0.0
         self._received_perf: dict[str, int] = {}
-        self._refused: dict[str, set[int]] = {}  # incident -> vehicles that failed it
+        self._refused: dict[str, set[int]] = {}  # incident -> vehicles it cannot be built for
+        # incident -> vehicle -> loop time it failed that incident's mission (retried later)
+        self._failed: dict[str, dict[int, float]] = {}
         self._unreachable_gen: dict[str, int] = {}
         self._generation = 0
         self._world_dirty = True
@@ -294,18 +322,23 @@ class GroundControl:
 
     async def _intake_loop(self) -> None:
         while True:
-            full_key, payload, received_perf = await self._alerts.get()
-            suffix = suffix_of(self.site, full_key)
-            result = self.intake.accept(suffix, payload, now_ns=self.clock_ns())
+            batch = [await self._alerts.get()]
+            # A burst (a fire front where every node repeats) is filed as one batch, so the
+            # decision loop runs once for it rather than once per alert.
+            while len(batch) < 1000 and not self._alerts.empty():
+                batch.append(self._alerts.get_nowait())
+            for full_key, payload, received_perf in batch:
+                suffix = suffix_of(self.site, full_key)
+                result = self.intake.accept(suffix, payload, now_ns=self.clock_ns())
+                if isinstance(result, Refused):
+                    if result.reason is Rejection.DUPLICATE:
+                        self._reacknowledge()
+                    continue
+                self._file(result, received_perf)
             # Queue.get() does not yield while alerts are waiting: without this, a burst of
-            # alerts (a fire front where every node repeats) starves the decision loop and the
-            # incident list that would acknowledge them.
+            # alerts starves the decision loop, the vehicle links (a mission upload a vehicle
+            # cancels when its next item is late) and the incident list that acknowledges them.
             await asyncio.sleep(0)
-            if isinstance(result, Refused):
-                if result.reason is Rejection.DUPLICATE:
-                    self._reacknowledge()
-                continue
-            self._file(result, received_perf)
 
     def _file(self, alert: Alert, received_perf: int) -> Incident:
         added = self.book.add(alert)
@@ -318,6 +351,16 @@ class GroundControl:
         elif incident.state is S.UNREACHABLE:
             # The fire grew: a new edge cell may be reachable where the old ones were not.
             incident = self.book.move(incident.id, S.NEW, reason=None)
+        elif (
+            incident.state is S.EXTINGUISHING
+            and incident.checking_since_ns is not None
+            and incident.vehicle is not None
+            and self._fighting(incident.vehicle) != incident.id
+        ):
+            # Pumped, and still reported burning: the fire is not out; send the nearest vehicle
+            # (most often the one that has just pumped) straight to what still burns.
+            log.info("incident %s still burns at %d,%d after pumping", incident.id, *alert.cell)
+            incident = self.book.move(incident.id, S.NEW, reason="still burning after pumping")
         self._world_dirty = self._dispatch_dirty = self._book_dirty = True
         self._wake.set()
         return incident
@@ -352,8 +395,40 @@ class GroundControl:
                 # A bad decision input must not stop ground control: the next round retries.
                 log.error("decision round failed: %s", exc)
             if self._book_dirty:
-                self._publish_incidents()
-                self._save()
+                # At most a few times a second: each publication is the whole book, and a
+                # burst of changes must not keep the loop (and the vehicle links) busy.
+                loop = asyncio.get_running_loop()
+                wait_s = self._last_ack_s + PUBLISH_GAP_S - loop.time()
+                if wait_s > 0:
+                    loop.call_later(wait_s, self._wake.set)
+                else:
+                    self._publish_incidents()
+                    self._save()
+
+    def _fighting(self, sysid: int) -> str | None:
+        t = self.vehicles.get(sysid)
+        return None if t is None else t.incident
+
+    def _end_checks(self) -> None:
+        """Close each pumped fire's check whose time is up: out when nothing burns in it."""
+        now_ns = self.clock_ns()
+        for incident in self.book.checking():
+            assert incident.checking_since_ns is not None
+            if now_ns - incident.checking_since_ns < self.config.check_s * 1e9:
+                continue
+            incident = self.book.end_check(incident.id)
+            self._book_dirty = self._world_dirty = True
+            if incident.cells or incident.state is not S.EXTINGUISHING:
+                continue  # it still burns (and is waiting for, or has, a vehicle)
+            self.book.move(incident.id, S.OUT, out_ns=now_ns)
+            for table in (self._refused, self._failed, self._unreachable_gen, self._received_perf):
+                table.pop(incident.id, None)
+            log.info("incident %s out: no report from its cells for %.0f s", incident.id,
+                     self.config.check_s)  # fmt: skip
+
+    def _escape_grid(self) -> Grid:
+        """The map without the fire: where a vehicle caught by the fire may still drive out."""
+        return planning_grid(self.grid, set(), frozenset(self.obstacles), near_fire_cost=1.0)
 
     def _planning_grid(self) -> Grid:
         # Built once per state of the world: on a large map it costs tens of milliseconds.
@@ -390,6 +465,8 @@ class GroundControl:
     async def _round(self) -> None:
         now = asyncio.get_running_loop().time()
         self._release_lost(now)
+        self._expire_refusals(now)
+        self._end_checks()
         # New fires first: the alert-to-mission time is the one that matters most.
         if self._dispatch_dirty and not self.auto_held:
             self._dispatch_dirty = False
@@ -421,9 +498,19 @@ class GroundControl:
         cells = {i.id: i.cells for i in waiting}
         # A vehicle that failed an incident is not offered it again: it would fail again.
         exclude = {(v, i) for i, vs in self._refused.items() for v in vs}
+        later = {(v, i) for i, vs in self._failed.items() for v in vs}
+        escape = self._escape_grid()
         vehicles = {s: c for s, c in idle.items() if c is not None}
         decision = await asyncio.to_thread(
-            dispatch, grid, vehicles, cells, planner=self.planner, rule=self.rule, exclude=exclude
+            dispatch,
+            grid,
+            vehicles,
+            cells,
+            planner=self.planner,
+            rule=self.rule,
+            exclude=exclude,
+            later=later,
+            escape=escape,
         )
         for a, path in decision.assignments:
             incident = self.book.get(a.incident)
@@ -432,6 +519,7 @@ class GroundControl:
                 or incident.state not in (S.NEW, S.UNREACHABLE)
                 or not self._available(a.sysid)
                 or a.sysid in self._refused.get(a.incident, set())
+                or a.sysid in self._failed.get(a.incident, {})
             ):
                 self._dispatch_dirty = True  # the world moved while we planned: decide again
                 continue
@@ -464,7 +552,7 @@ class GroundControl:
         mission = self._build(sysid, incident, path)
         if mission is None:
             return False
-        t.incident, t.mission, t.needs_home = incident.id, mission, False
+        t.incident, t.mission, t.needs_home, t.started = incident.id, mission, False, False
         self.book.move(
             incident.id, S.ASSIGNED, vehicle=sysid, reason=None, dispatched_ns=self.clock_ns()
         )
@@ -482,6 +570,21 @@ class GroundControl:
                  len(path.cells), path.cost)  # fmt: skip
         self._spawn(sysid, self._fly(sysid, incident.id, mission, replace=False))
         return True
+
+    def _refuse(self, incident_id: str, sysid: int) -> None:
+        """Do not offer ``incident_id`` to ``sysid`` for ``refuse_s``: a failure is often
+        passing (an upload cut short by a replan, a lossy moment), so it is retried then."""
+        now = asyncio.get_running_loop().time()
+        self._failed.setdefault(incident_id, {})[sysid] = now
+
+    def _expire_refusals(self, now_s: float) -> None:
+        for incident_id in list(self._failed):
+            vehicles = self._failed[incident_id]
+            for sysid in [v for v, at in vehicles.items() if now_s - at >= self.config.refuse_s]:
+                del vehicles[sysid]
+                self._dispatch_dirty = True
+            if not vehicles:
+                del self._failed[incident_id]
 
     def _spawn(self, sysid: int, coro: Any) -> None:
         assert self._tg is not None
@@ -505,7 +608,7 @@ class GroundControl:
         control = t.control
         try:
             async with asyncio.timeout(self.config.command_timeout_s + self.config.arm_deadline_s):
-                await control.upload(list(mission.items), MissionType.MISSION)
+                await _upload_retrying(control, list(mission.items))
                 if t.incident != incident_id:
                     return
                 self.book.update(incident_id, accepted_ns=self.clock_ns())
@@ -517,10 +620,12 @@ class GroundControl:
                     if not control.state.armed:
                         await control.arm(deadline_s=self.config.arm_deadline_s)
                     await control.start_mission()
+                if t.mission is mission:
+                    t.started = True
         except (GcsError, TimeoutError) as exc:
             reason = f"vehicle {sysid} failed the mission: {exc or 'timed out'}"
             log.warning("incident %s: %s", incident_id, reason)
-            self._refused.setdefault(incident_id, set()).add(sysid)
+            self._refuse(incident_id, sysid)
             if t.incident == incident_id:
                 t.incident, t.mission = None, None
                 incident = self.book.get(incident_id)
@@ -544,11 +649,45 @@ class GroundControl:
             self._wake.set()
 
     async def _go_home(self, sysid: int) -> None:
+        """Drive home along a planned path (a waypoint mission); RTL, which drives straight
+        at home through whatever stands between, only when no path or mission is had."""
+        t = self.vehicles[sysid]
+        cell, home = self.vehicle_cell(sysid), t.home_cell
+        if cell is not None and home is not None and cell == home:
+            return
+        mission = None
+        if cell is not None and home is not None:
+            grid = self._planning_grid()
+            try:
+                path = await asyncio.to_thread(
+                    _plan_home, grid, self._escape_grid(), cell, home, self.planner
+                )
+                mission = home_mission(self.grid, path)
+            except (PlanningError, MissionError, ValueError) as exc:
+                log.warning("vehicle %d: no planned way home (%s): RTL", sysid, exc)
         try:
-            async with asyncio.timeout(self.config.command_timeout_s):
-                await self.vehicles[sysid].control.return_to_launch()
+            async with asyncio.timeout(self.config.command_timeout_s + self.config.arm_deadline_s):
+                if mission is not None:
+                    if t.incident is not None:
+                        return  # a fire took it while the way home was planned
+                    await _upload_retrying(t.control, mission)
+                    if t.incident is not None:
+                        return
+                    if t.control.state.mode != "AUTO":
+                        await t.control.set_mode("AUTO")
+                    if not t.control.state.armed:
+                        await t.control.arm(deadline_s=self.config.arm_deadline_s)
+                    await t.control.start_mission()
+                    log.info("vehicle %d going home by a planned path (%d items)", sysid,
+                             len(mission))  # fmt: skip
+                    return
+                await t.control.return_to_launch()
         except (GcsError, TimeoutError) as exc:
-            log.warning("vehicle %d refused RTL: %s", sysid, exc)
+            log.warning("vehicle %d: the way home failed: %s", sysid, exc)
+            if mission is not None and t.incident is None:
+                with contextlib.suppress(GcsError, TimeoutError):
+                    async with asyncio.timeout(self.config.command_timeout_s):
+                        await t.control.return_to_launch()
 
     def _free(self, sysid: int, *, needs_home: bool) -> None:
         t = self.vehicles[sysid]
@@ -600,7 +739,12 @@ class GroundControl:
             why = cut.reason if cut else ("operator asked" if sysid in force else "fire moved")
             start = cell if cell is not None else t.mission.cells[at]
             found = await asyncio.to_thread(
-                approach_or_reason, grid, start, incident.cells, planner=self.planner
+                approach_or_reason,
+                grid,
+                start,
+                incident.cells,
+                planner=self.planner,
+                escape=self._escape_grid(),
             )
             if isinstance(found, NoApproach):
                 reason = f"replanning vehicle {sysid} ({why}): {found.reason}"
@@ -615,6 +759,7 @@ class GroundControl:
             if rebuilt is None:
                 continue  # keep driving the old mission: better than none
             mission = t.mission = rebuilt
+            t.started = False
             self._book_dirty = True  # the state file must hold the new mission
             replanned.append(sysid)
             if t.task is not None:
@@ -643,6 +788,7 @@ class GroundControl:
                     previous_link = link
                     self._wake.set()
                 self._publish_vehicle(sysid, event.state)
+                self._note_home(sysid)
                 self._catch_up(sysid, event.state)
                 if t.incident is None and not self._dispatch_dirty and self._waiting():
                     self._dispatch_dirty = True  # its position became known, say
@@ -657,30 +803,44 @@ class GroundControl:
 
     def _reached(self, sysid: int, seq: int) -> None:
         t = self.vehicles[sysid]
-        if t.mission is None or t.incident is None:
+        if t.mission is None or t.incident is None or not t.started:
             return
         incident = self.book.get(t.incident)
         if incident is None:
             return
-        if seq == t.mission.arrive_seq and incident.state in (S.ASSIGNED, S.EN_ROUTE):
+        if seq == t.mission.arrive_seq and incident.state is S.ASSIGNED:
+            incident = self.book.move(incident.id, S.EN_ROUTE, vehicle=sysid)
+        if seq == t.mission.arrive_seq and incident.state is S.EN_ROUTE:
             self.book.move(incident.id, S.EXTINGUISHING, vehicle=sysid,
-                           arrived_ns=self.clock_ns())  # fmt: skip
+                           arrived_ns=incident.arrived_ns or self.clock_ns())  # fmt: skip
             self._book_dirty = True
-            self._spawn(sysid, self._pump(sysid, on=True))
+            # A mission that switches the pump itself (DO_SET_RELAY / DO_SET_SERVO items) must
+            # not have it switched a second time from here.
+            if not _switches_pump(t.mission):
+                t.pump_by_gcs = True
+                self._spawn(sysid, self._pump(sysid, on=True))
             self._wake.set()
         elif seq == t.mission.done_seq and incident.state is S.EXTINGUISHING:
-            out_ns = self.clock_ns()
-            self.book.move(incident.id, S.OUT, out_ns=out_ns)
-            self.intake.close(list(incident.cells), out_ns=out_ns)
-            for table in (self._refused, self._unreachable_gen, self._received_perf):
-                table.pop(incident.id, None)
+            now_ns = self.clock_ns()
+            # Pumped: out only once its cells stop reporting fire (see _end_checks); a cell
+            # reported again from now on is this fire still burning.
+            self.intake.close([*incident.cells, *incident.reported_by], out_ns=now_ns)
+            self.book.start_check(incident.id, now_ns=now_ns)
             self._book_dirty = self._world_dirty = True
-            log.info("incident %s out (vehicle %d)", incident.id, sysid)
+            log.info("incident %s pumped by vehicle %d: checking that it is out", incident.id,
+                     sysid)  # fmt: skip
             # A mission that drives the vehicle home by itself after the fire needs no RTL.
             rest = t.mission.items[t.mission.done_seq + 1 :]
             returns = any(i.command in (Cmd.NAV_WAYPOINT, Cmd.NAV_RETURN_TO_LAUNCH) for i in rest)
             self._free(sysid, needs_home=not returns)
-            self._spawn(sysid, self._pump(sysid, on=False))
+            if t.pump_by_gcs:
+                t.pump_by_gcs = False
+                self._spawn(sysid, self._pump(sysid, on=False))
+
+    def _note_home(self, sysid: int) -> None:
+        t = self.vehicles[sysid]
+        if t.home_cell is None:
+            t.home_cell = self.vehicle_cell(sysid)
 
     def _catch_up(self, sysid: int, state: VehicleState) -> None:
         """Progress told by MISSION_CURRENT when a MISSION_ITEM_REACHED was lost (a lossy
@@ -688,7 +848,7 @@ class GroundControl:
         the wait, or at it and stopped (ArduPilot holds at the end of its mission), means
         done."""
         t = self.vehicles[sysid]
-        if t.mission is None or t.incident is None or state.mission_seq is None:
+        if t.mission is None or t.incident is None or state.mission_seq is None or not t.started:
             return
         incident = self.book.get(t.incident)
         if incident is None:
@@ -751,7 +911,7 @@ class GroundControl:
         same = _same_mission(onboard, mission)
         seq = t.state.mission_seq
         if same and t.state.mode == "AUTO" and t.state.armed:
-            t.incident, t.mission = incident.id, mission
+            t.incident, t.mission, t.started = incident.id, mission, True
             log.info("vehicle %d still flies incident %s: resumed", sysid, incident.id)
             self._world_dirty = True
             if incident.state is S.ASSIGNED:
@@ -759,7 +919,7 @@ class GroundControl:
             self._catch_up(sysid, t.state)
         elif same and seq is not None and seq >= mission.done_seq:
             # It finished the whole mission while ground control was away.
-            t.incident, t.mission = incident.id, mission
+            t.incident, t.mission, t.started = incident.id, mission, True
             if incident.state is not S.EXTINGUISHING:
                 self.book.move(incident.id, S.EN_ROUTE, vehicle=sysid)
                 self._reached(sysid, mission.arrive_seq)
@@ -902,6 +1062,65 @@ def aim_cell(incident: Incident, path: Path) -> Cell:
     """The burning cell the pump aims at from the path's end: the nearest of the fire's."""
     end = path.goal
     return min(incident.cells, key=lambda c: (max(abs(c[0] - end[0]), abs(c[1] - end[1])), c))
+
+
+UPLOAD_TRIES = 3
+
+
+async def _upload_retrying(control: VehicleControl, items: list[MissionItem]) -> None:
+    """Upload, trying again at once when the transfer fails: a vehicle cancels an upload whose
+    next item is late (8 s of its clock, a quarter second under a 30x SITL speed-up), which a
+    busy moment on a loaded machine causes; a refusal by result (a bad item) fails the same way
+    each time, so after ``UPLOAD_TRIES`` the error is the caller's."""
+    for attempt in range(UPLOAD_TRIES):
+        try:
+            await control.upload(items, MissionType.MISSION)
+            return
+        except GcsError as exc:
+            if attempt == UPLOAD_TRIES - 1:
+                raise
+            log.info("upload failed (%s): trying again", exc)
+
+
+def _switches_pump(mission: PlannedMission) -> bool:
+    return any(i.command in (Cmd.DO_SET_RELAY, Cmd.DO_SET_SERVO) for i in mission.items)
+
+
+def _plan_home(grid: Grid, escape: Grid, start: Cell, home: Cell, planner: str) -> Path:
+    from gcs._dispatch import free_start
+
+    grid = free_start(grid, start, escape=escape)
+    grid = free_start(grid, home)
+    try:
+        return plan(grid, start, home, planner=planner)
+    except UnsupportedGridError:
+        return plan(grid.with_cost(None), start, home, planner=planner)
+
+
+def home_mission(grid: Grid, path: Path) -> list[MissionItem]:
+    """Waypoints along ``path`` (its turning points), ending on its goal, the vehicle's home.
+
+    >>> from planners import Grid, plan
+    >>> g = Grid.from_ascii(".....")
+    >>> [int(i.command) for i in home_mission(g, plan(g, (4, 0), (0, 0)))]
+    [16, 16]
+    """
+    index = turning_points(path.cells)
+    if len(index) == 1:
+        index = [0, 0]
+    items = []
+    for i in index:
+        lat, lon = cell_to_latlon(grid.georef, path.cells[i])
+        items.append(
+            MissionItem(
+                command=Cmd.NAV_WAYPOINT,
+                frame=Frame.GLOBAL_RELATIVE_ALT,
+                lat_deg=lat,
+                lon_deg=lon,
+                alt_m=0.0,
+            )
+        )
+    return items
 
 
 def _same_mission(onboard: Sequence[Any], mission: PlannedMission) -> bool:

@@ -226,6 +226,7 @@ async def _dispatch(gcs: GroundControl, request: dict[str, Any]) -> dict[str, An
         incident = gcs.book.move(incident.id, S.NEW, reason=None)
     t.held = t.recalled = False
     gcs._refused.pop(incident.id, None)
+    gcs._failed.pop(incident.id, None)
     if not gcs._start_mission(sysid, incident, found, 0.0):
         raise OperatorError(
             code="vehicle_refused", detail=f"no mission could be built for {incident.id}"

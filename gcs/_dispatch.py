@@ -93,17 +93,45 @@ def planning_grid(
     return Grid(occupied=blocked, cost=cost, georef=base.georef)
 
 
-def free_start(grid: Grid, cell: Cell) -> Grid:
-    """The grid with ``cell`` passable: a vehicle standing on a cell can always leave it."""
-    if grid.is_free(cell) or not grid.in_bounds(cell):
+# A burning cell a vehicle drives through to get out of the fire costs this many cells: only
+# when there is no other way out.
+ESCAPE_COST = 1000.0
+# How far around a vehicle burning cells are passable (at ESCAPE_COST): a vehicle the fire has
+# closed in on, or that stands in it, must still be able to plan its way out.
+ESCAPE_RADIUS = 2
+
+
+def free_start(grid: Grid, cell: Cell, *, escape: Grid | None = None) -> Grid:
+    """The grid with ``cell`` passable: a vehicle standing on a cell can always leave it.
+
+    With ``escape`` (the same map without the fire), every cell within ``ESCAPE_RADIUS`` of
+    ``cell`` that only the fire blocks is passable too, at ``ESCAPE_COST``: a vehicle next to
+    or in a burning area is not walled in by it.
+
+    >>> g = planning_grid(Grid.from_ascii("...\\n...\\n..."), {(0, 1), (1, 1), (2, 1)})
+    >>> free_start(g, (1, 0), escape=Grid.from_ascii("...\\n...\\n...")).is_free((1, 1))
+    True
+    """
+    if not grid.in_bounds(cell):
+        return grid
+    opened = [] if grid.is_free(cell) else [cell]
+    if escape is not None:
+        r = ESCAPE_RADIUS
+        for y in range(max(0, cell[1] - r), min(grid.height, cell[1] + r + 1)):
+            for x in range(max(0, cell[0] - r), min(grid.width, cell[0] + r + 1)):
+                if (x, y) != cell and not grid.is_free((x, y)) and escape.is_free((x, y)):
+                    opened.append((x, y))
+    if not opened:
         return grid
     occupied = grid.occupied.copy()
-    occupied[cell[1], cell[0]] = False
-    cost = None
-    if grid.cost is not None:
-        cost = np.array(grid.cost)
-        if not np.isfinite(cost[cell[1], cell[0]]):
-            cost[cell[1], cell[0]] = 1.0
+    cost = np.ones(grid.occupied.shape) if grid.cost is None else np.array(grid.cost)
+    for x, y in opened:
+        occupied[y, x] = False
+        if (x, y) == cell:
+            if not np.isfinite(cost[y, x]):
+                cost[y, x] = 1.0
+        else:
+            cost[y, x] = ESCAPE_COST
     return Grid(occupied=occupied, cost=cost, georef=grid.georef)
 
 
@@ -148,11 +176,20 @@ class NoApproach:
     reason: str
 
 
-def approach(grid: Grid, start: Cell, fire: Sequence[Cell], *, planner: str) -> Path | NoApproach:
+def approach(
+    grid: Grid,
+    start: Cell,
+    fire: Sequence[Cell],
+    *,
+    planner: str,
+    escape: Grid | None = None,
+) -> Path | NoApproach:
     """The planned path from ``start`` to the best approach cell of ``fire``.
 
-    ``grid`` is a :func:`planning_grid` (the fire's cells blocked). Returns :class:`NoApproach`
-    when the fire has no free neighbour or none in the vehicle's region.
+    ``grid`` is a :func:`planning_grid` (the fire's cells blocked); ``escape``, the map
+    without the fire, lets a vehicle caught near burning cells out (:func:`free_start`).
+    Returns :class:`NoApproach` when the fire has no free neighbour or none in the vehicle's
+    region.
 
     Raises
     ------
@@ -168,7 +205,7 @@ def approach(grid: Grid, start: Cell, fire: Sequence[Cell], *, planner: str) -> 
     >>> approach(g, (0, 1), [(4, 1)], planner="astar").cells
     ((0, 1), (1, 1), (2, 1), (3, 1))
     """
-    grid = free_start(grid, start)
+    grid = free_start(grid, start, escape=escape)
     ring = sorted((c for c in _ring(fire) if grid.is_free(c)), key=lambda c: (octile(start, c), c))
     if not ring:
         return NoApproach(reason="every cell around the fire is blocked or burning")
@@ -197,7 +234,12 @@ def approach(grid: Grid, start: Cell, fire: Sequence[Cell], *, planner: str) -> 
 
 
 def approach_or_reason(
-    grid: Grid, start: Cell, fire: Sequence[Cell], *, planner: str
+    grid: Grid,
+    start: Cell,
+    fire: Sequence[Cell],
+    *,
+    planner: str,
+    escape: Grid | None = None,
 ) -> Path | NoApproach:
     """:func:`approach`, with a planner's own failure (one that gave up) as the reason instead
     of an exception; an unknown planner name still raises.
@@ -207,10 +249,11 @@ def approach_or_reason(
     """
     try:
         try:
-            return approach(grid, start, fire, planner=planner)
+            return approach(grid, start, fire, planner=planner, escape=escape)
         except UnsupportedGridError:
-            if grid.cost is None:
+            if grid.cost is None and escape is None:
                 raise
+            # Without costs the escape cells would be as cheap as any: not offered then.
             return approach(grid.with_cost(None), start, fire, planner=planner)
     except UnknownPlannerError:
         raise
@@ -333,13 +376,17 @@ def dispatch(
     planner: str = "astar",
     rule: AssignmentRule = nearest_by_path_cost,
     exclude: set[tuple[int, str]] | frozenset[tuple[int, str]] = frozenset(),
+    later: set[tuple[int, str]] | frozenset[tuple[int, str]] = frozenset(),
+    escape: Grid | None = None,
 ) -> Decision:
     """Plan every (idle vehicle, waiting fire) pair on ``grid`` and apply ``rule``.
 
     ``incidents`` is ordered oldest first. ``exclude`` holds (vehicle, incident) pairs not to
     offer (a vehicle that already failed that mission). A fire is unreachable when no vehicle
     given has a path to it (the reason quotes each vehicle's); with no vehicle, nothing is
-    decided.
+    decided. ``later`` holds pairs not to offer now but soon (a vehicle whose upload just
+    failed): a fire that only such pairs could serve waits, it is not unreachable. ``escape``
+    is passed to :func:`approach`.
 
     Raises
     ------
@@ -359,7 +406,12 @@ def dispatch(
         if pair in exclude:
             reasons[pair] = "failed it before"
             return None
-        found = approach_or_reason(grid, vehicles[sysid], incidents[incident], planner=planner)
+        if pair in later:
+            reasons[pair] = "failed it a moment ago"
+            return None
+        found = approach_or_reason(
+            grid, vehicles[sysid], incidents[incident], planner=planner, escape=escape
+        )
         if isinstance(found, NoApproach):
             reasons[pair] = found.reason
             return None
@@ -388,7 +440,9 @@ def dispatch(
             continue
         # Waiting for a vehicle, or out of reach of all? One path settles it.
         order = sorted(vehicles, key=lambda s: (lower_bound(s, incident), s))
-        if all(cost(sysid, incident) is None for sysid in order):
+        if all(cost(sysid, incident) is None for sysid in order) and not any(
+            (sysid, incident) in later for sysid in order
+        ):
             unreachable[incident] = "; ".join(
                 f"vehicle {sysid}: {reasons[(sysid, incident)]}" for sysid in order
             )

@@ -173,4 +173,54 @@ def fire_response_builder(
         pump_reach_m=1.5 * grid.resolution_m,
     )
     built = fire_response_mission(grid, path, fire=fire, profile=profile)
-    return fire_mission_from_items(grid, path, built.upload_items())
+    return fire_mission_from_items(grid, path, pump_for_the_wait(built.upload_items()))
+
+
+_NAV = frozenset({Cmd.NAV_WAYPOINT, Cmd.NAV_LOITER_TIME, Cmd.NAV_RETURN_TO_LAUNCH})
+_PUMP = frozenset({Cmd.DO_SET_RELAY, Cmd.DO_SET_SERVO})
+
+
+def pump_for_the_wait(items: Sequence[MissionItem]) -> list[MissionItem]:
+    """Move the pump switches so that the pump runs during the wait at the fire.
+
+    ArduPilot (and the simulated rover) runs the DO items that follow a navigation item as
+    soon as that item *starts* (AP_Mission loads the DO commands after the current NAV
+    command). In ``[waypoint, pump on, wait, pump off, way back]`` the pump then runs while
+    driving the last leg and stops as the wait begins. Here "pump on" follows the wait (it
+    runs as the wait starts, on arrival) and "pump off" follows the first navigation item
+    after the wait (it runs as the wait ends). A list with no wait, or no navigation after it,
+    is returned as it is.
+
+    >>> wp = MissionItem(command=Cmd.NAV_WAYPOINT, lat_deg=1.0, lon_deg=1.0)
+    >>> wait = MissionItem(command=Cmd.NAV_LOITER_TIME, param1=30.0, lat_deg=1.0, lon_deg=1.0)
+    >>> on = MissionItem(command=Cmd.DO_SET_RELAY, param2=1.0)
+    >>> off = MissionItem(command=Cmd.DO_SET_RELAY, param2=0.0)
+    >>> rtl = MissionItem(command=Cmd.NAV_RETURN_TO_LAUNCH)
+    >>> [(Cmd(i.command).name, i.param2) for i in pump_for_the_wait([wp, wp, on, wait, off, rtl])]
+    ... # doctest: +NORMALIZE_WHITESPACE
+    [('NAV_WAYPOINT', 0.0), ('NAV_WAYPOINT', 0.0), ('NAV_LOITER_TIME', 0.0),
+     ('DO_SET_RELAY', 1.0), ('NAV_RETURN_TO_LAUNCH', 0.0), ('DO_SET_RELAY', 0.0)]
+    """
+    done = next((k for k, i in enumerate(items) if i.command == Cmd.NAV_LOITER_TIME), None)
+    if done is None:
+        return list(items)
+    start = max((k for k in range(done) if items[k].command in _NAV), default=-1) + 1
+    after = next((k for k in range(done + 1, len(items)) if items[k].command in _NAV), None)
+    if after is None:
+        return list(items)
+    before = items[start:done]
+    between = items[done + 1 : after]
+    on = [i for i in before if i.command in _PUMP]
+    off = [i for i in between if i.command in _PUMP]
+    if not on:
+        return list(items)
+    return [
+        *items[:start],
+        *(i for i in before if i.command not in _PUMP),
+        items[done],
+        *on,
+        *(i for i in between if i.command not in _PUMP),
+        items[after],
+        *off,
+        *items[after + 1 :],
+    ]

@@ -72,6 +72,10 @@ class Incident:
     accepted_ns: int | None = None
     arrived_ns: int | None = None
     out_ns: int | None = None
+    # Set while ground control checks that a fire it has pumped is out: the cells it burnt in
+    # are no longer acknowledged, so a node that still senses fire reports it again.
+    checking_since_ns: int | None = None
+    suspect: tuple[Cell, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -87,6 +91,8 @@ class Incident:
             "mission_accepted_ns": self.accepted_ns,
             "arrived_ns": self.arrived_ns,
             "out_ns": self.out_ns,
+            "checking_since_ns": self.checking_since_ns,
+            "suspect": [list(c) for c in self.suspect],
         }
 
     @classmethod
@@ -104,6 +110,8 @@ class Incident:
             accepted_ns=obj.get("mission_accepted_ns"),
             arrived_ns=obj.get("arrived_ns"),
             out_ns=obj.get("out_ns"),
+            checking_since_ns=obj.get("checking_since_ns"),
+            suspect=tuple((int(c[0]), int(c[1])) for c in obj.get("suspect", ())),
         )
 
 
@@ -163,8 +171,28 @@ class IncidentBook:
         return None if incident_id is None else self._incidents[incident_id]
 
     def burning(self) -> set[Cell]:
-        """Every cell of every live incident."""
-        return set(self._by_cell)
+        """Every cell of every live incident (not the cells still being checked)."""
+        return {c for i in self.live() for c in i.cells}
+
+    def checking(self) -> list[Incident]:
+        """The incidents whose pumped fire is being checked (see :meth:`start_check`)."""
+        return [i for i in self.live() if i.checking_since_ns is not None]
+
+    def start_check(self, incident_id: str, *, now_ns: int) -> Incident:
+        """The vehicle has pumped: move the incident's cells to ``suspect``.
+
+        A suspect cell is not acknowledged to the sensor network, so its node, if it still
+        senses fire, reports it again; such an alert rejoins this incident (as a burning cell)
+        rather than opening a new one. :meth:`end_check` drops the suspects.
+        """
+        old = self._incidents[incident_id]
+        suspect = tuple(dict.fromkeys((*old.suspect, *old.cells, *old.reported_by)))
+        return self.update(
+            incident_id, cells=(), reported_by=(), suspect=suspect, checking_since_ns=now_ns
+        )
+
+    def end_check(self, incident_id: str) -> Incident:
+        return self.update(incident_id, suspect=(), checking_since_ns=None)
 
     def add(self, alert: Alert) -> Added:
         """File an accepted alert: join the adjacent live incident, or open a new one."""
@@ -191,9 +219,13 @@ class IncidentBook:
         absorbed = tuple(self._incidents.pop(i) for i in touching if i != keep.id)
         cells = list(keep.cells)
         reporters = list(keep.reported_by)
+        suspect = list(keep.suspect)
         for other in absorbed:
             cells += [c for c in other.cells if c not in cells]
             reporters += [c for c in other.reported_by if c not in reporters]
+            suspect += [c for c in other.suspect if c not in suspect]
+        if alert.cell in suspect:
+            suspect.remove(alert.cell)
         if alert.cell not in cells:
             cells.append(alert.cell)
         if alert.cell not in reporters:
@@ -203,6 +235,7 @@ class IncidentBook:
             keep,
             cells=tuple(cells),
             reported_by=tuple(reporters),
+            suspect=tuple(suspect),
             first_seen_ns=oldest.first_seen_ns,
             first_seen_sim_s=oldest.first_seen_sim_s,
         )
@@ -248,8 +281,15 @@ class IncidentBook:
         return self._next
 
     def _store(self, incident: Incident) -> None:
+        old = self._incidents.get(incident.id)
         self._incidents[incident.id] = incident
-        for cell in incident.cells:
+        mine = (*incident.cells, *incident.suspect)
+        if old is not None:  # cells an incident no longer holds (suspects dropped, say)
+            kept = set(mine)
+            for cell in (*old.cells, *old.suspect):
+                if cell not in kept and self._by_cell.get(cell) == incident.id:
+                    del self._by_cell[cell]
+        for cell in mine:
             if incident.state in LIVE:
                 self._by_cell[cell] = incident.id
             elif self._by_cell.get(cell) == incident.id:

@@ -186,6 +186,10 @@ class SimProcess:
         step_s = self.world.fire.params.step_s
         next_world = time.monotonic()
         next_readings = self.config.readings_period_s
+        # Between fire steps the pumps act and the nodes sense at this period (sim s): a fire
+        # put out mid-step stops being reported without waiting for the next step.
+        sub_s = min(step_s, self.network.params.repeat_s)
+        last_sub_s = self.world.time_s
         self._snapshot()
         while not stop.is_set():
             target_s = self.world.time_s + step_s
@@ -197,6 +201,13 @@ class SimProcess:
                 self.publish_world()
                 next_world = time.monotonic() + self.config.world_period_s
             now_s = self.clock.sim_s()
+            if now_s < target_s and now_s - last_sub_s >= sub_s:
+                self.world.pump_for(now_s - last_sub_s)
+                self.network.sense(
+                    burning=self.world.fire.burning_flat(), now_s=now_s, dt_s=now_s - last_sub_s
+                )
+                last_sub_s = now_s
+                self._send_due()
             if now_s < target_s:
                 wait = min(self.clock.wall_delay_s(target_s - now_s), 0.01)
                 stop.wait(wait)
@@ -206,8 +217,11 @@ class SimProcess:
             began = time.perf_counter()
             self.world.step()
             self.network.sense(
-                burning=self.world.fire.burning_flat(), now_s=self.world.time_s, dt_s=step_s
+                burning=self.world.fire.burning_flat(),
+                now_s=self.world.time_s,
+                dt_s=max(1e-3, self.world.time_s - last_sub_s),
             )
+            last_sub_s = self.world.time_s
             self._step_ms.append((time.perf_counter() - began) * 1e3)
             self._send_due()
             if self.network.alive_count() != self._alive_seen:
@@ -283,7 +297,14 @@ class SimProcess:
         while (sample := self._incidents.try_recv()) is not None:
             latest = self._decode(sample) or latest
         if latest is not None:
-            cells = [c for inc in latest["incidents"] for c in (*inc["cells"], *inc["reported_by"])]
+            # An incident ground control calls out is no acknowledgement: a node of it that
+            # still senses fire must report it again.
+            cells = [
+                c
+                for inc in latest["incidents"]
+                if inc.get("state") != "out"
+                for c in (*inc["cells"], *inc["reported_by"])
+            ]
             self.network.acknowledge(np.array(cells, dtype=np.intp).reshape(-1, 2))
         for verb, queryable in self._queryables.items():
             while (query := queryable.try_recv()) is not None:
@@ -348,7 +369,8 @@ class SimProcess:
 
     def _send_due(self) -> None:
         net = self.network
-        now_s = self.world.time_s
+        # The nodes sense between fire steps too: their clock is the latest sensing.
+        now_s = max(self.world.time_s, net.sensed_s)
         due = net.due(now_s=now_s)
         if not due.size:
             return

@@ -99,6 +99,7 @@ class World:
     vehicles: dict[int, VehicleTruth] = field(default_factory=dict)
     history: list[Sample] = field(default_factory=list)
     _water_s: npt.NDArray[np.float32] = field(init=False, repr=False)
+    _pumped_s: float = field(init=False, repr=False, default=0.0)
 
     def __post_init__(self) -> None:
         self._water_s = np.zeros(self.terrain.width * self.terrain.height, dtype=np.float32)
@@ -192,10 +193,20 @@ class World:
 
     # -- time ------------------------------------------------------------------------------
 
+    def pump_for(self, dt_s: float) -> None:
+        """Let the pumps act for ``dt_s`` sim seconds between fire steps (a pump that runs for
+        less than a step must still wet what it reaches); the next :meth:`step` pumps only
+        for the rest of its length."""
+        dt_s = min(dt_s, self.fire.params.step_s - self._pumped_s)
+        if dt_s > 0:
+            self._pump(dt_s)
+            self._pumped_s += dt_s
+
     def step(self) -> None:
-        """One fire step, then the pumps act for the step's length."""
+        """One fire step, then the pumps act for what is left of the step's length."""
         self.fire.step()
-        self._pump(self.fire.params.step_s)
+        self._pump(max(0.0, self.fire.params.step_s - self._pumped_s))
+        self._pumped_s = 0.0
         self.history.append(
             Sample(
                 sim_s=self.time_s,

@@ -357,6 +357,11 @@ class _Drill:
                 sc.planner,
                 "--extinguish-s",
                 f"{sc.pumping_s:g}",
+                # A node senses every 10 s (sim) and repeats an unacknowledged alert every 10 s:
+                # four of those, in wall time, let a cell still burning after the pump be
+                # reported again before its fire is called out.
+                "--check-s",
+                f"{max(1.5, 40.0 / sc.speedup):g}",
                 "--state",
                 str(self.run_dir / "gcs-state.json"),
                 *signing,

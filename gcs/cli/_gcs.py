@@ -48,6 +48,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--state", metavar="FILE", help="durable state file (restart recovery)")
     p.add_argument("--extinguish-s", type=float, default=30.0, metavar="S",
                    help="time a vehicle pumps at a fire (default 30)")  # fmt: skip
+    p.add_argument(
+        "--check-s",
+        type=float,
+        default=25.0,
+        metavar="S",
+        help="after pumping, a fire is out when its cells report nothing this long",
+    )
     p.add_argument("--max-alert-age", type=float, default=300.0, metavar="S",
                    help="refuse alerts sensed longer ago than this (default 300)")  # fmt: skip
     p.add_argument("--signing-key", metavar="FILE", help="MAVLink 2 signing key (64 hex)")
@@ -82,6 +89,7 @@ def run_gcs(args: argparse.Namespace) -> int:
             planner=args.planner,
             state_file=args.state,
             extinguish_s=args.extinguish_s,
+            check_s=args.check_s,
             max_alert_age_s=args.max_alert_age,
         )
     except (ValueError, OSError, PlanningError) as exc:

@@ -98,7 +98,7 @@ async def running_gcs(
         grid=grid,
         connections=tuple(rovers),
         zenoh=ZenohOptions(site=SITE, listen=(endpoint,)),
-        **{"incidents_period_s": 1.0, **config},
+        **{"incidents_period_s": 1.0, "check_s": 0.5, **config},
     )
     started: asyncio.Future[GroundControl] = asyncio.get_running_loop().create_future()
     task = asyncio.create_task(
