@@ -204,6 +204,7 @@ class GroundControl:
         self._refused: dict[str, set[int]] = {}  # incident -> vehicles it cannot be built for
         # incident -> vehicle -> loop time it failed that incident's mission (retried later)
         self._failed: dict[str, dict[int, float]] = {}
+        self._fail_counts: dict[tuple[str, int], int] = {}
         self._unreachable_gen: dict[str, int] = {}
         self._generation = 0
         self._world_dirty = True
@@ -416,13 +417,24 @@ class GroundControl:
             assert incident.checking_since_ns is not None
             if now_ns - incident.checking_since_ns < self.config.check_s * 1e9:
                 continue
-            incident = self.book.end_check(incident.id)
             self._book_dirty = self._world_dirty = True
             if incident.cells or incident.state is not S.EXTINGUISHING:
+                self.book.end_check(incident.id)
                 continue  # it still burns (and is waiting for, or has, a vehicle)
-            self.book.move(incident.id, S.OUT, out_ns=now_ns)
+            # Out: it keeps the cells it burnt in, for the record.
+            self.book.move(
+                incident.id,
+                S.OUT,
+                out_ns=now_ns,
+                cells=incident.suspect,
+                reported_by=incident.suspect,
+                suspect=(),
+                checking_since_ns=None,
+            )
             for table in (self._refused, self._failed, self._unreachable_gen, self._received_perf):
                 table.pop(incident.id, None)
+            for pair in [p for p in self._fail_counts if p[0] == incident.id]:
+                del self._fail_counts[pair]
             log.info("incident %s out: no report from its cells for %.0f s", incident.id,
                      self.config.check_s)  # fmt: skip
 
@@ -571,9 +583,16 @@ class GroundControl:
         self._spawn(sysid, self._fly(sysid, incident.id, mission, replace=False))
         return True
 
-    def _refuse(self, incident_id: str, sysid: int) -> None:
-        """Do not offer ``incident_id`` to ``sysid`` for ``refuse_s``: a failure is often
-        passing (an upload cut short by a replan, a lossy moment), so it is retried then."""
+    def _refuse(self, incident_id: str, sysid: int, *, passing: bool) -> None:
+        """Do not offer ``incident_id`` to ``sysid`` again; or, when the failure was passing
+        (an upload cut short, a lossy moment), not for ``refuse_s``, then retry it -- up to
+        :data:`FAILURES_BEFORE_REFUSED` times."""
+        count = self._fail_counts[(incident_id, sysid)] = (
+            self._fail_counts.get((incident_id, sysid), 0) + 1
+        )
+        if not passing or count >= FAILURES_BEFORE_REFUSED:
+            self._refused.setdefault(incident_id, set()).add(sysid)
+            return
         now = asyncio.get_running_loop().time()
         self._failed.setdefault(incident_id, {})[sysid] = now
 
@@ -625,7 +644,7 @@ class GroundControl:
         except (GcsError, TimeoutError) as exc:
             reason = f"vehicle {sysid} failed the mission: {exc or 'timed out'}"
             log.warning("incident %s: %s", incident_id, reason)
-            self._refuse(incident_id, sysid)
+            self._refuse(incident_id, sysid, passing=_passing(exc))
             if t.incident == incident_id:
                 t.incident, t.mission = None, None
                 incident = self.book.get(incident_id)
@@ -1065,19 +1084,28 @@ def aim_cell(incident: Incident, path: Path) -> Cell:
 
 
 UPLOAD_TRIES = 3
+# Results that say the transfer broke, not that the vehicle refuses the mission: a vehicle
+# cancels an upload whose next item is late (8 s of its clock, a quarter second under a 30x
+# SITL speed-up), a download cut short by a new upload ends in ERROR, a lost reply times out.
+PASSING = frozenset({"OPERATION_CANCELLED", "ERROR", "TIMEOUT"})
+# A vehicle that failed one incident's mission this many times for passing reasons is not
+# offered that incident again.
+FAILURES_BEFORE_REFUSED = 3
+
+
+def _passing(exc: BaseException) -> bool:
+    return isinstance(exc, TimeoutError) or getattr(exc, "result", None) in PASSING
 
 
 async def _upload_retrying(control: VehicleControl, items: list[MissionItem]) -> None:
-    """Upload, trying again at once when the transfer fails: a vehicle cancels an upload whose
-    next item is late (8 s of its clock, a quarter second under a 30x SITL speed-up), which a
-    busy moment on a loaded machine causes; a refusal by result (a bad item) fails the same way
-    each time, so after ``UPLOAD_TRIES`` the error is the caller's."""
+    """Upload, trying again at once when the transfer broke (:data:`PASSING`); a refusal by
+    result (no space, a bad item) would fail the same way again and is the caller's."""
     for attempt in range(UPLOAD_TRIES):
         try:
             await control.upload(items, MissionType.MISSION)
             return
         except GcsError as exc:
-            if attempt == UPLOAD_TRIES - 1:
+            if attempt == UPLOAD_TRIES - 1 or not _passing(exc):
                 raise
             log.info("upload failed (%s): trying again", exc)
 

@@ -6,10 +6,13 @@ from __future__ import annotations
 
 import asyncio
 import time
+from collections.abc import Sequence
+from typing import Any
 
 from gcs._dispatch import NoApproach, approach_or_reason, planning_grid
+from gcs._errors import MissionTransferError
 from gcs._fire_mission import fire_response_builder, pump_for_the_wait
-from missions import Cmd
+from missions import Cmd, MissionItem, MissionType
 from planners import Georef, Grid, plan
 from tests.gcs._gcscore_harness import running_gcs
 from tests.gcs._gcscore_rover import FakeRover
@@ -27,6 +30,10 @@ def _states(h: object, incident_id: str) -> list[str]:
     return out
 
 
+def _fire_missions(rover: FakeRover) -> list[list[MissionItem]]:
+    return [u for _, u in rover.uploads if any(i.command == Cmd.NAV_LOITER_TIME for i in u)]
+
+
 def test_a_pumped_fire_that_still_reports_is_fought_again_and_out_only_when_silent() -> None:
     grid = Grid.from_ascii("\n".join(["." * 30] * 6), georef=GEO)
 
@@ -41,12 +48,12 @@ def test_a_pumped_fire_that_still_reports_is_fought_again_and_out_only_when_sile
             assert checking["suspect"] == [[20, 4]]
             # The node at 20,4 still senses fire after the pump: it reports again.
             h.alert(20, 4, stamp_ns=time.time_ns() + 1)
-            await h.until(lambda: len(rover.uploads) >= 2, 10)
+            await h.until(lambda: len(_fire_missions(rover)) >= 2, 10)
             await h.until(lambda: (i := h.incident("F1")) and i["state"] == "out", 20)
             states = _states(h, "F1")
-            # Never out before the re-report; fought again (a second mission) in between.
+            # Never out before the re-report; fought again (a second fire mission) in between.
             assert states.index("out") == len(states) - 1
-            assert states.count("extinguishing") >= 2
+            assert len(_fire_missions(rover)) == 2
             assert len(h.gcs.book) == 1  # the re-report rejoined F1, no new incident
 
     asyncio.run(scenario())
@@ -69,20 +76,34 @@ def test_a_mission_that_switches_the_pump_is_not_switched_again_from_ground_cont
     assert asyncio.run(scenario(None)) == ["pump on", "pump off"]
 
 
-def test_a_failed_upload_is_retried_and_the_fire_never_called_unreachable() -> None:
+class CancellingRover(FakeRover):
+    """Cancels its first ``cancels`` uploads, as a vehicle does whose next item came late."""
+
+    def __init__(self, *, cancels: int, **kw: Any) -> None:
+        super().__init__(**kw)
+        self.cancels = cancels
+
+    async def upload(self, items: Sequence[MissionItem], mission_type: MissionType) -> None:
+        if self.cancels > 0:
+            self.cancels -= 1
+            self.upload_started_ns.append(time.perf_counter_ns())
+            raise MissionTransferError(operation="upload", result="OPERATION_CANCELLED",
+                                       mission_type=mission_type.name)  # fmt: skip
+        await super().upload(items, mission_type)
+
+
+def test_a_cancelled_upload_is_retried_and_the_fire_never_called_unreachable() -> None:
     grid = Grid.from_ascii("\n".join(["." * 30] * 6), georef=GEO)
 
     async def scenario() -> None:
-        rover = FakeRover(sysid=1, grid=grid, cell=(0, 0), speedup=40.0, refuse_upload=True)
+        # Three at once in the first try, one more after the pause: then it goes through.
+        rover = CancellingRover(sysid=1, grid=grid, cell=(0, 0), speedup=40.0, cancels=4)
         async with running_gcs(
             {"fake:1": rover}, grid, extinguish_s=1.0, refuse_s=0.5
         ) as h:  # fmt: skip
             h.alert(20, 4)
-            await h.until(lambda: len(rover.upload_started_ns) >= 3, 10)
-            await asyncio.sleep(0.3)
-            assert "unreachable" not in _states(h, "F1")
-            rover.refuse_upload = False  # the link is good again
             await h.until(lambda: (i := h.incident("F1")) and i["state"] == "out", 20)
+            assert len(rover.upload_started_ns) >= 5
             assert "unreachable" not in _states(h, "F1")
 
     asyncio.run(scenario())
@@ -138,6 +159,6 @@ def test_the_fire_response_runs_its_pump_during_the_wait() -> None:
     assert names[wait + 2].startswith("NAV_")
     assert names[wait + 3] == "DO_SET_RELAY" and m.items[wait + 3].param2 == 0.0
     assert names[m.arrive_seq] == "NAV_WAYPOINT"
-    assert "DO_SET_RELAY" not in names[: wait]
+    assert "DO_SET_RELAY" not in names[:wait]
     # A list without a wait is left alone.
     assert pump_for_the_wait(m.items[:wait]) == list(m.items[:wait])

@@ -66,7 +66,8 @@ def test_an_obstacle_on_the_remaining_path_replans_without_stopping() -> None:
             # Replaced on the move: re-pointed, never stopped, armed or started again.
             assert "set_current 1" in rover.commands
             assert "mode HOLD" not in rover.commands
-            assert rover.commands.count("start") == 1
+            # (After the fire, the planned way home is a mission of its own, started anew.)
+            assert rover.commands[: rover.commands.index("pump off")].count("start") == 1
             assert h.gcs.vehicles[1].mission is None
 
     asyncio.run(scenario())
@@ -99,7 +100,9 @@ def test_a_vehicle_reporting_it_is_blocked_is_replanned_round_the_obstacle() -> 
             h.alert(30, 2)
             await h.until(lambda: (12, 2) in h.gcs.obstacles)
             await h.until(lambda: h.incident("F1")["state"] == "out", 20)
-            assert len(rover.uploads) == 2
+            # Two fire missions (the first, the replanned one); a way home may follow.
+            fire = [u for _, u in rover.uploads if any(i.command == 19 for i in u)]
+            assert len(fire) == 2
             assert (12, 2) not in rover.driven_cells
             status = await h.query("status")
             assert status["result"]["obstacles_reported"] == 1
@@ -119,6 +122,8 @@ def test_a_cut_with_no_way_round_makes_the_fire_unreachable() -> None:
             await h.query("replan", {"blocked": wall})
             await h.until(lambda: h.incident("F1")["state"] == "unreachable")
             assert "walled off" in h.incident("F1")["reason"]
-            await h.until(lambda: "rtl" in rover.commands)
+            # Home by a planned path (its way back is open), not RTL's straight line.
+            await h.until(lambda: rover.cell() == (0, 2), 20)
+            assert "rtl" not in rover.commands
 
     asyncio.run(scenario())
