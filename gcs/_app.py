@@ -69,7 +69,6 @@ VehicleFactory = Callable[[str], AbstractAsyncContextManager[VehicleControl]]
 The CLI passes ``gcs.link``'s; tests pass an in-process vehicle."""
 
 S = IncidentState
-PUBLISH_GAP_S = 0.2
 VERBS = ("status", "incidents", "vehicles", "dispatch", "recall", "hold", "resume", "replan",
          "planner")  # fmt: skip
 
@@ -396,15 +395,8 @@ class GroundControl:
                 # A bad decision input must not stop ground control: the next round retries.
                 log.error("decision round failed: %s", exc)
             if self._book_dirty:
-                # At most a few times a second: each publication is the whole book, and a
-                # burst of changes must not keep the loop (and the vehicle links) busy.
-                loop = asyncio.get_running_loop()
-                wait_s = self._last_ack_s + PUBLISH_GAP_S - loop.time()
-                if wait_s > 0:
-                    loop.call_later(wait_s, self._wake.set)
-                else:
-                    self._publish_incidents()
-                    self._save()
+                self._publish_incidents()
+                self._save()
 
     def _fighting(self, sysid: int) -> str | None:
         t = self.vehicles.get(sysid)
@@ -486,8 +478,17 @@ class GroundControl:
         if self._world_dirty:
             self._world_dirty = False
             await self._check_paths()
+
+        # A vehicle whose pumped fire is still being checked waits there: if it still burns,
+        # it is the nearest vehicle to go back to it.
+        checking = {i.vehicle for i in self.book.checking() if i.state is S.EXTINGUISHING}
         for sysid, t in self.vehicles.items():
-            if t.needs_home and self._available(sysid) and not self._waiting():
+            if (
+                t.needs_home
+                and sysid not in checking
+                and self._available(sysid)
+                and not (self._waiting())
+            ):
                 t.needs_home = False
                 self._spawn(sysid, self._go_home(sysid))
 
@@ -926,6 +927,12 @@ class GroundControl:
         except (GcsError, TimeoutError) as exc:
             onboard = []
             log.warning("vehicle %d: cannot read its mission back: %s", sysid, exc)
+        if onboard and onboard[0].lat_deg and onboard[0].lon_deg:
+            # Item 0 is the vehicle's home (ArduPilot returns its current home there): where a
+            # vehicle that rejoins goes home to, wherever ground control first saw it.
+            with contextlib.suppress(MissionError):
+                t.home_cell = latlon_to_cell(self.grid.georef, onboard[0].lat_deg,
+                                             onboard[0].lon_deg)  # fmt: skip
         mission: PlannedMission = saved["mission"]
         same = _same_mission(onboard, mission)
         seq = t.state.mission_seq

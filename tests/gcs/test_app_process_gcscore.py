@@ -48,7 +48,8 @@ def test_the_process_serves_and_stops_on_sigterm(tmp_path: Path) -> None:
     proc = subprocess.Popen(
         [sys.executable, str(CHILD), "gcs", "--site", "proc", "--map", str(grid),
          "--origin=-35.36,149.16", "--cell-size", "5", "--vehicle", "fake:1",
-         "--listen", endpoint, "--extinguish-s", "1", "--log-level", "WARNING"],
+         "--listen", endpoint, "--extinguish-s", "1", "--check-s", "0.5",
+         "--log-level", "WARNING"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
     )  # fmt: skip
     try:

@@ -67,7 +67,7 @@ def test_a_restart_re_dispatches_a_fire_whose_vehicle_lost_its_mission(tmp_path:
             await rover.set_mode("HOLD")
             async with running_gcs(rovers, GRID, own_rovers=False, state_file=state) as h:
                 await h.until(lambda: len(rover.uploads) == 2)
-                await h.until(lambda: h.incident("F1")["state"] == "en_route")
+                await h.until(lambda: (i := h.incident("F1")) and i["state"] == "en_route")
                 assert h.gcs.vehicles[1].incident == "F1"
         finally:
             await rover.stop()
@@ -105,7 +105,8 @@ def test_a_fire_put_out_while_ground_control_was_down_is_out_after_restart(
             assert rover.reached == [1, 2]
             async with running_gcs(rovers, GRID, own_rovers=False, state_file=state) as h:
                 await h.until(lambda: h.incident("F1") and h.incident("F1")["state"] == "out")
-                await h.until(lambda: "rtl" in rover.commands)
+                # Home (item 0 of the mission it flew) by a planned path.
+                await h.until(lambda: rover.cell() == (0, 2))
         finally:
             await rover.stop()
 

@@ -26,14 +26,17 @@ def test_alert_becomes_mission_and_fire_goes_out() -> None:
             await h.until(lambda: h.incident("F1") and h.incident("F1")["state"] == "out", 15)
             # The mission read back from the vehicle: waypoints to a cell next to the fire,
             # then the wait while the pump runs.
-            items = await rover.download(rover.uploads[0][1][0].mission_type)
+            # (As uploaded: once out, the vehicle flies its way home, a mission of its own.)
+            items = rover.uploads[0][1]
             assert [i.command for i in items][-1] == Cmd.NAV_LOITER_TIME
             assert items[-1].param1 == 2.0
             end = latlon_to_cell(GEO, items[-1].lat_deg, items[-1].lon_deg)
             assert max(abs(end[0] - 15), abs(end[1] - 5)) == 1
-            assert rover.cell() == end
+            assert end in rover.driven_cells
             assert rover.commands.index("pump on") < rover.commands.index("pump off")
-            await h.until(lambda: "rtl" in rover.commands)
+            # Home by a planned path, not RTL.
+            await h.until(lambda: rover.cell() == (1, 1), 15)
+            assert "rtl" not in rover.commands
             f1 = h.incident("F1")
             assert f1["vehicle"] == 1
             times = [f1[k] for k in ("first_seen_ns", "dispatched_ns", "mission_accepted_ns",

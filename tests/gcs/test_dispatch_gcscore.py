@@ -238,12 +238,15 @@ def test_a_vehicle_done_with_one_fire_takes_the_next_before_going_home() -> None
             assert h.incident("F1")["state"] == "out"
             off = rover.commands.index("pump off")
             assert "rtl" not in rover.commands[: off + 3]
-            assert len(rover.uploads) == 2
+            fire = [u for _, u in rover.uploads if any(i.command == 19 for i in u)]
+            assert len(fire) == 2
+            assert rover.uploads[1][1] == fire[1]  # no way home in between
             # The second mission starts where the first fire was, not at home.
             start = rover.uploads[1][1][0]
             x, y = latlon_to_cell(GEO, start.lat_deg, start.lon_deg)
             assert max(abs(x - 10), abs(y - 3)) == 1
-            await h.until(lambda: "rtl" in rover.commands)  # home only when no fire is left
+            # Home only when no fire is left, by a planned path.
+            await h.until(lambda: rover.cell() == (0, 0), 20)
 
     asyncio.run(scenario())
 

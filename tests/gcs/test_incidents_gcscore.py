@@ -146,7 +146,8 @@ def test_two_fires_that_grow_together_keep_one_vehicle_the_other_is_freed() -> N
             assert merged["id"] == "F1"
             assert merged["vehicle"] == 1
             assert sorted(map(tuple, merged["cells"])) == [(x, 2) for x in range(12, 17)]
-            await h.until(lambda: "rtl" in east.commands)  # freed, with no other fire: home
+            # Freed, with no other fire: home, by a planned path (a mission, not RTL).
+            await h.until(lambda: east.uploads and east.cell() == (29, 2))
             assert "rtl" not in west.commands
 
     asyncio.run(scenario())
