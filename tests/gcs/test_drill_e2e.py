@@ -115,13 +115,13 @@ speed_m_s = 1.0
 from_deg = 225.0
 
 [fire]
-step_s = 120.0
-burn_time_s = 120.0
+step_s = 180.0
+burn_time_s = 180.0
 
 [pump]
-reach_m = 40.0
+reach_m = 60.0
 extinguish_time_s = 5.0
-pumping_s = 130.0
+pumping_s = 190.0
 """
 
 
