@@ -106,7 +106,9 @@ class Observer:
                     state=inc["state"],
                     vehicle=None,
                     reason=None,
-                    first_alert_s=inc.get("first_seen_sim_s"),
+                    # The sensing instant on the drill's own clock: the simulator's sim_s
+                    # stamps move in sensing steps and can lag the shared clock.
+                    first_alert_s=round(self.clock.sim_s(int(inc["first_seen_ns"])), 3),
                 )
                 self.incidents[inc["id"]] = rec
             rec.cells = [(c[0], c[1]) for c in inc["cells"]]
