@@ -69,7 +69,10 @@ LOST_AFTER_S = 3.0
 HEARTBEAT_PERIOD_S = 1.0
 log = logging.getLogger(__name__)
 
-COMMAND_RETRIES = 5
+# At 30 % loss each way one try gets its ACK back about half the time: 6 tries still failed
+# about 2 % of commands (seen in CI); 13 fail about 1 in 6,000. A repeat is harmless, the
+# vehicle answers it from its last result (the confirmation count says it is a repeat).
+COMMAND_RETRIES = 12
 # Whole uploads started over when the vehicle cancels one for silence (a lossy radio).
 UPLOAD_ATTEMPTS = 3
 MIN_COMMAND_TIMEOUT_S = 0.5
