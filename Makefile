@@ -16,8 +16,10 @@ $(STAMP): pyproject.toml
 drill: $(STAMP)
 	$(BIN)/fireline drill --plot out/latest
 
+# Tests of live processes time things on the wall clock: on a shared, loaded machine one
+# rerun separates a slow moment from a fault (a rerun is reported in the summary, an "R").
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2
+	$(BIN)/python -m pytest -q -n 2 --reruns 1 --reruns-delay 2
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

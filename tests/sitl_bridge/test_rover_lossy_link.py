@@ -100,11 +100,11 @@ def test_impaired_link_really_drops_and_duplicates() -> None:
     config = RoverConfig(port=0, impairment=impairment)
     with running_rover(config, SimClock(speedup=SPEEDUP)) as sim, Client(sim.port) as gcs:
         gcs.collect("HEARTBEAT", 0.2)
-        beats = gcs.collect("HEARTBEAT", 2.0)
+        beats = gcs.collect("HEARTBEAT", 4.0)
     seqs = [b.get_seq() for b in beats]
     # A duplicate arrives right behind its original, with the same frame sequence number.
     duplicates = sum(1 for a, b in itertools.pairwise(seqs) if a == b)
-    # 1 Hz of heartbeats at 30x for 2 s: 60 sent; about 30 % lost, about 20 % of the rest twice.
-    # (A loaded machine delays the rover's beats, so the lower bound is loose.)
-    assert 15 <= len(seqs) - duplicates <= 54
+    # 1 Hz of heartbeats at 30x for 4 s: 120 sent; about 30 % lost, about 20 % of the rest
+    # twice. (A loaded machine delays the rover's beats, so the lower bound is loose.)
+    assert 30 <= len(seqs) - duplicates <= 108
     assert duplicates >= 3
