@@ -636,7 +636,9 @@ class _Drill:
         )
         for sysid, metres in s["distance_driven_m"].items():
             print(
-                f"vehicle {sysid}: drove {metres:.0f} m (optimal "
+                # The optimum is the shortest 8-connected path through the vehicle's fires and
+                # back; a vehicle driving straight between waypoints can beat it.
+                f"vehicle {sysid}: drove {metres:.0f} m (shortest grid path "
                 f"{s['optimal_distance_m'].get(sysid)} m)"
             )
         print(f"{s['messages_recorded']} messages recorded in {mcap_path}; report {report_path}")
