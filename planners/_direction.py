@@ -36,8 +36,6 @@ Where the printed pseudo-code contradicts itself or cannot run, and what this mo
 
 from __future__ import annotations
 
-import numpy as np
-
 from planners._conventions import from_matrix, to_matrix
 from planners._errors import NoPathError, PlannerFailedError
 from planners._grid import Cell, Grid
@@ -177,9 +175,3 @@ def direction_planner(
         planner=NAME,
         expanded=len(cells),
     )
-
-
-def run(
-    grid: Grid, start: Cell, goal: Cell, *, moves: Moves, metric: Metric, rng: np.random.Generator
-) -> Path:
-    return direction_planner(grid, start, goal, moves=moves, metric=metric)

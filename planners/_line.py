@@ -52,8 +52,6 @@ import itertools
 from dataclasses import dataclass
 from fractions import Fraction
 
-import numpy as np
-
 from planners._conventions import from_first_quadrant, to_first_quadrant
 from planners._errors import PlannerFailedError
 from planners._grid import Cell, Grid
@@ -248,9 +246,3 @@ def line(
     )
     next_cells, rotations_deg = rotation_plan(path.cells)
     return with_extras(path, LinePath, next_cells=next_cells, rotations_deg=rotations_deg)
-
-
-def run(
-    grid: Grid, start: Cell, goal: Cell, *, moves: Moves, metric: Metric, rng: np.random.Generator
-) -> Path:
-    return line(grid, start, goal, moves=moves, metric=metric)

@@ -228,9 +228,3 @@ def neural(
         planner=NAME,
         expanded=len(cells),
     )
-
-
-def run(
-    grid: Grid, start: Cell, goal: Cell, *, moves: Moves, metric: Metric, rng: np.random.Generator
-) -> Path:
-    return neural(grid, start, goal, moves=moves, metric=metric)

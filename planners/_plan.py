@@ -116,19 +116,19 @@ PLANNERS: dict[str, PlannerSpec] = {
             name="trigonometry",
             summary="thesis ch. 4: quadrant, arctan heading and distance; the straight line",
             optimal=False,
-            run=_trigonometry.run,
+            run=_deterministic(_trigonometry.trigonometry),
         ),
         PlannerSpec(
             name="direction",
             summary="thesis ch. 5: incremental moves toward the goal, freespacesearch at obstacles",
             optimal=False,
-            run=_direction.run,
+            run=_deterministic(_direction.direction_planner),
         ),
         PlannerSpec(
             name="neural",
             summary="thesis ch. 6: three-neuron model on cell numbers; actor at the top-left cell",
             optimal=False,
-            run=_neural.run,
+            run=_deterministic(_neural.neural),
         ),
         PlannerSpec(
             name="genetic",
@@ -140,7 +140,7 @@ PLANNERS: dict[str, PlannerSpec] = {
             name="line",
             summary="thesis ch. 8: straight-line cells, up/right alternates, integrity check",
             optimal=False,
-            run=_line.run,
+            run=_deterministic(_line.line),
         ),
         PlannerSpec(
             name="aco",

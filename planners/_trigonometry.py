@@ -38,8 +38,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from planners._conventions import quadrant_number, to_quadrant
 from planners._errors import PlannerFailedError
 from planners._grid import Cell, Grid
@@ -154,9 +152,3 @@ def trigonometry(
     return with_extras(
         path, TrigonometryPath, quadrant=qno, theta_deg=theta_deg, distance_m=distance_m
     )
-
-
-def run(
-    grid: Grid, start: Cell, goal: Cell, *, moves: Moves, metric: Metric, rng: np.random.Generator
-) -> Path:
-    return trigonometry(grid, start, goal, moves=moves, metric=metric)
