@@ -6,11 +6,17 @@ base. As a MAVLink mission for a ground vehicle::
     [home]                      ArduPilot's item 0 (the base); PX4 keeps it out of the list
     DO_CHANGE_SPEED             ground speed from the profile
     NAV_WAYPOINT x n            the simplified path, start cell first, acceptance radius in p2
-    DO_SET_RELAY / DO_SET_SERVO pump on
     NAV_LOITER_TIME             hold at the fire for the extinguish time
+    DO_SET_RELAY / DO_SET_SERVO pump on
+    NAV_WAYPOINT                the first leg back (or NAV_RETURN_TO_LAUNCH)
     DO_SET_RELAY / DO_SET_SERVO pump off
-    NAV_WAYPOINT x (n - 1)      the path back (``return_along_path``; see VehicleProfile)
+    NAV_WAYPOINT x (n - 2)      the rest of the path back (``return_along_path``)
     NAV_RETURN_TO_LAUNCH
+
+The pump items sit *after* the navigation item they belong to because ArduPilot's AP_Mission
+runs the DO items that follow a NAV item as soon as that NAV item starts: "pump on" after the
+wait runs on arrival, "pump off" after the first leg back runs as the wait ends. Written the
+intuitive way (on, wait, off) the pump would run on the last leg out and stop as the wait began.
 
 Every coordinate is put on the degE7 grid the wire carries, so a mission read back from the
 vehicle compares equal to the one built.
@@ -173,21 +179,17 @@ def fire_response_mission(
     acceptance = profile.acceptance_m(s)
     out_leg = [waypoint(*cell_to_latlon(georef, c), acceptance_m=acceptance) for c in cells]
     goal_lat, goal_lon = _q(*cell_to_latlon(georef, goal))
-    items: list[MissionItem] = [change_speed(profile.speed_m_s), *out_leg]
-    items.append(profile.pump.item(True))
-    items.append(
-        MissionItem(
-            command=Cmd.NAV_LOITER_TIME,
-            frame=Frame.GLOBAL_RELATIVE_ALT,
-            param1=float(profile.extinguish_time_s),
-            lat_deg=goal_lat,
-            lon_deg=goal_lon,
-        )
+    wait = MissionItem(
+        command=Cmd.NAV_LOITER_TIME,
+        frame=Frame.GLOBAL_RELATIVE_ALT,
+        param1=float(profile.extinguish_time_s),
+        lat_deg=goal_lat,
+        lon_deg=goal_lon,
     )
-    items.append(profile.pump.item(False))
-    if profile.return_along_path:
-        items.extend(reversed(out_leg[:-1]))
-    items.append(MissionItem(command=Cmd.NAV_RETURN_TO_LAUNCH, frame=Frame.MISSION))
+    back = list(reversed(out_leg[:-1])) if profile.return_along_path else []
+    back.append(MissionItem(command=Cmd.NAV_RETURN_TO_LAUNCH, frame=Frame.MISSION))
+    items: list[MissionItem] = [change_speed(profile.speed_m_s), *out_leg, wait]
+    items += [profile.pump.item(True), back[0], profile.pump.item(False), *back[1:]]
     if home is None:
         lat, lon = _q(*cell_to_latlon(georef, cells[0]))
         home = Home(lat_deg=lat, lon_deg=lon, alt_m=georef.origin_alt_m)

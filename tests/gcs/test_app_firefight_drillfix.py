@@ -11,7 +11,7 @@ from typing import Any
 
 from gcs._dispatch import NoApproach, approach_or_reason, planning_grid
 from gcs._errors import MissionTransferError
-from gcs._fire_mission import fire_response_builder, pump_for_the_wait
+from gcs._fire_mission import fire_response_builder
 from missions import Cmd, MissionItem, MissionType
 from planners import Georef, Grid, plan
 from tests.gcs._gcscore_harness import running_gcs
@@ -160,5 +160,3 @@ def test_the_fire_response_runs_its_pump_during_the_wait() -> None:
     assert names[wait + 3] == "DO_SET_RELAY" and m.items[wait + 3].param2 == 0.0
     assert names[m.arrive_seq] == "NAV_WAYPOINT"
     assert "DO_SET_RELAY" not in names[:wait]
-    # A list without a wait is left alone.
-    assert pump_for_the_wait(m.items[:wait]) == list(m.items[:wait])

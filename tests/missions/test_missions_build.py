@@ -55,8 +55,8 @@ def test_the_mission_is_speed_waypoints_pump_loiter_pump_return_rtl() -> None:
     assert names(built.mission.items) == (
         ["DO_CHANGE_SPEED"]
         + ["NAV_WAYPOINT"] * n
-        + ["DO_SET_RELAY", "NAV_LOITER_TIME", "DO_SET_RELAY"]
-        + ["NAV_WAYPOINT"] * (n - 1)
+        + ["NAV_LOITER_TIME", "DO_SET_RELAY", "NAV_WAYPOINT", "DO_SET_RELAY"]
+        + ["NAV_WAYPOINT"] * (n - 2)
         + ["NAV_RETURN_TO_LAUNCH"]
     )
     items = built.mission.items
@@ -65,7 +65,7 @@ def test_the_mission_is_speed_waypoints_pump_loiter_pump_return_rtl() -> None:
         assert item.frame == Frame.GLOBAL_RELATIVE_ALT
         assert item.alt_m == 0.0
         assert (item.lat_deg, item.lon_deg) == pytest.approx((lat, lon), abs=1e-7)
-    back = [(i.lat_deg, i.lon_deg) for i in items[n + 4 : -1]]
+    back = [(i.lat_deg, i.lon_deg) for i in items if i.command == Cmd.NAV_WAYPOINT][n:]
     assert back == [(i.lat_deg, i.lon_deg) for i in items[1:n]][::-1]
     home = built.mission.home
     assert home is not None
@@ -109,7 +109,7 @@ def test_without_the_return_path_it_is_the_literal_sequence() -> None:
         GRID, path, fire=(7, 3), profile=VehicleProfile(return_along_path=False)
     )
     tail = names(built.mission.items)[-4:]
-    assert tail == ["DO_SET_RELAY", "NAV_LOITER_TIME", "DO_SET_RELAY", "NAV_RETURN_TO_LAUNCH"]
+    assert tail == ["NAV_LOITER_TIME", "DO_SET_RELAY", "NAV_RETURN_TO_LAUNCH", "DO_SET_RELAY"]
 
 
 def test_ardupilot_gets_home_at_seq_0_and_px4_does_not() -> None:
