@@ -33,13 +33,14 @@ import threading
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 from typing import Any, Protocol
 
 from logs._errors import PayloadError
 from logs._mavlink_decode import MavlinkStream, message_schema
 from logs._recorder import ChannelSpec, Compression, Recorder
-from logs._schemas import decode, schema_for
+from logs._schemas import MAX_PAYLOAD_BYTES, PayloadSchema, catalogue, decode, schema_for
 from logs._wellknown import SCHEMAS, WorldGrid, location_fix, log_message, statustext_log
 from logs._zenoh import PREFIX, ZenohOptions, open_session, suffix_of
 
@@ -76,6 +77,32 @@ class LiveSink(Protocol):
     def send(self, spec: ChannelSpec, data: bytes, *, log_time_ns: int) -> None: ...
 
 
+@cache
+def _fast_validator(name: str) -> Any:
+    import jsonschema_rs
+
+    return jsonschema_rs.validator_for(next(e for e in catalogue() if e.name == name).schema)
+
+
+def _decode_fast(suffix: str, entry: PayloadSchema, payload: bytes) -> dict[str, Any]:
+    """:func:`logs.decode` at the recorder's rate: the same schema, checked by jsonschema-rs.
+
+    ``decode`` validates with python-jsonschema, about 70 us per alert: at the alert rates of a
+    long fire (thousands a second) that alone outran the recorder, whose queue then grew without
+    end. jsonschema-rs checks a valid payload in under 1 us; anything it does not accept goes
+    through ``decode`` itself, so a refusal names its reason exactly as elsewhere (and on the
+    rare schema corner where the two disagree, python-jsonschema decides).
+    """
+    if len(payload) <= MAX_PAYLOAD_BYTES:
+        try:
+            obj = json.loads(payload)
+        except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+            obj = None
+        if isinstance(obj, dict) and _fast_validator(entry.name).is_valid(obj):
+            return obj
+    return decode(suffix, payload)
+
+
 def _json_bytes(obj: Any) -> bytes:
     return json.dumps(obj, separators=(",", ":")).encode()
 
@@ -93,13 +120,18 @@ def _raw(base: ChannelSpec, topic: str, meta: Mapping[str, str]) -> ChannelSpec:
 
 @dataclass(slots=True, kw_only=True)
 class Counts:
-    """What the recorder saw: every sample ``received``, each ``written`` once (raw or valid)."""
+    """What the recorder saw: every sample ``received``, each ``written`` once (raw or valid).
+
+    ``dropped`` samples were received but never queued, because the writer was already
+    :data:`MAX_BACKLOG_BYTES` behind; they are in ``received`` and therefore in ``lost``.
+    """
 
     received: int = 0
     written: int = 0
     invalid: int = 0
     derived: int = 0
     failed: int = 0
+    dropped: int = 0
 
     def as_metadata(self) -> dict[str, str]:
         return {
@@ -108,8 +140,55 @@ class Counts:
             "invalid": str(self.invalid),
             "derived": str(self.derived),
             "failed": str(self.failed),
+            "dropped": str(self.dropped),
             "lost": str(self.received - self.written),
         }
+
+
+# Python's cost of one queued sample beyond its payload: the tuple, the key string, the stamp
+# and the bytes object's header (measured with sys.getsizeof for an alert: about 250 bytes).
+_ITEM_OVERHEAD_BYTES = 256
+MAX_BACKLOG_BYTES = 64 * 1024 * 1024
+_Item = tuple[str, bytes, int, str]
+
+
+class _Inbox:
+    """The queue from Zenoh's callback threads to the writer, bounded in bytes.
+
+    A writer slower than the traffic (a loaded machine, a burst of alerts) used to queue
+    without limit: the recorder grew by 70 MiB in a four-hour soak and would have grown until
+    the machine swapped. Past ``max_bytes`` a sample is dropped and counted instead, so memory
+    stays bounded and the loss is visible in the recording's counts and on ``/log``; blocking
+    Zenoh's thread instead would drop the same samples upstream, uncounted.
+    """
+
+    def __init__(self, max_bytes: int) -> None:
+        self._queue: queue.SimpleQueue[_Item | None] = queue.SimpleQueue()
+        self._lock = threading.Lock()
+        self._max_bytes = max_bytes
+        self.queued_bytes = 0
+        self.peak_bytes = 0
+        self.dropped = 0
+
+    def put(self, item: _Item) -> None:
+        size = len(item[1]) + _ITEM_OVERHEAD_BYTES
+        with self._lock:
+            if self.queued_bytes + size > self._max_bytes:
+                self.dropped += 1
+                return
+            self.queued_bytes += size
+            self.peak_bytes = max(self.peak_bytes, self.queued_bytes)
+        self._queue.put(item)
+
+    def close(self) -> None:
+        self._queue.put(None)
+
+    def get(self) -> _Item | None:
+        item = self._queue.get()
+        if item is not None:
+            with self._lock:
+                self.queued_bytes -= len(item[1]) + _ITEM_OVERHEAD_BYTES
+        return item
 
 
 @dataclass(slots=True, kw_only=True)
@@ -198,7 +277,7 @@ class Capture:
             self._unknown(key, payload, log_ns, meta)
             return
         try:
-            obj = decode(suffix, payload)
+            obj = _decode_fast(suffix, entry, payload)
         except PayloadError as exc:
             topic = f"/invalid/{key}"
             spec = self._spec(
@@ -278,6 +357,8 @@ class RecordingReport:
     written: int
     invalid: int
     failed: int
+    dropped: int = 0
+    peak_backlog_bytes: int = 0
 
     @property
     def lost(self) -> int:
@@ -329,6 +410,7 @@ def record(
     cell_size_m: float = 1.0,
     live: LiveSink | None = None,
     on_ready: Callable[[], None] | None = None,
+    max_backlog_bytes: int = MAX_BACKLOG_BYTES,
 ) -> RecordingReport:
     """Record ``fireline/<site>/**`` until ``stop`` is set, then finish the file.
 
@@ -342,6 +424,9 @@ def record(
         Set it (from a signal handler, another thread) to end the recording cleanly.
     on_ready
         Called once the subscriber is declared, so a caller knows nothing will be missed.
+    max_backlog_bytes
+        How far (in queued bytes) the writer may fall behind Zenoh before samples are dropped
+        and counted (``dropped`` in the counts) rather than queued: the recorder's memory bound.
 
     Returns
     -------
@@ -351,7 +436,7 @@ def record(
     meta = dict(metadata or recording_metadata(site=options.site))
     import zenoh
 
-    inbox: queue.SimpleQueue[tuple[str, bytes, int, str] | None] = queue.SimpleQueue()
+    inbox = _Inbox(max_backlog_bytes)
     delete = zenoh.SampleKind.DELETE
 
     def on_sample(sample: Any) -> None:
@@ -376,12 +461,20 @@ def record(
         capture.note(f"recording {PREFIX}/{options.site}/** to {out}")
 
         def drain() -> None:
+            noted, noted_at = 0, 0.0
             while (item := inbox.get()) is not None:
                 try:
                     capture.handle(*item)
                 except Exception as exc:  # one bad sample must not end the recording
                     with contextlib.suppress(Exception):  # the disk may be what failed
                         capture.note(f"could not record a sample on {item[0]}: {exc}", level=4)
+                if inbox.dropped > noted and time.monotonic() - noted_at >= 1.0:
+                    noted, noted_at = inbox.dropped, time.monotonic()
+                    capture.note(
+                        f"the writer is {max_backlog_bytes / 2**20:.0f} MiB behind: "
+                        f"{noted} samples dropped so far",
+                        level=3,
+                    )
 
         writer = threading.Thread(target=drain, name="recorder-writer")
         writer.start()
@@ -398,15 +491,23 @@ def record(
                     tokens.undeclare()
                     sub.undeclare()
         finally:
-            inbox.put(None)
+            inbox.close()
             writer.join()
         c = capture.counts
+        c.dropped = inbox.dropped
+        c.received += inbox.dropped
         capture.note(
             f"recorded {c.written} of {c.received} messages received "
-            f"({c.invalid} invalid, {c.received - c.written} not written)"
+            f"({c.invalid} invalid, {c.dropped} dropped, {c.received - c.written} not written)"
         )
         rec.add_metadata("fireline.counts", c.as_metadata())
         paths = rec.paths
     return RecordingReport(
-        paths=paths, received=c.received, written=c.written, invalid=c.invalid, failed=c.failed
+        paths=paths,
+        received=c.received,
+        written=c.written,
+        invalid=c.invalid,
+        failed=c.failed,
+        dropped=c.dropped,
+        peak_backlog_bytes=inbox.peak_bytes,
     )
