@@ -29,6 +29,11 @@ from typing import Any
 from gcs.cli._args import EXIT_BAD_INPUT, EXIT_NO_RESULT, EXIT_OK, fail
 
 READY_TIMEOUT_S = 90.0
+# The simulator answers sim/cmd/* between fire steps; a step of a 1000 x 1000 forest takes
+# seconds on a loaded machine, so a command waits this long before the drill calls it failed.
+SIM_QUERY_TIMEOUT_S = 30.0
+# How long the drill waits for --router to accept it before saying it cannot reach it.
+ROUTER_TIMEOUT_S = 10.0
 # Within this many cells of where it started, a vehicle counts as home.
 HOME_RADIUS_CELLS = 2.5
 
@@ -57,9 +62,20 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--site", default=DEFAULT_SITE, help=f"site name (default {DEFAULT_SITE})")
     p.add_argument(
         "--listen",
-        default=DEFAULT_ENDPOINT,
         metavar="ENDPOINT",
         help=f"where the drill's Zenoh router listens, for operators (default {DEFAULT_ENDPOINT})",
+    )
+    p.add_argument(
+        "--router",
+        metavar="ENDPOINT",
+        help="join this running 'fireline router' instead of being the router: the drill and "
+        "every part are its Zenoh clients (no --listen)",
+    )
+    p.add_argument(
+        "--zenoh-mode",
+        choices=("peer", "client"),
+        help="how the parts join the router: peer (default with the drill's own router) or "
+        "client (only through the router; the default with --router)",
     )
     p.add_argument(
         "--signing-key",
@@ -67,14 +83,34 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="sign MAVLink between ground control "
         "and the rovers with this key (see 'fireline keygen')",
     )
+    p.add_argument(
+        "--alert-keys",
+        metavar="FILE",
+        help="sensor-node keys (JSON, mode 0600): the simulator signs every alert, ground "
+        "control refuses any alert not signed by one (see docs/security.md)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(run=run_drill)
 
 
 def run_drill(args: argparse.Namespace) -> int:
     from gcs.cli._scenario import ScenarioError, load_scenario
+    from logs import LogError, read_alert_keys, read_key_file
     from planners import PlanningError
 
+    if args.router and args.listen:
+        return fail(
+            "--router joins a running router and --listen makes the drill one: give one of them",
+            EXIT_BAD_INPUT,
+        )
+    try:
+        # A bad key file is the user's to fix now, not a part's exit status half a minute in.
+        if args.signing_key:
+            read_key_file(args.signing_key)
+        if args.alert_keys:
+            read_alert_keys(args.alert_keys)
+    except LogError as exc:
+        return fail(str(exc), EXIT_BAD_INPUT)
     try:
         scenario = load_scenario(args.scenario)
         run_dir = Path(args.out or f"out/drill-{time.strftime('%Y%m%d-%H%M%S')}")
@@ -101,7 +137,12 @@ class _Drill:
 
         self.scenario, self.args, self.run_dir = scenario, args, run_dir
         self.map_path, self.grid, self.georef = map_path, grid, georef
+        from logs import DEFAULT_ENDPOINT
+
         self.clock = SimClock(speedup=scenario.speedup)
+        # Where every part (and an operator) joins Zenoh: a running router, or the drill's own.
+        self.endpoint: str = args.router or args.listen or DEFAULT_ENDPOINT
+        self.parts_mode: str = args.zenoh_mode or ("client" if args.router else "peer")
         self.ignited: list[tuple[tuple[int, int], float]] = []
         self.ready_s = 0.0
 
@@ -203,12 +244,27 @@ class _Drill:
         clock = self.clock
         observer = Observer(site=args.site, clock=clock)
         try:
-            session = open_session(
-                ZenohOptions(site=args.site, mode="router", listen=(args.listen,))
-            )
-        except Exception as exc:  # zenoh's ZError: the port is taken
+            if args.router:
+                session = open_session(
+                    ZenohOptions(
+                        site=args.site,
+                        mode="client",
+                        connect=(args.router,),
+                        connect_timeout_s=ROUTER_TIMEOUT_S,
+                    )
+                )
+            else:
+                session = open_session(
+                    ZenohOptions(site=args.site, mode="router", listen=(self.endpoint,))
+                )
+        except Exception as exc:  # zenoh's ZError: the port is taken, the router is not there
+            if args.router:
+                return fail(
+                    f"cannot reach the router at {args.router} ({exc}); start one with "
+                    f"'fireline router --listen {args.router}'"
+                )
             return fail(
-                f"cannot listen on {args.listen} ({exc}); is another drill running? "
+                f"cannot listen on {self.endpoint} ({exc}); is another drill running? "
                 "choose another with --listen tcp/127.0.0.1:PORT"
             )
         wall_start = time.monotonic()
@@ -218,14 +274,16 @@ class _Drill:
                 f"fireline drill: site {args.site!r}, scenario {sc.name!r}, speed-up "
                 f"{sc.speedup:g}x, {len(sc.vehicles)} vehicles, planner {sc.planner}"
             )
-            print(f"  operators: fireline status --site {args.site} --connect {args.listen}")
+            via = f"the router at {args.router}" if args.router else "the drill's own router"
+            print(f"  zenoh: through {via}, the parts join as {self.parts_mode}s")
+            print(f"  operators: fireline status --site {args.site} --connect {self.endpoint}")
             print(
                 f"  run folder {self.run_dir} (process logs in {self.run_dir / 'logs'})", flush=True
             )
             subs = [session.declare_subscriber(key(args.site, k), observer.on_sample) for k in KEYS]
             try:
                 self._launch(sup, mcap_path)
-                ready_s = self._wait_ready(session, sup)
+                ready_s = self._wait_ready(session, sup, observer)
                 outcome = self._play(session, sup, observer, ready_s)
             except _PartFailedError as exc:
                 outcome = f"failed: {exc}"
@@ -255,7 +313,7 @@ class _Drill:
         from missions import cell_to_latlon
 
         sc, args = self.scenario, self.args
-        common = ["--site", args.site, "--connect", args.listen]
+        common = ["--site", args.site, "--connect", self.endpoint, "--zenoh-mode", self.parts_mode]
         clock = ["--speedup", f"{sc.speedup:g}", "--epoch-ns", str(self.clock.epoch_ns)]
         geo = [
             "--map",
@@ -283,6 +341,8 @@ class _Drill:
                 f"{sc.cell_size_m:g}",
             ],
         )
+        # The same file on both sides: the simulator's nodes sign, ground control verifies.
+        alert_keys = ["--alert-keys", args.alert_keys] if args.alert_keys else []
         sup.start(
             "sim",
             [
@@ -305,6 +365,7 @@ class _Drill:
                 f"{sc.extinguish_time_s:g}",
                 "--wind",
                 f"{sc.wind_speed_m_s:g},{sc.wind_from_deg:g}",
+                *alert_keys,
             ],
         )
         signing = ["--signing-key", args.signing_key] if args.signing_key else []
@@ -365,6 +426,7 @@ class _Drill:
                 "--state",
                 str(self.run_dir / "gcs-state.json"),
                 *signing,
+                *alert_keys,
             ],
         )
 
@@ -394,19 +456,37 @@ class _Drill:
             return out
         return None
 
-    def _wait_ready(self, session: Any, sup: Any) -> float:
-        """Wait until ground control answers with every vehicle linked; the drill time then."""
+    def _wait_ready(self, session: Any, sup: Any, observer: Any) -> float:
+        """Wait until ground control answers with every vehicle linked and the simulator has
+        published its first world; the drill time then.
+
+        The world matters at forest scale: a simulator still building a million sensor nodes
+        answers no ``sim/cmd/ignite``, and a drill that lit its first fire then would fail.
+        """
         deadline = time.monotonic() + READY_TIMEOUT_S
         want = len(self.scenario.vehicles)
+        linked = world = False
         while time.monotonic() < deadline:
             self._check_alive(sup)
-            reply = self._query(session, "gcs/cmd/status", {"version": 1}, timeout_s=1.0)
-            if reply and reply.get("ok"):
-                links = [v.get("link") for v in reply["result"].get("vehicles", {}).values()]
-                if len(links) == want and all(link == "ok" for link in links):
-                    return self.clock.sim_s()
+            if not linked:
+                reply = self._query(session, "gcs/cmd/status", {"version": 1}, timeout_s=1.0)
+                if reply and reply.get("ok"):
+                    links = [v.get("link") for v in reply["result"].get("vehicles", {}).values()]
+                    linked = len(links) == want and all(link == "ok" for link in links)
+            with observer.lock:
+                world = bool(observer.world)
+            if linked and world:
+                return self.clock.sim_s()
             time.sleep(0.2)
-        raise _PartFailedError(f"not ready after {READY_TIMEOUT_S:.0f} s (see the process logs)")
+        missing = " and ".join(
+            what
+            for what, done in (("ground control linked to every vehicle", linked),
+                               ("a world from the simulator", world))
+            if not done
+        )  # fmt: skip
+        raise _PartFailedError(
+            f"not ready after {READY_TIMEOUT_S:.0f} s: waiting for {missing} (see the process logs)"
+        )
 
     def _play(self, session: Any, sup: Any, observer: Any, ready_s: float) -> str:
         sc = self.scenario
@@ -426,7 +506,10 @@ class _Drill:
             while events and events[0][0] <= now:
                 _, verb, cell = events.pop(0)
                 reply = self._query(
-                    session, f"sim/cmd/{verb}", {"version": 1, "cells": [list(cell)]}
+                    session,
+                    f"sim/cmd/{verb}",
+                    {"version": 1, "cells": [list(cell)]},
+                    timeout_s=SIM_QUERY_TIMEOUT_S,
                 )
                 if reply is None or not reply.get("ok"):
                     raise _PartFailedError(f"the simulator refused {verb} {cell}: {reply}")
