@@ -168,6 +168,7 @@ def main(argv: list[str] | None = None) -> int:
                     drill.kill()
             drill.wait()
         err = drill.stderr.read().decode(errors="replace") if drill.stderr else ""
+        recording = _recording(Path(tmp) / "run" / "drill.mcap")
     wall_s = time.monotonic() - began
     if args.json:
         args.json.write_text(json.dumps(samples))
@@ -190,9 +191,42 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name:<12} {rss0 / 1024:>14.1f} {mid.get(name, rss0) / 1024:>12.1f} "
               f"{rss1 / 1024:>13.1f} {fd0:>10} {fd1:>9}"
               f"{'  GREW' if grew else ''}")  # fmt: skip
+    if recording:
+        print(recording)
     if drill.returncode not in (0, 2):
         print(err[-2000:], file=sys.stderr)
     return 1 if bad else 0
+
+
+def _recording(path: Path) -> str:
+    """What the recorder wrote and dropped, and the summary the file format keeps in memory.
+
+    The MCAP writer holds one chunk index per chunk until the file is finished, each with an
+    entry per channel present in that chunk: the one part of the recorder's memory that grows
+    with the recording by design (see the soak section of BENCHMARKS.md).
+    """
+    from mcap.reader import make_reader
+
+    try:
+        with path.open("rb") as f:
+            reader = make_reader(f)
+            summary = reader.get_summary()
+            counts = next(
+                (m.metadata for m in reader.iter_metadata() if m.name == "fireline.counts"), {}
+            )
+    except Exception as exc:  # the drill may have failed before finishing its file
+        return f"recording: unreadable ({exc})"
+    if summary is None or summary.statistics is None:
+        return "recording: no summary"
+    chunks = summary.chunk_indexes
+    entries = sum(len(c.message_index_offsets) for c in chunks)
+    return (
+        f"recording: {summary.statistics.message_count} messages on "
+        f"{summary.statistics.channel_count} channels in {len(chunks)} chunks, "
+        f"{entries} chunk-index entries ({entries / max(1, len(chunks)):.0f} channels a chunk); "
+        f"received {counts.get('received')}, written {counts.get('written')}, "
+        f"dropped {counts.get('dropped')}"
+    )
 
 
 if __name__ == "__main__":
