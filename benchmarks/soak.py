@@ -119,7 +119,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-rss-growth-mib", type=float, default=30.0)
     ap.add_argument("--max-fd-growth", type=int, default=8)
     ap.add_argument("--json", type=Path, help="write the samples here")
+    ap.add_argument(
+        "--quick", action="store_true", help="one simulated hour (about 40 s), for fireline bench"
+    )
     args = ap.parse_args(argv)
+    if args.quick:
+        args.hours, args.warmup_s = 1.0, 10.0
     duration_s = args.hours * 3600.0
     cells = [
         (20 + (7 * i) % 70, 20 + (11 * i) % 70)
@@ -225,7 +230,8 @@ def _recording(path: Path) -> str:
         f"{summary.statistics.channel_count} channels in {len(chunks)} chunks, "
         f"{entries} chunk-index entries ({entries / max(1, len(chunks)):.0f} channels a chunk); "
         f"received {counts.get('received')}, written {counts.get('written')}, "
-        f"dropped {counts.get('dropped')}"
+        f"dropped {counts.get('dropped')}, writer at most "
+        f"{int(counts.get('peak_backlog_bytes', 0)) / 2**20:.1f} MiB behind"
     )
 
 

@@ -132,6 +132,7 @@ class Counts:
     derived: int = 0
     failed: int = 0
     dropped: int = 0
+    peak_backlog_bytes: int = 0
 
     def as_metadata(self) -> dict[str, str]:
         return {
@@ -142,13 +143,14 @@ class Counts:
             "failed": str(self.failed),
             "dropped": str(self.dropped),
             "lost": str(self.received - self.written),
+            "peak_backlog_bytes": str(self.peak_backlog_bytes),
         }
 
 
 # Python's cost of one queued sample beyond its payload: the tuple, the key string, the stamp
 # and the bytes object's header (measured with sys.getsizeof for an alert: about 250 bytes).
 _ITEM_OVERHEAD_BYTES = 256
-MAX_BACKLOG_BYTES = 64 * 1024 * 1024
+MAX_BACKLOG_BYTES = 32 * 1024 * 1024
 _Item = tuple[str, bytes, int, str]
 
 
@@ -494,7 +496,7 @@ def record(
             inbox.close()
             writer.join()
         c = capture.counts
-        c.dropped = inbox.dropped
+        c.dropped, c.peak_backlog_bytes = inbox.dropped, inbox.peak_bytes
         c.received += inbox.dropped
         capture.note(
             f"recorded {c.written} of {c.received} messages received "

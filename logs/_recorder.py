@@ -51,14 +51,24 @@ class ChannelSpec:
         metadata: Mapping[str, str] | None = None,
     ) -> ChannelSpec:
         """A JSON channel with its JSON Schema (schema encoding ``jsonschema``), if given."""
+        data = b""
+        if schema is not None:
+            data = json.dumps(schema, sort_keys=True).encode()
+            # One copy per distinct schema: every alert cell is a channel of its own, and the
+            # soak's 10,000 of them held 18 MB of identical schema bytes.
+            data = _SCHEMA_DATA.setdefault(data, data)
         return ChannelSpec(
             topic=topic,
             message_encoding="json",
             schema_name=schema_name if schema is not None else "",
             schema_encoding="jsonschema" if schema is not None else "",
-            schema_data=json.dumps(schema, sort_keys=True).encode() if schema is not None else b"",
+            schema_data=data,
             metadata=tuple(sorted((metadata or {}).items())),
         )
+
+
+# The serialised schemas in use, each kept once (a handful: one per payload type).
+_SCHEMA_DATA: dict[bytes, bytes] = {}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -25,8 +25,8 @@ from hypothesis import strategies as st
 from mcap.reader import make_reader
 
 from logs import PayloadError, ZenohOptions, decode, free_tcp_endpoint, open_session, schema_for
-from logs._record_process import _decode_fast, record
-from logs._recorder import ChannelSpec
+from logs._record_process import Capture, _decode_fast, record
+from logs._recorder import ChannelSpec, Recorder
 
 SITE = "backlog"
 BACKLOG_BYTES = 256 * 1024
@@ -123,6 +123,30 @@ def test_a_writer_slower_than_the_traffic_stays_within_its_backlog(
     assert counts["dropped"] == str(report.dropped)
     assert alerts == report.written
     assert any("MiB behind" in line for line in logs), logs
+
+
+def test_a_channel_per_alert_cell_costs_under_a_kilobyte_and_a_half(tmp_path: Path) -> None:
+    """Each alert cell is a channel of its own (10,000 in the soak); each once held its own
+    1.8 KB copy of the alert schema's bytes. What is left per channel is the format's: the
+    channel record the summary repeats, and the writer's entries for it."""
+    with Recorder(tmp_path / "cells.mcap", flush_interval_s=None) as rec:
+        capture = Capture(recorder=rec, site=SITE)
+        capture.handle(f"fireline/{SITE}/wsan/alerts/0/0", json.dumps(_alert(0, 0, 0)).encode(), 1)
+        payloads = [
+            (f"fireline/{SITE}/wsan/alerts/{i % 50}/{i // 50}", json.dumps(_alert(i % 50, i // 50, i)).encode())
+            for i in range(1, 2001)
+        ]  # fmt: skip
+        tracemalloc.start()
+        try:
+            before, _ = tracemalloc.get_traced_memory()
+            for i, (key_, data) in enumerate(payloads):
+                capture.handle(key_, data, 2 + i)
+            rec.flush()
+            after, _ = tracemalloc.get_traced_memory()
+        finally:
+            tracemalloc.stop()
+    per_channel = (after - before) / len(payloads)
+    assert per_channel < 1500, f"{per_channel:.0f} bytes per alert channel"
 
 
 def _same(suffix: str, payload: bytes) -> None:
