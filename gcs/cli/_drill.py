@@ -2,8 +2,9 @@
 
 The drill starts each part as its own ``fireline`` process on loopback -- the recorder, the
 world and sensor simulator, one simulated rover per vehicle, ground control -- joined only by
-Zenoh (through the drill's own router, which operators can join) and MAVLink (ground control to
-each rover over TCP). It then plays the scenario's events (ignitions, new obstacles, failed
+Zenoh (through the drill's own router, which operators can join, or with ``--router`` through a
+running ``fireline router``, every part its client) and MAVLink (ground control to each rover
+over TCP). It then plays the scenario's events (ignitions, new obstacles, failed
 sensors) through the simulator's ``sim/cmd`` queryables, exactly as an operator's ``fireline
 ignite`` would, watches the drill over Zenoh, and ends when every fire is out and every vehicle
 is home (or the scenario's time is up). Then it stops everything, newest first, and writes the
@@ -29,6 +30,8 @@ from typing import Any
 from gcs.cli._args import EXIT_BAD_INPUT, EXIT_NO_RESULT, EXIT_OK, fail
 
 READY_TIMEOUT_S = 90.0
+# A forest of a million cells takes minutes to build before the simulator's first world.
+WORLD_TIMEOUT_S = 300.0
 # The simulator answers sim/cmd/* between fire steps; a step of a 1000 x 1000 forest takes
 # seconds on a loaded machine, so a command waits this long before the drill calls it failed.
 SIM_QUERY_TIMEOUT_S = 30.0
@@ -137,14 +140,21 @@ class _Drill:
 
         self.scenario, self.args, self.run_dir = scenario, args, run_dir
         self.map_path, self.grid, self.georef = map_path, grid, georef
-        from logs import DEFAULT_ENDPOINT
-
         self.clock = SimClock(speedup=scenario.speedup)
-        # Where every part (and an operator) joins Zenoh: a running router, or the drill's own.
-        self.endpoint: str = args.router or args.listen or DEFAULT_ENDPOINT
-        self.parts_mode: str = args.zenoh_mode or ("client" if args.router else "peer")
+        self.observer: Any = None
         self.ignited: list[tuple[tuple[int, int], float]] = []
         self.ready_s = 0.0
+
+    @property
+    def endpoint(self) -> str:
+        """Where every part (and an operator) joins Zenoh: a running router, or the drill's."""
+        from logs import DEFAULT_ENDPOINT
+
+        return str(self.args.router or self.args.listen or DEFAULT_ENDPOINT)
+
+    @property
+    def parts_mode(self) -> str:
+        return str(self.args.zenoh_mode or ("client" if self.args.router else "peer"))
 
     @classmethod
     def prepare(cls, scenario: Any, args: argparse.Namespace, run_dir: Path) -> _Drill:
@@ -242,7 +252,7 @@ class _Drill:
         mcap_path = Path(args.record) if args.record else self.run_dir / "drill.mcap"
         report_path = Path(args.report) if args.report else self.run_dir / "report.json"
         clock = self.clock
-        observer = Observer(site=args.site, clock=clock)
+        observer = self.observer = Observer(site=args.site, clock=clock)
         try:
             if args.router:
                 session = open_session(
@@ -283,7 +293,7 @@ class _Drill:
             subs = [session.declare_subscriber(key(args.site, k), observer.on_sample) for k in KEYS]
             try:
                 self._launch(sup, mcap_path)
-                ready_s = self._wait_ready(session, sup, observer)
+                ready_s = self._wait_ready(session, sup)
                 outcome = self._play(session, sup, observer, ready_s)
             except _PartFailedError as exc:
                 outcome = f"failed: {exc}"
@@ -456,37 +466,38 @@ class _Drill:
             return out
         return None
 
-    def _wait_ready(self, session: Any, sup: Any, observer: Any) -> float:
+    def _wait_ready(self, session: Any, sup: Any) -> float:
         """Wait until ground control answers with every vehicle linked and the simulator has
         published its first world; the drill time then.
 
         The world matters at forest scale: a simulator still building a million sensor nodes
-        answers no ``sim/cmd/ignite``, and a drill that lit its first fire then would fail.
+        answers no ``sim/cmd/ignite``, and a drill that lit its first fire then would fail. So
+        the world has its own, longer deadline (the simulator is alive, just busy).
         """
-        deadline = time.monotonic() + READY_TIMEOUT_S
+        began = time.monotonic()
         want = len(self.scenario.vehicles)
         linked = world = False
-        while time.monotonic() < deadline:
+        while True:
             self._check_alive(sup)
             if not linked:
                 reply = self._query(session, "gcs/cmd/status", {"version": 1}, timeout_s=1.0)
                 if reply and reply.get("ok"):
                     links = [v.get("link") for v in reply["result"].get("vehicles", {}).values()]
                     linked = len(links) == want and all(link == "ok" for link in links)
-            with observer.lock:
-                world = bool(observer.world)
+            with self.observer.lock:
+                world = bool(self.observer.world)
             if linked and world:
                 return self.clock.sim_s()
+            waited_s = time.monotonic() - began
+            if (not linked and waited_s > READY_TIMEOUT_S) or waited_s > WORLD_TIMEOUT_S:
+                missing = "ground control linked to every vehicle" if not linked else (
+                    "a world from the simulator"
+                )  # fmt: skip
+                raise _PartFailedError(
+                    f"not ready after {waited_s:.0f} s: waiting for {missing} "
+                    "(see the process logs)"
+                )
             time.sleep(0.2)
-        missing = " and ".join(
-            what
-            for what, done in (("ground control linked to every vehicle", linked),
-                               ("a world from the simulator", world))
-            if not done
-        )  # fmt: skip
-        raise _PartFailedError(
-            f"not ready after {READY_TIMEOUT_S:.0f} s: waiting for {missing} (see the process logs)"
-        )
 
     def _play(self, session: Any, sup: Any, observer: Any, ready_s: float) -> str:
         sc = self.scenario
