@@ -80,7 +80,8 @@ class LabResult:
     world_rows: list[tuple[float, int, int]] = field(default_factory=list)
     # Drill clock minus the world's own time, sampled as the world arrives (sim seconds).
     world_lag_s: list[float] = field(default_factory=list)
-    # Ground control's alert intake: outcomes counted, and the deepest its queue got.
+    # Ground control's alert intake: outcomes counted, and the most alerts that waited in its
+    # inbox at once.
     alert_counts: dict[str, int] = field(default_factory=dict)
     alert_backlog_max: int = 0
 
@@ -308,6 +309,7 @@ async def _run(
                             "sysid": t.sysid,
                             "received_wall_ns": t.received_perf_ns + perf_to_wall,
                             "items": len(mission.items) if mission else None,
+                            "plan_s": t.plan_s,
                         }
                     )
                 seen_timings = len(timings)
@@ -316,7 +318,7 @@ async def _run(
                 if w_now is not None and w_now != last_world:
                     world_lag.append(clock.sim_s() - float(w_now))
                     last_world = w_now
-                backlog = max(backlog, gcs._alerts.qsize())
+                backlog = max(backlog, gcs.inbox.peak)
                 if time.monotonic() - last_rss >= 1.0:
                     parts = {c.name: _rss_mib(c.process.pid) for c in sup.children}
                     parts["lab (router, ground control)"] = _rss_mib(os.getpid())

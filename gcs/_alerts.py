@@ -16,11 +16,31 @@ An alert is refused, counted under its reason and logged, never raised to the ca
 A cell stays reported until its incident is out (:meth:`AlertIntake.close`); after that only an
 alert sensed later than the moment it went out is a new fire, so late repeats of the old one
 are still duplicates.
+
+At forest scale (issue 12: a front of thousands of burning cells, every node repeating until it
+is acknowledged) the intake must not be the bottleneck, and it must not lose a fire:
+
+- Zenoh's thread only leaves each payload in an :class:`AlertInbox` (a dict lookup and an
+  append under a lock); the loop takes the whole inbox at once. The inbox holds at most
+  ``per_key`` payloads per key (the first ones, and the newest in the last place: the payloads
+  between are counted ``coalesced``, never examined) and at most ``max_keys`` keys (a payload
+  on a new key beyond that is counted ``shed`` and logged). Both are repeats a node makes
+  again: a node repeats until ground control lists its cell, so neither loses a fire.
+- A payload on the key of a cell that is already reported is counted a ``duplicate`` at once,
+  without being parsed: whatever it holds, it cannot make a fire that ground control does not
+  already know. **This is the one change of reason:** a malformed, mismatched, stale, future
+  or forged payload on such a key is counted ``duplicate``, not under its own reason (it is
+  still refused, and nothing of it is used). A payload on any other key is checked in full.
+- The schema check is ``logs``' hand-written equal of the ``fireline.wsan.Alert`` schema
+  (``logs._schemas_fast``), jsonschema only for the message of a payload it refuses.
+- Duplicates are logged at DEBUG, with a count at INFO every ``LOG_WINDOW_S``; every other
+  reason at WARNING, the first ``LOG_BURST`` of each reason per window, then a count.
 """
 
 from __future__ import annotations
 
 import logging
+import threading
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -38,6 +58,14 @@ log = logging.getLogger("gcs.alerts")
 # without NTP discipline.
 MAX_AGE_S = 300.0
 MAX_SKEW_S = 5.0
+# Logging every refused payload of a fire front took more of ground control's loop than checking
+# them (a file handler flushes each record; measured: 4 ms per duplicate under a profiler).
+LOG_WINDOW_S = 10.0
+LOG_BURST = 20
+# A node's repeats between two takes of the inbox beyond this many are coalesced; and the inbox
+# holds this many keys at most (a 1000 x 1000 forest has a million cells).
+PER_KEY = 8
+MAX_KEYS = 1 << 21
 
 
 class Rejection(StrEnum):
@@ -71,6 +99,8 @@ class Refused:
     reason: Rejection
     error: AlertError
 
+
+_LEVEL = {r: logging.INFO if r is Rejection.DUPLICATE else logging.WARNING for r in Rejection}
 
 Verifier = Callable[[dict[str, Any]], str | None]
 """Returns why a decoded alert is not authentic, or None when it is (see ``gcs._signing``)."""
@@ -127,18 +157,54 @@ class AlertIntake:
         self.counts: Counter[str] = Counter()
         self._reported: dict[Cell, int] = {}  # cell -> stamp_ns of the first report
         self._closed: dict[Cell, int] = {}  # cell -> UTC ns at which its incident went out
+        self._window_len_ns = round(LOG_WINDOW_S * 1e9)
+        self._window_ns = 0
+        self._logged: Counter[Rejection] = Counter()
+        self._unlogged: Counter[Rejection] = Counter()
 
     def accept(self, suffix: str, payload: bytes, *, now_ns: int) -> Alert | Refused:
         """Check one payload received on ``suffix`` (the key after ``fireline/<site>/``)."""
-        result = self._check(suffix, payload, now_ns)
+        key_cell = _cell_of_key(suffix)
+        if key_cell is not None and key_cell in self._reported:
+            # The flood of a fire front: a repeat of a known fire, counted without parsing.
+            known = self._refuse(suffix, Rejection.DUPLICATE, "the cell is already reported")
+            self.counts[Rejection.DUPLICATE.value] += 1
+            self._note(Rejection.DUPLICATE, suffix, known.error, now_ns)
+            return known
+        result = self._check(suffix, key_cell, payload, now_ns)
         if isinstance(result, Refused):
             self.counts[result.reason.value] += 1
-            level = logging.INFO if result.reason is Rejection.DUPLICATE else logging.WARNING
-            log.log(level, "%s (%s)", result.error, result.reason.value)
+            self._note(result.reason, suffix, result.error, now_ns)
         else:
             self.counts["accepted"] += 1
             self._reported[result.cell] = result.stamp_ns
         return result
+
+    def missed(self, *, coalesced: int, shed: int) -> None:
+        """Count what the inbox did not keep (see :class:`AlertInbox`)."""
+        if coalesced:
+            self.counts["coalesced"] += coalesced
+            log.debug("%d repeated alerts coalesced", coalesced)
+        if shed:
+            self.counts["shed"] += shed
+            log.warning("%d alerts shed: more than %d keys waiting at once", shed, MAX_KEYS)
+
+    def _note(self, reason: Rejection, suffix: str, error: object, now_ns: int) -> None:
+        if now_ns - self._window_ns >= self._window_len_ns:
+            for r, n in sorted(self._unlogged.items()):
+                log.log(_LEVEL[r], "%d more %s alerts in the last %.0f s", n, r.value,
+                        (now_ns - self._window_ns) / 1e9)  # fmt: skip
+            self._unlogged.clear()
+            self._logged.clear()
+            self._window_ns = now_ns
+        if reason is Rejection.DUPLICATE:
+            log.debug("%s (%s)", error, reason.value)
+            self._unlogged[reason] += 1
+        elif self._logged[reason] < LOG_BURST:
+            self._logged[reason] += 1
+            log.warning("%s (%s)", error, reason.value)
+        else:
+            self._unlogged[reason] += 1
 
     def is_reported(self, cell: Cell) -> bool:
         return cell in self._reported
@@ -157,8 +223,9 @@ class AlertIntake:
     def _refuse(self, suffix: str, reason: Rejection, why: str) -> Refused:
         return Refused(reason=reason, error=AlertError(key=suffix, reason=why))
 
-    def _check(self, suffix: str, payload: bytes, now_ns: int) -> Alert | Refused:
-        key_cell = _cell_of_key(suffix)
+    def _check(
+        self, suffix: str, key_cell: Cell | None, payload: bytes, now_ns: int
+    ) -> Alert | Refused:
         if key_cell is None:
             return self._refuse(suffix, Rejection.MALFORMED, "the key is not wsan/alerts/<x>/<y>")
         try:
@@ -213,3 +280,77 @@ class AlertIntake:
             via=str(relay.get("via", "direct")),
             received_ns=now_ns,
         )
+
+
+class AlertInbox:
+    """Where Zenoh's thread leaves alert payloads for the loop: O(1) per sample, and bounded.
+
+    Payloads wait by key, in the order they came; a key holds at most ``per_key`` of them (when
+    it is full, the newest replaces the last, and the one replaced is counted ``coalesced``), and
+    the inbox at most ``max_keys`` keys (a payload on one more is counted ``shed``). The loop
+    takes everything at once with :meth:`take`.
+
+    Examples
+    --------
+    >>> inbox = AlertInbox(per_key=2)
+    >>> inbox.offer("a", b"1", 1), inbox.offer("a", b"2", 2), inbox.offer("a", b"3", 3)
+    (True, False, False)
+    >>> taken = inbox.take()
+    >>> [p for _, p, _ in taken.payloads], taken.coalesced, len(inbox)
+    ([b'1', b'3'], 1, 0)
+    """
+
+    def __init__(self, *, per_key: int = PER_KEY, max_keys: int = MAX_KEYS) -> None:
+        if per_key < 2 or max_keys < 1:
+            raise ValueError("an inbox keeps at least two payloads per key and one key")
+        self.per_key, self.max_keys = per_key, max_keys
+        self._lock = threading.Lock()
+        self._slots: dict[str, list[tuple[bytes, int]]] = {}
+        self._size = 0
+        self._coalesced = 0
+        self._shed = 0
+        self.peak = 0
+        """The most payloads that waited at once."""
+
+    def __len__(self) -> int:
+        return self._size
+
+    def offer(self, key: str, payload: bytes, received_perf_ns: int) -> bool:
+        """Leave one payload (any thread). True when the inbox was empty: wake the loop."""
+        with self._lock:
+            slot = self._slots.get(key)
+            if slot is None:
+                if len(self._slots) >= self.max_keys:
+                    self._shed += 1
+                    return False
+                self._slots[key] = [(payload, received_perf_ns)]
+            elif len(slot) < self.per_key:
+                slot.append((payload, received_perf_ns))
+            else:
+                slot[-1] = (payload, received_perf_ns)
+                self._coalesced += 1
+                return False
+            self._size += 1
+            self.peak = max(self.peak, self._size)
+            return self._size == 1
+
+    def take(self) -> Taken:
+        """Everything waiting, key by key in the order the keys first came; the inbox empties."""
+        with self._lock:  # only the swap: Zenoh's thread waits for no more than that
+            slots, self._slots = self._slots, {}
+            coalesced, shed = self._coalesced, self._shed
+            self._size = self._coalesced = self._shed = 0
+        return Taken(
+            payloads=[(k, p, t) for k, slot in slots.items() for p, t in slot],
+            coalesced=coalesced,
+            shed=shed,
+        )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Taken:
+    """One take of the inbox: (key, payload, received perf ns) in order, and what it dropped."""
+
+    payloads: list[tuple[str, bytes, int]]
+    coalesced: int
+    shed: int

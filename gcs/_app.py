@@ -29,7 +29,16 @@ from contextlib import AbstractAsyncContextManager, AsyncExitStack
 from dataclasses import dataclass, field
 from typing import Any
 
-from gcs._alerts import MAX_AGE_S, MAX_SKEW_S, Alert, AlertIntake, Refused, Rejection, Verifier
+from gcs._alerts import (
+    MAX_AGE_S,
+    MAX_SKEW_S,
+    Alert,
+    AlertInbox,
+    AlertIntake,
+    Refused,
+    Rejection,
+    Verifier,
+)
 from gcs._dispatch import (
     NEAR_FIRE_COST,
     AssignmentRule,
@@ -69,6 +78,11 @@ VehicleFactory = Callable[[str], AbstractAsyncContextManager[VehicleControl]]
 The CLI passes ``gcs.link``'s; tests pass an in-process vehicle."""
 
 S = IncidentState
+# Alerts checked between two turns of the loop (a few milliseconds of work).
+INTAKE_SLICE = 500
+# The incident list goes out at most this often (seconds): a fire front changes it with every
+# alert, and at forest scale each copy is hundreds of kilobytes for every receiver to check.
+INCIDENTS_MIN_S = 0.2
 VERBS = ("status", "incidents", "vehicles", "dispatch", "recall", "hold", "resume", "replan",
          "planner")  # fmt: skip
 
@@ -210,8 +224,11 @@ class GroundControl:
         self._dispatch_dirty = True
         self._book_dirty = True
         self._last_ack_s = -math.inf
+        self._publish_timer = False
         self._wake = asyncio.Event()
-        self._alerts: asyncio.Queue[tuple[str, bytes, int]] = asyncio.Queue()
+        # Alerts wait here, taken all at once by the intake loop (see gcs._alerts.AlertInbox).
+        self.inbox = AlertInbox()
+        self._inbox_ready = asyncio.Event()
         self._queries: asyncio.Queue[Any] = asyncio.Queue()
         self._tg: asyncio.TaskGroup | None = None
         self._pending_resync: dict[int, dict[str, Any]] = {}
@@ -235,9 +252,12 @@ class GroundControl:
         self._restore()
 
         def on_sample(sample: Any) -> None:
-            item = (str(sample.key_expr), sample.payload.to_bytes(), time.perf_counter_ns())
-            with contextlib.suppress(RuntimeError):  # the loop closed while Zenoh delivered
-                loop.call_soon_threadsafe(self._alerts.put_nowait, item)
+            # O(1) on Zenoh's thread, and the loop woken once per take, not once per sample.
+            if self.inbox.offer(
+                str(sample.key_expr), sample.payload.to_bytes(), time.perf_counter_ns()
+            ):
+                with contextlib.suppress(RuntimeError):  # the loop closed while Zenoh delivered
+                    loop.call_soon_threadsafe(self._inbox_ready.set)
 
         def on_query(query: Any) -> None:
             with contextlib.suppress(RuntimeError):
@@ -322,23 +342,28 @@ class GroundControl:
 
     async def _intake_loop(self) -> None:
         while True:
-            batch = [await self._alerts.get()]
-            # A burst (a fire front where every node repeats) is filed as one batch, so the
-            # decision loop runs once for it rather than once per alert.
-            while len(batch) < 1000 and not self._alerts.empty():
-                batch.append(self._alerts.get_nowait())
-            for full_key, payload, received_perf in batch:
-                suffix = suffix_of(self.site, full_key)
-                result = self.intake.accept(suffix, payload, now_ns=self.clock_ns())
-                if isinstance(result, Refused):
-                    if result.reason is Rejection.DUPLICATE:
-                        self._reacknowledge()
-                    continue
-                self._file(result, received_perf)
-            # Queue.get() does not yield while alerts are waiting: without this, a burst of
-            # alerts starves the decision loop, the vehicle links (a mission upload a vehicle
-            # cancels when its next item is late) and the incident list that acknowledges them.
-            await asyncio.sleep(0)
+            await self._inbox_ready.wait()
+            self._inbox_ready.clear()  # before the take: a payload left after it wakes us again
+            taken = self.inbox.take()
+            self.intake.missed(coalesced=taken.coalesced, shed=taken.shed)
+            if taken.coalesced:
+                self._reacknowledge()
+            # A burst (a fire front) is filed in slices, so the decision loop runs once a slice
+            # rather than once per alert, and the loop serves the vehicle links in between (a
+            # vehicle cancels a mission upload whose next item is late).
+            for start in range(0, len(taken.payloads), INTAKE_SLICE):
+                now_ns = self.clock_ns()
+                for full_key, payload, received_perf in taken.payloads[
+                    start : start + INTAKE_SLICE
+                ]:
+                    suffix = suffix_of(self.site, full_key)
+                    result = self.intake.accept(suffix, payload, now_ns=now_ns)
+                    if isinstance(result, Refused):
+                        if result.reason is Rejection.DUPLICATE:
+                            self._reacknowledge()
+                        continue
+                    self._file(result, received_perf)
+                await asyncio.sleep(0)
 
     def _file(self, alert: Alert, received_perf: int) -> Incident:
         added = self.book.add(alert)
@@ -962,10 +987,28 @@ class GroundControl:
     # -- publishing and the durable state --------------------------------------------------
 
     def _publish_incidents(self) -> None:
+        loop = asyncio.get_running_loop()
+        wait_s = self._last_ack_s + INCIDENTS_MIN_S - loop.time()
+        if wait_s > 0:
+            # Published again a moment ago: this change goes out with the next one, at most
+            # INCIDENTS_MIN_S later (the book stays dirty; the timer wakes the decision loop).
+            if not self._publish_timer:
+                self._publish_timer = True
+                loop.call_later(wait_s, self._publish_due)
+            return
         self._book_dirty = False
-        self._last_ack_s = asyncio.get_running_loop().time()
+        self._last_ack_s = loop.time()
         suffix = "gcs/incidents"
-        self.session.put(key(self.site, suffix), encode(suffix, self.book.payload(self.clock_ns())))
+        # Not validated here: at forest scale the list names 12,000 cells twice and jsonschema
+        # took a second of the loop for it; the book builds it to the schema (a test holds it
+        # to that), and every receiver validates it.
+        payload = encode(suffix, self.book.payload(self.clock_ns()), validate=False)
+        self.session.put(key(self.site, suffix), payload)
+
+    def _publish_due(self) -> None:
+        self._publish_timer = False
+        self._book_dirty = True
+        self._wake.set()
 
     def vehicle_json(self, sysid: int, state: VehicleState | None = None) -> dict[str, Any]:
         t = self.vehicles[sysid]

@@ -151,6 +151,8 @@ class IncidentBook:
     def __init__(self) -> None:
         self._incidents: dict[str, Incident] = {}
         self._by_cell: dict[Cell, str] = {}  # live incidents only
+        # incident -> (its reported_by tuple, the same as a set), kept while the tuple is that one
+        self._reporters: dict[str, tuple[tuple[Cell, ...], set[Cell]]] = {}
         self._next = 1
 
     def __len__(self) -> int:
@@ -216,7 +218,11 @@ class IncidentBook:
             self._store(incident)
             return Added(incident=incident, created=True)
         keep = self._keeper([self._incidents[i] for i in touching])
+        if len(touching) == 1:
+            return self._grow(keep, alert)
         absorbed = tuple(self._incidents.pop(i) for i in touching if i != keep.id)
+        for other in absorbed:
+            self._reporters.pop(other.id, None)
         cells = list(keep.cells)
         reporters = list(keep.reported_by)
         suspect = list(keep.suspect)
@@ -241,6 +247,40 @@ class IncidentBook:
         )
         self._store(merged)
         return Added(incident=merged, created=False, absorbed=absorbed)
+
+    def _grow(self, incident: Incident, alert: Alert) -> Added:
+        """One more cell for one incident: the common case of a spreading fire, in time that
+        does not grow with the fire (an incident of 12,000 cells grows by one cell per alert;
+        only the tuples are copied, in C)."""
+        cell = alert.cell
+        cells, reporters, suspect = incident.cells, incident.reported_by, incident.suspect
+        if cell in suspect:  # a pumped fire's cell reported again: it burns
+            i = suspect.index(cell)
+            suspect = suspect[:i] + suspect[i + 1 :]
+            known = cell in cells
+        else:
+            # An indexed cell that is not a suspect is one of the incident's cells.
+            known = self._by_cell.get(cell) == incident.id
+        if not known:
+            cells = (*cells, cell)
+        seen = self._reporter_set(incident)
+        if cell not in seen:
+            reporters = (*reporters, cell)
+            seen.add(cell)
+        grown = dataclasses.replace(incident, cells=cells, reported_by=reporters, suspect=suspect)
+        # What _store would do, without its scans: the cells of the incident (with its
+        # suspects) are the same plus this one, and it is live.
+        self._incidents[grown.id] = grown
+        self._by_cell[cell] = grown.id
+        self._reporters[grown.id] = (reporters, seen)
+        return Added(incident=grown, created=False)
+
+    def _reporter_set(self, incident: Incident) -> set[Cell]:
+        cached = self._reporters.get(incident.id)
+        if cached is None or cached[0] is not incident.reported_by:
+            cached = (incident.reported_by, set(incident.reported_by))
+            self._reporters[incident.id] = cached
+        return cached[1]
 
     @staticmethod
     def _keeper(candidates: list[Incident]) -> Incident:
@@ -283,6 +323,9 @@ class IncidentBook:
     def _store(self, incident: Incident) -> None:
         old = self._incidents.get(incident.id)
         self._incidents[incident.id] = incident
+        cached = self._reporters.get(incident.id)
+        if cached is not None and cached[0] is not incident.reported_by:
+            del self._reporters[incident.id]
         mine = (*incident.cells, *incident.suspect)
         if old is not None:  # cells an incident no longer holds (suspects dropped, say)
             kept = set(mine)

@@ -86,7 +86,9 @@ def save_state(path: str, state: SavedState) -> None:
     target = Path(path)
     tmp = target.with_name(f".{target.name}.tmp")
     with open(tmp, "w", encoding="utf-8") as f:
-        json.dump(obj, f, separators=(",", ":"))
+        # dumps, not dump: json.dump streams through the pure-Python encoder, ten times slower
+        # (70 ms a save for a fire of a few thousand cells, measured).
+        f.write(json.dumps(obj, separators=(",", ":")))
         f.flush()
         os.fsync(f.fileno())
     os.replace(tmp, target)

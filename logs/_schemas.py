@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import fnmatch
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
 from typing import Any
@@ -37,8 +38,11 @@ class PayloadSchema:
 
     def matches(self, suffix: str) -> bool:
         parts, want = suffix.split("/"), self.pattern.split("/")
+        # A whole-chunk ``*`` or an equal literal settles a chunk without fnmatch: this runs for
+        # every alert of a fire front.
         return len(parts) == len(want) and all(
-            fnmatch.fnmatchcase(p, w) for p, w in zip(parts, want, strict=True)
+            w == "*" or p == w or fnmatch.fnmatchcase(p, w)
+            for p, w in zip(parts, want, strict=True)
         )
 
 
@@ -67,6 +71,13 @@ def _validator(name: str) -> Any:
     return cls(entry.schema)
 
 
+@cache
+def _fast_check(name: str) -> Callable[[Any], bool] | None:
+    from logs._schemas_fast import FAST_CHECKS
+
+    return FAST_CHECKS.get(name)
+
+
 def decode(suffix: str, payload: bytes) -> dict[str, Any]:
     """Parse and validate a payload received on ``suffix``.
 
@@ -85,6 +96,13 @@ def decode(suffix: str, payload: bytes) -> dict[str, Any]:
         obj = json.loads(payload)
     except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise PayloadError(key=suffix, reason=f"not JSON: {exc}") from None
+    fast = _fast_check(entry.name)
+    if fast is not None and fast(obj):
+        # The hand-written equal of the schema (``logs._schemas_fast``): a fire front's alerts
+        # and a forest's incident lists are too many and too large for jsonschema. Only a
+        # payload it refuses goes on to jsonschema, which names the field that is wrong.
+        out_fast: dict[str, Any] = obj
+        return out_fast
     errors = sorted(_validator(entry.name).iter_errors(obj), key=lambda e: list(e.path))
     if errors:
         first = errors[0]

@@ -27,8 +27,16 @@ Alert rules, both configurable and both taken from heat-detector standards:
   (0.5 C) far below the trigger.
 
 An alert latches until the node cools below ``threshold_c - hysteresis_c`` with no rise; a
-latched alert is sent, and repeated every ``repeat_s`` of sim time, until ground control
-acknowledges it by listing the cell in an incident (``cells`` or ``reported_by``).
+latched alert is sent, and repeated, until ground control acknowledges it by listing the cell
+in an incident (``cells`` or ``reported_by``). The repeats back off: ``repeat_s`` after the
+first send, then twice the last wait, up to ``repeat_max_s`` (sim time; three times
+``repeat_s`` unless set). So a node whose
+ground control is down or slow still gets its alert through as soon as ground control listens
+again (within ``repeat_max_s``), while the traffic of a front of unacknowledged nodes falls
+off instead of staying at one alert per burning cell every ``repeat_s`` (issue 12: that flood
+is what swamped ground control at forest scale). A node that ground control stops listing
+while it still alerts (a pumped fire being checked) sends at once and starts over at
+``repeat_s``.
 
 Relays. ``cluster_head`` (thesis ch. 4): four quadrants about the domain centre (Algorithm 1;
 a cell on an axis counts as positive), each with its cluster head at the quadrant's outer
@@ -79,6 +87,8 @@ class SensorParams:
     rise_tau_s: float = 60.0
     hysteresis_c: float = 5.0
     repeat_s: float = 10.0
+    # The longest wait between repeats (sim s); None: three times repeat_s.
+    repeat_max_s: float | None = None
     relay: Relay = "cluster_head"
     actor_address: int = 1
     battery_j: float = 2.0
@@ -94,6 +104,12 @@ class SensorParams:
         for name in ("rise_tau_s", "repeat_s", "battery_j", "relay_battery_j"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive")
+        if self.repeat_max_s is not None and not self.repeat_max_s >= self.repeat_s:
+            raise ValueError("repeat_max_s must be at least repeat_s")
+
+    @property
+    def longest_wait_s(self) -> float:
+        return 3.0 * self.repeat_s if self.repeat_max_s is None else self.repeat_max_s
         if self.heat_radius_cells < 0 or self.noise_c < 0 or self.failure_rate_per_h < 0:
             raise ValueError("heat radius, noise and failure rate must not be negative")
 
@@ -150,6 +166,8 @@ class SensorNetwork:
         self.rule = np.zeros(n, dtype=np.uint8)
         self.seq = np.zeros(n, dtype=np.int64)
         self.next_send_s = np.full(n, np.inf, dtype=np.float64)
+        # How long the node waits after its next send (sim s): the repeats' back-off.
+        self.wait_s = np.full(n, p.repeat_s, dtype=np.float64)
         self.sensed_s = 0.0
         self.undeliverable = 0
         self.sent = 0
@@ -258,6 +276,7 @@ class SensorNetwork:
             self.alerting[fresh] = True
             self.rule[fresh] = np.where(hot[fresh], RULE_THRESHOLD, RULE_RISE)
             self.next_send_s[fresh] = now_s
+            self.wait_s[fresh] = p.repeat_s
         cool = self.alerting & ~rising & (temp < p.threshold_c - p.hysteresis_c)
         if cool.any():
             self.alerting[cool] = False
@@ -301,12 +320,17 @@ class SensorNetwork:
         """Account for one transmission of node ``i``'s alert: battery, sequence, next repeat."""
         self.seq[i] += 1
         self.sent += 1
-        self.next_send_s[i] = now_s + self.params.repeat_s
+        self._back_off(i, now_s)
         self.transmit(i, payload_bytes=payload_bytes)
 
     def mark_undeliverable(self, i: int, *, now_s: float) -> None:
         self.undeliverable += 1
-        self.next_send_s[i] = now_s + self.params.repeat_s
+        self._back_off(i, now_s)
+
+    def _back_off(self, i: int, now_s: float) -> None:
+        wait = float(self.wait_s[i])
+        self.next_send_s[i] = now_s + wait
+        self.wait_s[i] = min(2.0 * wait, self.params.longest_wait_s)
 
     def transmit(self, i: int, *, payload_bytes: int) -> None:
         """Drain the batteries one packet costs (node hop, then the relay's receive and uplink)."""
@@ -333,13 +357,21 @@ class SensorNetwork:
         """Ground control's whole incident list names these cells (``(n, 2)`` x, y): their
         nodes stop repeating, and any other node's alert is unacknowledged again (an incident
         that was dropped while its cell still burns is reported anew). Returns how many
-        alerting nodes are acknowledged now that were not before."""
+        alerting nodes are acknowledged now that were not before.
+
+        A node no longer listed while it still alerts sends at its next chance (its fire was
+        pumped and ground control is checking it: it must hear at once that it still burns)
+        and backs off from ``repeat_s`` again."""
         before = self.alerting & self.acked
         self.acked[:] = False
         if cells.size:
             ok = (cells[:, 0] >= 0) & (cells[:, 0] < self.width)
             ok &= (cells[:, 1] >= 0) & (cells[:, 1] < self.height)
             self.acked[self.index_of(cells[ok])] = True
+        dropped = np.flatnonzero(before & ~self.acked)
+        if dropped.size:
+            self.next_send_s[dropped] = -np.inf
+            self.wait_s[dropped] = self.params.repeat_s
         return int((self.alerting & self.acked & ~before).sum())
 
     # -- failures and presence -------------------------------------------------------------

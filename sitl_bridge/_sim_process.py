@@ -5,7 +5,8 @@ fire, lets the pumps act and has every node sense; between steps it polls its Ze
 (drill commands, vehicles' true state, ground control's incident list) and publishes:
 
 - alerts on ``wsan/alerts/<x>/<y>``, reliable, congestion control BLOCK (the default DROP
-  loses part of a burst), repeated every ``repeat_s`` of sim time until acknowledged;
+  loses part of a burst), repeated until acknowledged, backing off from ``repeat_s`` to
+  ``repeat_max_s`` of sim time (``sitl_bridge._sensors``);
 - readings on ``wsan/readings/<x>/<y>`` every ``readings_period_s`` (0, the default, is off;
   congestion control DROP: a reading is superseded by the next one);
 - liveliness tokens on ``wsan/nodes/<x>/<y>``, per live node on a forest of at most
@@ -299,9 +300,17 @@ class SimProcess:
                         sim_s=float(msg["sim_s"]),
                     )
                 )
-        latest = None
+        # Only the newest incident list counts (each one is the whole list), so only it is
+        # checked: at forest scale one names 12,000 cells twice. An older one is the fallback
+        # when the newest is bad.
+        waiting = []
         while (sample := self._incidents.try_recv()) is not None:
-            latest = self._decode(sample) or latest
+            waiting.append(sample)
+        latest = None
+        for sample in reversed(waiting):
+            latest = self._decode(sample)
+            if latest is not None:
+                break
         if latest is not None:
             # An incident ground control calls out is no acknowledgement: a node of it that
             # still senses fire must report it again.
