@@ -249,9 +249,10 @@ class IncidentBook:
         return Added(incident=merged, created=False, absorbed=absorbed)
 
     def _grow(self, incident: Incident, alert: Alert) -> Added:
-        """One more cell for one incident: the common case of a spreading fire, in time that
-        does not grow with the fire (an incident of 12,000 cells grows by one cell per alert;
-        only the tuples are copied, in C)."""
+        """One more cell for one incident: the common case of a spreading fire, without the
+        scans and the re-indexing of a merge (an incident of 12,000 cells grows by one cell
+        per alert; only its tuples are copied, in C: 10,000 alerts of one fire took 28 s
+        before, 0.8 s now)."""
         cell = alert.cell
         cells, reporters, suspect = incident.cells, incident.reported_by, incident.suspect
         if cell in suspect:  # a pumped fire's cell reported again: it burns
@@ -261,11 +262,12 @@ class IncidentBook:
         else:
             # An indexed cell that is not a suspect is one of the incident's cells.
             known = self._by_cell.get(cell) == incident.id
+        # Concatenation, not unpacking (RUF005): one copy in C instead of a list and a tuple.
         if not known:
-            cells = (*cells, cell)
+            cells = cells + (cell,)  # noqa: RUF005
         seen = self._reporter_set(incident)
         if cell not in seen:
-            reporters = (*reporters, cell)
+            reporters = reporters + (cell,)  # noqa: RUF005
             seen.add(cell)
         grown = dataclasses.replace(incident, cells=cells, reported_by=reporters, suspect=suspect)
         # What _store would do, without its scans: the cells of the incident (with its

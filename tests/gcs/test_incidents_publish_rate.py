@@ -1,0 +1,58 @@
+"""The incident list under a fire front (issue 12): published at most once per
+``INCIDENTS_MIN_S`` however fast it changes, never later than that after the last change, and
+valid against its schema though ground control no longer validates its own copy. Over real
+Zenoh on loopback, as the sensor network and the drill receive it."""
+
+from __future__ import annotations
+
+import asyncio
+import time
+
+from gcs._app import INCIDENTS_MIN_S
+from planners import Georef, Grid
+from tests.gcs._gcscore_harness import running_gcs
+from tests.gcs._gcscore_rover import FakeRover
+
+
+def test_a_burst_of_changes_is_published_at_a_bounded_rate_and_ends_complete() -> None:
+    grid = Grid.from_ascii("\n".join(["." * 80] * 80), georef=Georef(cell_size_m=2.0))
+
+    async def scenario() -> None:
+        rover = FakeRover(sysid=1, grid=grid, cell=(0, 0))
+        async with running_gcs({"fake:1": rover}, grid, incidents_period_s=60.0) as h:
+            assert (await h.query("hold"))["result"] == {"auto_dispatch": False}
+            arrivals: list[float] = []
+            seen = len(h.incidents)
+
+            async def watch() -> None:
+                nonlocal seen
+                while True:
+                    if len(h.incidents) > seen:
+                        arrivals.extend([time.monotonic()] * (len(h.incidents) - seen))
+                        seen = len(h.incidents)
+                    await asyncio.sleep(0.005)
+
+            watcher = asyncio.create_task(watch())
+            began = time.monotonic()
+            # A front that spreads for a second and a half: 1,500 new cells, each a change.
+            cells = [(x, y) for y in range(10, 70) for x in range(10, 35)]
+            for k, (x, y) in enumerate(cells):
+                h.alert(x, y)
+                if k % 50 == 49:
+                    await asyncio.sleep(0.05)
+            await h.until(lambda: h.gcs.intake.counts["accepted"] == len(cells), timeout_s=60)
+            # The last change goes out within INCIDENTS_MIN_S (and the route's delay).
+            await h.until(
+                lambda: h.incidents and len(h.incidents[-1]["incidents"][0]["cells"]) == len(cells),
+                timeout_s=INCIDENTS_MIN_S + 5.0,
+            )
+            watcher.cancel()
+            span_s = time.monotonic() - began
+            (fire,) = h.incidents[-1]["incidents"]  # decoded (validated) by the harness
+            assert sorted(map(tuple, fire["cells"])) == sorted(cells)
+            # Published at most once per INCIDENTS_MIN_S (two in a row may land close together
+            # after a delay on the route, so count over the whole burst).
+            assert len(arrivals) <= span_s / INCIDENTS_MIN_S + 3, (len(arrivals), span_s)
+            assert len(arrivals) >= 2  # and during the burst, not only at its end
+
+    asyncio.run(scenario())
