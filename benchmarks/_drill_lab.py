@@ -84,6 +84,8 @@ class LabResult:
     # inbox at once.
     alert_counts: dict[str, int] = field(default_factory=dict)
     alert_backlog_max: int = 0
+    # Alerts the simulator sent (its last world's count), repeats included.
+    alerts_sent: int = 0
 
 
 def straight_line(problem: DispatchProblem) -> tuple[Assignment, ...]:
@@ -384,6 +386,7 @@ async def _run(
         world_lag_s=world_lag,
         alert_counts=alert_counts,
         alert_backlog_max=backlog,
+        alerts_sent=int(world.get("alerts_sent", 0)),
     )
 
 
@@ -399,9 +402,13 @@ def _ignite(session: Any, site: str, cell: Cell) -> dict[str, Any] | None:
     """Strike a match through ``sim/cmd/ignite``; the simulator's reply (None: no answer)."""
     request = json.dumps({"version": 1, "cells": [list(cell)]}).encode()
     for _ in range(3):  # a loaded machine can miss a query's timeout; the reply says why
-        for reply in session.get(key(site, "sim/cmd/ignite"), payload=request, timeout=5.0):
+        # A million-node simulator answers between its steps: give it the drill's patience.
+        for reply in session.get(key(site, "sim/cmd/ignite"), payload=request, timeout=30.0):
             sample = reply.ok if reply.ok is not None else reply.err
-            out: dict[str, Any] = json.loads(bytes(sample.payload.to_bytes()))
+            try:
+                out: dict[str, Any] = json.loads(bytes(sample.payload.to_bytes()))
+            except ValueError:
+                break  # Zenoh's own error reply (a timeout): not the simulator's; ask again
             return out
     return None
 

@@ -73,6 +73,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quick", action="store_true", help="200 x 200, 4 vehicles, 5 fires")
     p.add_argument("--json", type=Path, help="write the raw numbers here")
     p.add_argument(
+        "--lab",
+        action="store_true",
+        help="then run the same scenario with ground control in this process "
+        "(benchmarks/_drill_lab.py) and report its alert intake from inside",
+    )
+    p.add_argument(
         "--write",
         type=Path,
         nargs="?",
@@ -81,10 +87,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def scenario_toml(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
-    size, nveh, nign, horizon = args.size, args.vehicles, args.ignitions, args.horizon
+def _sizes(args: argparse.Namespace) -> tuple[int, int, int, float]:
     if args.quick:
-        size, nveh, nign, horizon = 200, 4, 5, 300.0
+        return 200, 4, 5, 300.0
+    return args.size, args.vehicles, args.ignitions, args.horizon
+
+
+def layout(
+    args: argparse.Namespace,
+) -> tuple[list[tuple[int, int]], list[tuple[tuple[int, int], float]]]:
+    """The rovers' bases and the ignitions (cell, drill s) of the scenario."""
+    size, nveh, nign, _ = _sizes(args)
     rng = np.random.default_rng(args.seed)
     # Bases spread over the forest (a 10 km forest is not served from one corner); fires
     # anywhere at least 20 cells from every base.
@@ -96,6 +109,12 @@ def scenario_toml(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
         c = (int(rng.integers(5, size - 5)), int(rng.integers(5, size - 5)))
         if min(np.hypot(c[0] - v[0], c[1] - v[1]) for v in vehicles) >= 20:
             fires.append((c, 5.0 + args.every * len(fires)))
+    return vehicles, fires
+
+
+def scenario_toml(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
+    size, nveh, nign, horizon = _sizes(args)
+    vehicles, fires = layout(args)
     lines = [
         'name = "forest-scale"',
         f"seed = {args.seed}",
@@ -201,6 +220,28 @@ def _name(pid: int) -> str:
     return words[0].rsplit("/", 1)[-1] if words else "?"
 
 
+def lab_run(args: argparse.Namespace) -> dict[str, Any]:
+    """The scenario through ``benchmarks/_drill_lab.py``: ground control in this process, so
+    its intake's counts, its inbox and its own decision times can be read."""
+    lab = _sibling("_drill_lab")
+    size, _, _, horizon = _sizes(args)
+    vehicles, fires = layout(args)
+    drill = lab.LabDrill(
+        width=size, height=size, map_seed=args.seed, vehicles=tuple(vehicles),
+        ignitions=tuple(fires), seed=args.seed, speedup=args.speedup, horizon_s=horizon,
+        fire_step_s=10.0, burn_time_s=60.0, pump_reach_m=40.0, extinguish_time_s=5.0,
+        pumping_s=30.0,
+    )  # fmt: skip
+    with tempfile.TemporaryDirectory(prefix="fireline-forest-lab-") as tmp:
+        r = lab.run_lab(drill, Path(tmp), ready_timeout_s=600.0)
+    return {
+        "outcome": r.outcome, "drill_s": r.drill_s, "wall_s": r.wall_s,
+        "alert_counts": r.alert_counts, "inbox_peak": r.alert_backlog_max,
+        "alerts_sent": r.alerts_sent, "decision_ms": r.decision_ms,
+        "plan_s": [a.get("plan_s") for a in r.accepted], "peak_rss_mib": r.peak_rss_mib,
+    }  # fmt: skip
+
+
 def pct(values: list[float], q: float) -> float:
     return float(np.percentile(np.asarray(values), q)) if values else float("nan")
 
@@ -259,8 +300,9 @@ def main(args: argparse.Namespace) -> int:
         if inc.get("mission_accepted_s") is not None:
             acc.append((inc["mission_accepted_s"] - a) / speed * 1e3)
             n_acc += 1
+    inside = lab_run(args) if args.lab else None
     raw = {"meta": meta, "report": report, "peak_rss_mib": peak, "rss_parts_mib": peak_parts,
-           "decision_ms": dec, "accepted_ms": acc}  # fmt: skip
+           "decision_ms": dec, "accepted_ms": acc, "lab": inside}  # fmt: skip
     if args.json:
         args.json.write_text(json.dumps(raw, indent=1) + "\n", encoding="utf-8")
     n = meta["size"]
@@ -299,6 +341,25 @@ def main(args: argparse.Namespace) -> int:
         ),
     ]
     parts_text = ", ".join(f"{k} {v:.0f}" for k, v in sorted(peak_parts.items()))
+    lab_text = []
+    if inside is not None:
+        counts = inside["alert_counts"]
+        plans = [p for p in inside["plan_s"] if p is not None]
+        lab_text = [
+            "",
+            "Ground control from inside (`--lab`: the same scenario with ground control in the "
+            f"benchmark's process, {inside['outcome']} at {inside['drill_s']:.0f} drill s, "
+            f"{inside['wall_s']:.0f} s wall): the simulator sent {inside['alerts_sent']} alerts; "
+            "ground control counted "
+            + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
+            + f"; at most {inside['inbox_peak']} payloads waited in its inbox at once. Its own "
+            "decision time, alert received to upload start: median "
+            f"{pct(inside['decision_ms'], 50):.0f} ms, p99 {pct(inside['decision_ms'], 99):.0f} "
+            f"ms over {len(inside['decision_ms'])} dispatches (re-dispatches of an old fire "
+            "included, timed from its first alert), of which planning (`dispatch`, on a worker "
+            f"thread) median {pct(plans, 50) * 1e3:.0f} ms, max "
+            f"{max(plans, default=float('nan')) * 1e3:.0f} ms.",
+        ]
     body = "\n".join(
         [
             f"`fireline drill` on a generated {n} x {n} forest of 10 m cells ({n * n:,} sensor "
@@ -315,6 +376,7 @@ def main(args: argparse.Namespace) -> int:
             *("| " + " | ".join(r) + " |" for r in rows),
             "",
             f"Memory at the peak, MiB by process: {parts_text}.",
+            *lab_text,
             "",
             sections.machine(),
             "",

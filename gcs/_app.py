@@ -80,9 +80,11 @@ The CLI passes ``gcs.link``'s; tests pass an in-process vehicle."""
 S = IncidentState
 # Alerts checked between two turns of the loop (a few milliseconds of work).
 INTAKE_SLICE = 500
-# The incident list goes out at most this often (seconds): a fire front changes it with every
-# alert, and at forest scale each copy is hundreds of kilobytes for every receiver to check.
+# A large incident list goes out at most this often (seconds): a fire front changes it with
+# every alert, and at forest scale each copy is hundreds of kilobytes for every receiver to
+# check. A list under INCIDENTS_BIG_BYTES goes out on every change, so a watcher sees every state.
 INCIDENTS_MIN_S = 0.2
+INCIDENTS_BIG_BYTES = 64 * 1024
 VERBS = ("status", "incidents", "vehicles", "dispatch", "recall", "hold", "resume", "replan",
          "planner")  # fmt: skip
 
@@ -225,6 +227,7 @@ class GroundControl:
         self._book_dirty = True
         self._last_ack_s = -math.inf
         self._publish_timer = False
+        self._last_incidents_bytes = 0
         self._wake = asyncio.Event()
         # Alerts wait here, taken all at once by the intake loop (see gcs._alerts.AlertInbox).
         self.inbox = AlertInbox()
@@ -989,7 +992,7 @@ class GroundControl:
     def _publish_incidents(self) -> None:
         loop = asyncio.get_running_loop()
         wait_s = self._last_ack_s + INCIDENTS_MIN_S - loop.time()
-        if wait_s > 0:
+        if wait_s > 0 and self._last_incidents_bytes >= INCIDENTS_BIG_BYTES:
             # Published again a moment ago: this change goes out with the next one, at most
             # INCIDENTS_MIN_S later (the book stays dirty; the timer wakes the decision loop).
             if not self._publish_timer:
@@ -1003,6 +1006,7 @@ class GroundControl:
         # took a second of the loop for it; the book builds it to the schema (a test holds it
         # to that), and every receiver validates it.
         payload = encode(suffix, self.book.payload(self.clock_ns()), validate=False)
+        self._last_incidents_bytes = len(payload)
         self.session.put(key(self.site, suffix), payload)
 
     def _publish_due(self) -> None:

@@ -1,20 +1,27 @@
-"""The incident list under a fire front (issue 12): published at most once per
+"""The incident list under a fire front (issue 12): once it is large, published at most once per
 ``INCIDENTS_MIN_S`` however fast it changes, never later than that after the last change, and
-valid against its schema though ground control no longer validates its own copy. Over real
-Zenoh on loopback, as the sensor network and the drill receive it."""
+valid against its schema though ground control no longer validates its own copy; a small one on
+every change. Over real Zenoh on loopback, as the sensor network and the drill receive it."""
 
 from __future__ import annotations
 
 import asyncio
 import time
 
+import pytest
+
+import gcs._app
 from gcs._app import INCIDENTS_MIN_S
 from planners import Georef, Grid
 from tests.gcs._gcscore_harness import running_gcs
 from tests.gcs._gcscore_rover import FakeRover
 
 
-def test_a_burst_of_changes_is_published_at_a_bounded_rate_and_ends_complete() -> None:
+def test_a_burst_of_changes_is_published_at_a_bounded_rate_and_ends_complete(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # "Large" from 1 kB here, so that a test-sized fire is one (at forest scale: 64 kB).
+    monkeypatch.setattr(gcs._app, "INCIDENTS_BIG_BYTES", 1024)
     grid = Grid.from_ascii("\n".join(["." * 80] * 80), georef=Georef(cell_size_m=2.0))
 
     async def scenario() -> None:
@@ -54,5 +61,23 @@ def test_a_burst_of_changes_is_published_at_a_bounded_rate_and_ends_complete() -
             # after a delay on the route, so count over the whole burst).
             assert len(arrivals) <= span_s / INCIDENTS_MIN_S + 3, (len(arrivals), span_s)
             assert len(arrivals) >= 2  # and during the burst, not only at its end
+
+    asyncio.run(scenario())
+
+
+def test_a_small_list_goes_out_on_every_change() -> None:
+    grid = Grid.from_ascii("\n".join(["." * 20] * 20), georef=Georef(cell_size_m=2.0))
+
+    async def scenario() -> None:
+        rover = FakeRover(sysid=1, grid=grid, cell=(0, 0))
+        async with running_gcs({"fake:1": rover}, grid, incidents_period_s=60.0) as h:
+            assert (await h.query("hold"))["result"] == {"auto_dispatch": False}
+            # Three fires far apart, faster than INCIDENTS_MIN_S: each is a list of its own.
+            for x in (2, 8, 14):
+                h.alert(x, 15)
+                await h.until(lambda x=x: h.gcs.book.at((x, 15)))
+            await h.until(lambda: h.incidents and len(h.incidents[-1]["incidents"]) == 3)
+            sizes = [len(p["incidents"]) for p in h.incidents]
+            assert sizes[-3:] == [1, 2, 3], sizes
 
     asyncio.run(scenario())
