@@ -85,6 +85,9 @@ INTAKE_SLICE = 500
 # check. A list under INCIDENTS_BIG_BYTES goes out on every change, so a watcher sees every state.
 INCIDENTS_MIN_S = 0.2
 INCIDENTS_BIG_BYTES = 64 * 1024
+# And a large one no faster than this many bytes a second: at 50,000 burning cells the list is a
+# megabyte, and each copy costs every receiver (simulator, drill, recorder) ~0.1 s to check.
+INCIDENTS_BYTES_PER_S = 1024 * 1024
 VERBS = ("status", "incidents", "vehicles", "dispatch", "recall", "hold", "resume", "replan",
          "planner")  # fmt: skip
 
@@ -991,10 +994,12 @@ class GroundControl:
 
     def _publish_incidents(self) -> None:
         loop = asyncio.get_running_loop()
-        wait_s = self._last_ack_s + INCIDENTS_MIN_S - loop.time()
+        # A large list waits its share of INCIDENTS_BYTES_PER_S (and at least INCIDENTS_MIN_S).
+        gap_s = max(INCIDENTS_MIN_S, self._last_incidents_bytes / INCIDENTS_BYTES_PER_S)
+        wait_s = self._last_ack_s + gap_s - loop.time()
         if wait_s > 0 and self._last_incidents_bytes >= INCIDENTS_BIG_BYTES:
-            # Published again a moment ago: this change goes out with the next one, at most
-            # INCIDENTS_MIN_S later (the book stays dirty; the timer wakes the decision loop).
+            # Published a moment ago: this change goes out with the next one, at most gap_s
+            # later (the book stays dirty; the timer wakes the decision loop).
             if not self._publish_timer:
                 self._publish_timer = True
                 loop.call_later(wait_s, self._publish_due)
@@ -1005,7 +1010,7 @@ class GroundControl:
         # Not validated here: at forest scale the list names 12,000 cells twice and jsonschema
         # took a second of the loop for it; the book builds it to the schema (a test holds it
         # to that), and every receiver validates it.
-        payload = encode(suffix, self.book.payload(self.clock_ns()), validate=False)
+        payload = self.book.payload_bytes(self.clock_ns())
         self._last_incidents_bytes = len(payload)
         self.session.put(key(self.site, suffix), payload)
 

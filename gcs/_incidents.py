@@ -24,6 +24,7 @@ the sensor network reads a cell listed there as the acknowledgement that stops i
 from __future__ import annotations
 
 import dataclasses
+import json
 from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import StrEnum
@@ -93,6 +94,26 @@ class Incident:
             "out_ns": self.out_ns,
             "checking_since_ns": self.checking_since_ns,
             "suspect": [list(c) for c in self.suspect],
+        }
+
+    def to_json_shallow(self) -> dict[str, Any]:
+        """:meth:`to_json` with the cells left as tuples (for ``json.dumps``, which writes a
+        tuple as an array: the same bytes, without a list per cell)."""
+        return {
+            "id": self.id,
+            "cells": self.cells,
+            "state": self.state.value,
+            "first_seen_ns": self.first_seen_ns,
+            "first_seen_sim_s": self.first_seen_sim_s,
+            "reported_by": self.reported_by,
+            "vehicle": self.vehicle,
+            "reason": self.reason,
+            "dispatched_ns": self.dispatched_ns,
+            "mission_accepted_ns": self.accepted_ns,
+            "arrived_ns": self.arrived_ns,
+            "out_ns": self.out_ns,
+            "checking_since_ns": self.checking_since_ns,
+            "suspect": self.suspect,
         }
 
     @classmethod
@@ -339,6 +360,14 @@ class IncidentBook:
                 self._by_cell[cell] = incident.id
             elif self._by_cell.get(cell) == incident.id:
                 del self._by_cell[cell]
+
+    def payload_bytes(self, stamp_ns: int) -> bytes:
+        """:meth:`payload` as the JSON bytes that go on the wire, built without copying the
+        cells into lists (``json`` writes a tuple as an array): at forest scale the list names
+        tens of thousands of cells twice, several times a second."""
+        incidents = [i.to_json_shallow() for i in self._incidents.values()]
+        body = {"version": 1, "stamp_ns": stamp_ns, "incidents": incidents}
+        return json.dumps(body, separators=(",", ":"), allow_nan=False).encode()
 
     def payload(self, stamp_ns: int) -> dict[str, Any]:
         """The ``fireline.gcs.Incidents`` message for the whole book."""

@@ -6,12 +6,18 @@ every change. Over real Zenoh on loopback, as the sensor network and the drill r
 from __future__ import annotations
 
 import asyncio
+import json
 import time
+from functools import partial
 
 import pytest
 
 import gcs._app
+from gcs._alerts import Alert
 from gcs._app import INCIDENTS_MIN_S
+from gcs._incidents import IncidentBook, IncidentState
+from logs import decode
+from logs._schemas import _validator
 from planners import Georef, Grid
 from tests.gcs._gcscore_harness import running_gcs
 from tests.gcs._gcscore_rover import FakeRover
@@ -75,9 +81,23 @@ def test_a_small_list_goes_out_on_every_change() -> None:
             # Three fires far apart, faster than INCIDENTS_MIN_S: each is a list of its own.
             for x in (2, 8, 14):
                 h.alert(x, 15)
-                await h.until(lambda x=x: h.gcs.book.at((x, 15)))
+                await h.until(partial(h.gcs.book.at, (x, 15)))
             await h.until(lambda: h.incidents and len(h.incidents[-1]["incidents"]) == 3)
             sizes = [len(p["incidents"]) for p in h.incidents]
             assert sizes[-3:] == [1, 2, 3], sizes
 
     asyncio.run(scenario())
+
+
+def test_the_wire_bytes_are_the_book_and_hold_to_the_schema() -> None:
+    book = IncidentBook()
+    for k, cell in enumerate([(3, 3), (4, 4), (9, 9), (5, 5)]):
+        book.add(Alert(cell=cell, seq=0, stamp_ns=k + 1, sim_s=0.5, temperature_c=90.0,
+                       rule="threshold", via="direct", received_ns=k + 1))  # fmt: skip
+    book.move("F1", IncidentState.ASSIGNED, vehicle=2, dispatched_ns=7)
+    book.start_check("F2", now_ns=8)
+    data = book.payload_bytes(123)
+    assert json.loads(data) == book.payload(123)
+    assert decode("gcs/incidents", data)["incidents"][0]["cells"] == [[3, 3], [4, 4], [5, 5]]
+    # jsonschema itself, not only the fast check.
+    assert not list(_validator("fireline.gcs.Incidents").iter_errors(json.loads(data)))
