@@ -17,7 +17,12 @@ Measured from outside, as an operator would:
 - memory: the peak over the drill of the summed RSS of the drill's whole process tree,
   sampled every second from /proc.
 
-    PYTHONPATH=$PWD .venv/bin/python benchmarks/forest_scale.py [--quick] [--write]
+With ``--lab`` the same scenario runs a second time through ``benchmarks/_drill_lab.py``, ground
+control in this process, to report its alert intake from inside: what it counted under each
+reason, the most payloads that waited in its inbox at once, the alerts the simulator sent, and
+its own decision and planning times.
+
+    PYTHONPATH=$PWD .venv/bin/python benchmarks/forest_scale.py [--quick] [--lab] [--write]
 
 or ``fireline bench --only forest_scale``.
 """
@@ -380,8 +385,8 @@ def main(args: argparse.Namespace) -> int:
             "",
             sections.machine(),
             "",
-            "Reproduce: `PYTHONPATH=$PWD .venv/bin/python benchmarks/forest_scale.py --write` "
-            "(or `fireline bench --only forest_scale`).",
+            "Reproduce: `PYTHONPATH=$PWD .venv/bin/python benchmarks/forest_scale.py --lab "
+            "--write` (or `fireline bench --only forest_scale`, without the `--lab` run).",
         ]
     )
     print(body)
