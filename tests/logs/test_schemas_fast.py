@@ -9,6 +9,7 @@ same way), parsed from JSON as a receiver parses them.
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 from typing import Any
@@ -90,12 +91,15 @@ def broken(draw: st.DrawFn, good: dict[str, Any]) -> Any:
         for step in path[:-1]:
             parent = parent[step]
         action = draw(st.sampled_from(["set", "set", "set", "drop", "junk"]))
+        # A copy of the odd value: the samples are shared, and a mutation inside one must
+        # neither change the next example nor make a payload contain itself.
         if action == "set":
-            parent[path[-1]] = draw(ODD_VALUES)
+            parent[path[-1]] = copy.deepcopy(draw(ODD_VALUES))
         elif action == "drop":
             del parent[path[-1]]
         elif isinstance(parent, dict):
-            parent[draw(st.sampled_from(["junk", "x", "via", "cells", "wind"]))] = draw(ODD_VALUES)
+            name = draw(st.sampled_from(["junk", "x", "via", "cells", "wind"]))
+            parent[name] = copy.deepcopy(draw(ODD_VALUES))
     # As a receiver sees it: parsed from the bytes (NaN and Infinity included).
     return json.loads(json.dumps(obj))
 
