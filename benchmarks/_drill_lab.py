@@ -80,9 +80,12 @@ class LabResult:
     world_rows: list[tuple[float, int, int]] = field(default_factory=list)
     # Drill clock minus the world's own time, sampled as the world arrives (sim seconds).
     world_lag_s: list[float] = field(default_factory=list)
-    # Ground control's alert intake: outcomes counted, and the deepest its queue got.
+    # Ground control's alert intake: outcomes counted, and the most alerts that waited in its
+    # inbox at once.
     alert_counts: dict[str, int] = field(default_factory=dict)
     alert_backlog_max: int = 0
+    # Alerts the simulator sent (its last world's count), repeats included.
+    alerts_sent: int = 0
 
 
 def straight_line(problem: DispatchProblem) -> tuple[Assignment, ...]:
@@ -308,6 +311,7 @@ async def _run(
                             "sysid": t.sysid,
                             "received_wall_ns": t.received_perf_ns + perf_to_wall,
                             "items": len(mission.items) if mission else None,
+                            "plan_s": t.plan_s,
                         }
                     )
                 seen_timings = len(timings)
@@ -316,7 +320,7 @@ async def _run(
                 if w_now is not None and w_now != last_world:
                     world_lag.append(clock.sim_s() - float(w_now))
                     last_world = w_now
-                backlog = max(backlog, gcs._alerts.qsize())
+                backlog = max(backlog, gcs.inbox.peak)
                 if time.monotonic() - last_rss >= 1.0:
                     parts = {c.name: _rss_mib(c.process.pid) for c in sup.children}
                     parts["lab (router, ground control)"] = _rss_mib(os.getpid())
@@ -382,6 +386,7 @@ async def _run(
         world_lag_s=world_lag,
         alert_counts=alert_counts,
         alert_backlog_max=backlog,
+        alerts_sent=int(world.get("alerts_sent", 0)),
     )
 
 
@@ -397,9 +402,13 @@ def _ignite(session: Any, site: str, cell: Cell) -> dict[str, Any] | None:
     """Strike a match through ``sim/cmd/ignite``; the simulator's reply (None: no answer)."""
     request = json.dumps({"version": 1, "cells": [list(cell)]}).encode()
     for _ in range(3):  # a loaded machine can miss a query's timeout; the reply says why
-        for reply in session.get(key(site, "sim/cmd/ignite"), payload=request, timeout=5.0):
+        # A million-node simulator answers between its steps: give it the drill's patience.
+        for reply in session.get(key(site, "sim/cmd/ignite"), payload=request, timeout=30.0):
             sample = reply.ok if reply.ok is not None else reply.err
-            out: dict[str, Any] = json.loads(bytes(sample.payload.to_bytes()))
+            try:
+                out: dict[str, Any] = json.loads(bytes(sample.payload.to_bytes()))
+            except ValueError:
+                break  # Zenoh's own error reply (a timeout): not the simulator's; ask again
             return out
     return None
 
