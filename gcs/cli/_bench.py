@@ -182,24 +182,26 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(run=run_all)
     benches = p.add_subparsers(dest="bench", metavar="BENCHMARK")
     for name, filename, summary in BENCHES:
-        q = benches.add_parser(name, help=summary, description=summary)
-        q.add_argument("--bench-dir", help="the directory holding the benchmark files")
-        q.set_defaults(run=_runner(filename))
-        module = _load(filename, None)
-        if module is not None:
-            module.add_arguments(q)
-        else:
-            # Without the file, still parse: run() reports where it looked.
-            q.add_argument("rest", nargs=argparse.REMAINDER)
+        # The benchmark's own options are parsed when it runs: loading its file here would
+        # import numba and the peers into every fireline command's start-up (seconds each).
+        q = benches.add_parser(name, help=summary, add_help=False, prefix_chars="+")
+        q.add_argument("rest", nargs="*")
+        q.set_defaults(run=_runner(name, filename, summary))
 
 
-def _runner(filename: str) -> Callable[[argparse.Namespace], int]:
+def _runner(name: str, filename: str, summary: str) -> Callable[[argparse.Namespace], int]:
     def run(args: argparse.Namespace) -> int:
-        module = _load(filename, args.bench_dir)
+        where = argparse.ArgumentParser(add_help=False)
+        where.add_argument("--bench-dir")
+        bench_dir = where.parse_known_args(args.rest)[0].bench_dir
+        module = _load(filename, bench_dir)
         if module is None or not hasattr(module, "main"):
-            looked = ", ".join(str(d) for d in _bench_dirs(args.bench_dir))
+            looked = ", ".join(str(d) for d in _bench_dirs(bench_dir))
             return fail(f"benchmark file {filename} not found (looked in {looked})")
-        code: int = module.main(args)
+        parser = argparse.ArgumentParser(prog=f"fireline bench {name}", description=summary)
+        parser.add_argument("--bench-dir", help="the directory holding the benchmark files")
+        module.add_arguments(parser)
+        code: int = module.main(parser.parse_args(args.rest))
         return code
 
     return run
