@@ -31,8 +31,8 @@ is acknowledged) the intake must not be the bottleneck, and it must not lose a f
   already know. **This is the one change of reason:** a malformed, mismatched, stale, future
   or forged payload on such a key is counted ``duplicate``, not under its own reason (it is
   still refused, and nothing of it is used). A payload on any other key is checked in full.
-- The schema check is ``logs``' hand-written equal of the ``fireline.wsan.Alert`` schema
-  (``logs._schemas_fast``), jsonschema only for the message of a payload it refuses.
+- The schema check is ``logs.decode``'s: jsonschema-rs, with python-jsonschema only for the
+  message of a payload it refuses.
 - Duplicates are logged at DEBUG, with a count at INFO every ``LOG_WINDOW_S``; every other
   reason at WARNING, the first ``LOG_BURST`` of each reason per window, then a count.
 """

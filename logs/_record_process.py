@@ -33,14 +33,13 @@ import threading
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from functools import cache
 from pathlib import Path
 from typing import Any, Protocol
 
 from logs._errors import PayloadError
 from logs._mavlink_decode import MavlinkStream, message_schema
 from logs._recorder import ChannelSpec, Compression, Recorder
-from logs._schemas import MAX_PAYLOAD_BYTES, PayloadSchema, catalogue, decode, schema_for
+from logs._schemas import decode, schema_for
 from logs._wellknown import SCHEMAS, WorldGrid, location_fix, log_message, statustext_log
 from logs._zenoh import PREFIX, ZenohOptions, open_session, suffix_of
 
@@ -75,32 +74,6 @@ _SIM_COLOR = (1.0, 0.55, 0.0, 1.0)
 
 class LiveSink(Protocol):
     def send(self, spec: ChannelSpec, data: bytes, *, log_time_ns: int) -> None: ...
-
-
-@cache
-def _fast_validator(name: str) -> Any:
-    import jsonschema_rs
-
-    return jsonschema_rs.validator_for(next(e for e in catalogue() if e.name == name).schema)
-
-
-def _decode_fast(suffix: str, entry: PayloadSchema, payload: bytes) -> dict[str, Any]:
-    """:func:`logs.decode` at the recorder's rate: the same schema, checked by jsonschema-rs.
-
-    ``decode`` validates with python-jsonschema, about 70 us per alert: at the alert rates of a
-    long fire (thousands a second) that alone outran the recorder, whose queue then grew without
-    end. jsonschema-rs checks a valid payload in under 1 us; anything it does not accept goes
-    through ``decode`` itself, so a refusal names its reason exactly as elsewhere (and on the
-    rare schema corner where the two disagree, python-jsonschema decides).
-    """
-    if len(payload) <= MAX_PAYLOAD_BYTES:
-        try:
-            obj = json.loads(payload)
-        except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
-            obj = None
-        if isinstance(obj, dict) and _fast_validator(entry.name).is_valid(obj):
-            return obj
-    return decode(suffix, payload)
 
 
 def _json_bytes(obj: Any) -> bytes:
@@ -279,7 +252,7 @@ class Capture:
             self._unknown(key, payload, log_ns, meta)
             return
         try:
-            obj = _decode_fast(suffix, entry, payload)
+            obj = decode(suffix, payload)
         except PayloadError as exc:
             topic = f"/invalid/{key}"
             spec = self._spec(

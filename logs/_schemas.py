@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import fnmatch
 import json
-from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
 from typing import Any
@@ -72,10 +71,18 @@ def _validator(name: str) -> Any:
 
 
 @cache
-def _fast_check(name: str) -> Callable[[Any], bool] | None:
-    from logs._schemas_fast import FAST_CHECKS
+def _fast_validator(name: str) -> Any:
+    import jsonschema_rs
 
-    return FAST_CHECKS.get(name)
+    return jsonschema_rs.validator_for(next(e for e in catalogue() if e.name == name).schema)
+
+
+def _fast_ok(name: str, obj: Any) -> bool:
+    """jsonschema-rs's verdict, or False when it cannot read the value (NaN, a huge integer)."""
+    try:
+        return bool(_fast_validator(name).is_valid(obj))
+    except (ValueError, OverflowError):
+        return False
 
 
 def decode(suffix: str, payload: bytes) -> dict[str, Any]:
@@ -96,11 +103,12 @@ def decode(suffix: str, payload: bytes) -> dict[str, Any]:
         obj = json.loads(payload)
     except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise PayloadError(key=suffix, reason=f"not JSON: {exc}") from None
-    fast = _fast_check(entry.name)
-    if fast is not None and fast(obj):
-        # The hand-written equal of the schema (``logs._schemas_fast``): a fire front's alerts
-        # and a forest's incident lists are too many and too large for jsonschema. Only a
-        # payload it refuses goes on to jsonschema, which names the field that is wrong.
+    if _fast_ok(entry.name, obj):
+        # jsonschema-rs (under 1 us an alert, against about 70 us for python-jsonschema: a
+        # fire front offers thousands a second, and a forest's incident lists are large).
+        # A payload it refuses goes on to python-jsonschema, whose message names the field; on
+        # a corner where the two disagree (tests/logs/test_schemas_agree.py looks for one),
+        # python-jsonschema has the last word only on what it refuses.
         out_fast: dict[str, Any] = obj
         return out_fast
     errors = sorted(_validator(entry.name).iter_errors(obj), key=lambda e: list(e.path))

@@ -11,7 +11,6 @@ fixed the soak must accept and refuse exactly what :func:`logs.decode` does."""
 from __future__ import annotations
 
 import json
-import math
 import threading
 import time
 import tracemalloc
@@ -20,12 +19,10 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 from mcap.reader import make_reader
 
-from logs import PayloadError, ZenohOptions, decode, free_tcp_endpoint, open_session, schema_for
-from logs._record_process import Capture, _decode_fast, record
+from logs import ZenohOptions, free_tcp_endpoint, open_session
+from logs._record_process import Capture, record
 from logs._recorder import ChannelSpec, Recorder
 
 SITE = "backlog"
@@ -147,43 +144,3 @@ def test_a_channel_per_alert_cell_costs_under_a_kilobyte_and_a_half(tmp_path: Pa
             tracemalloc.stop()
     per_channel = (after - before) / len(payloads)
     assert per_channel < 1500, f"{per_channel:.0f} bytes per alert channel"
-
-
-def _same(suffix: str, payload: bytes) -> None:
-    entry = schema_for(suffix)
-    assert entry is not None
-    try:
-        want: Any = decode(suffix, payload)
-    except PayloadError as exc:
-        want = str(exc)
-    try:
-        got: Any = _decode_fast(suffix, entry, payload)
-    except PayloadError as exc:
-        got = str(exc)
-    assert got == want
-
-
-_JSON = st.recursive(
-    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(max_size=5),
-    lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=5), inner, max_size=3),
-    max_leaves=6,
-)  # fmt: skip
-_FIELDS = st.sampled_from([*_alert(0, 0, 0), "signature", "relay", "extra"])
-
-
-@settings(max_examples=150, deadline=None)
-@given(changes=st.dictionaries(_FIELDS, _JSON, max_size=3), drop=st.sets(_FIELDS, max_size=2))
-def test_the_recorders_validation_accepts_and_refuses_what_decode_does(
-    changes: dict[str, Any], drop: set[str]
-) -> None:
-    obj = {k: v for k, v in {**_alert(3, 4, 7), **changes}.items() if k not in drop}
-    _same("wsan/alerts/3/4", json.dumps(obj).encode())
-
-
-@pytest.mark.parametrize(
-    "payload",
-    [b"", b"not json", b"[1, 2]", b'{"version": 1}', b'{"x": NaN}', b"\xff\xfe",
-     json.dumps({**_alert(3, 4, 1), "temperature_c": math.inf}).encode()],
-)  # fmt: skip
-def test_the_recorders_validation_refuses_broken_payloads_like_decode(payload: bytes) -> None:
-    _same("wsan/alerts/3/4", payload)

@@ -1,8 +1,8 @@
-"""The hand-written payload checks (``logs._schemas_fast``) say exactly what jsonschema says.
+"""jsonschema-rs, ``logs.decode``'s fast path, never accepts what python-jsonschema refuses.
 
-``logs.decode`` trusts a check's ``True`` without asking jsonschema, so a check that accepts what
-the schema refuses would let a malformed payload through. Each check is held to its schema over
-payloads that start valid and are then broken field by field (wrong types, booleans for numbers,
+``logs.decode`` trusts jsonschema-rs's "valid" without asking python-jsonschema, so a corner where
+it accepts what the schema refuses would let a malformed payload through. It is held to
+python-jsonschema over payloads that start valid and are then broken field by field (wrong types, booleans for numbers,
 ``3.0`` for an integer, NaN, negative numbers, missing and unknown keys, nested objects bent the
 same way), parsed from JSON as a receiver parses them.
 """
@@ -20,8 +20,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import logs
-from logs._schemas import catalogue
-from logs._schemas_fast import FAST_CHECKS
+from logs._schemas import _fast_ok, catalogue
 
 ALERT = {"version": 1, "x": 3, "y": 4, "seq": 7, "stamp_ns": 10**18, "sim_s": 12.5,
          "temperature_c": 91.0, "rule": "threshold", "threshold_c": 57.0, "rise_c_per_min": 1.0,
@@ -113,21 +112,29 @@ def _schema_says(name: str, obj: Any) -> bool:
 @pytest.mark.parametrize("name", sorted(GOOD))
 def test_the_good_example_passes_both(name: str) -> None:
     assert _schema_says(name, GOOD[name])
-    assert FAST_CHECKS[name](json.loads(json.dumps(GOOD[name])))
+    assert _fast_ok(name, json.loads(json.dumps(GOOD[name])))
 
 
 @pytest.mark.parametrize("name", sorted(GOOD))
 @settings(max_examples=400, deadline=None)
 @given(data=st.data())
-def test_each_check_agrees_with_its_schema(name: str, data: st.DataObject) -> None:
+def test_jsonschema_rs_agrees_with_jsonschema(name: str, data: st.DataObject) -> None:
     obj = data.draw(broken(GOOD[name]))
-    assert FAST_CHECKS[name](obj) == _schema_says(name, obj), obj
+    want = _schema_says(name, obj)
+    # Never "valid" where the schema says no. jsonschema-rs cannot read NaN or integers beyond
+    # 64 bits and says no; decode then asks python-jsonschema, so its verdict is the schema's.
+    assert not _fast_ok(name, obj) or want, obj
+    suffix = next(e for e in catalogue() if e.name == name).pattern.replace("*", "3")
+    try:
+        logs.decode(suffix, json.dumps(obj).encode())
+        decoded = True
+    except logs.PayloadError:
+        decoded = False
+    assert decoded == want, obj
 
 
-def test_every_checked_schema_exists_and_decode_still_names_the_field() -> None:
-    names = {e.name for e in catalogue()}
-    assert set(FAST_CHECKS) <= names
-    # A payload the check refuses goes on to jsonschema, whose message names the field.
+def test_decode_still_names_the_field() -> None:
+    # A payload jsonschema-rs refuses goes on to python-jsonschema, whose message names it.
     bad = {**ALERT, "x": True}
     with pytest.raises(logs.PayloadError, match="x: True is not of type 'integer'"):
         logs.decode("wsan/alerts/3/4", json.dumps(bad).encode())
