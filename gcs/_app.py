@@ -38,6 +38,8 @@ from gcs._dispatch import (
     dispatch,
     nearest_by_path_cost,
     planning_grid,
+    spacing_cells,
+    vehicles_wanted,
 )
 from gcs._errors import GcsError, OperatorError
 from gcs._fire_mission import (
@@ -96,6 +98,9 @@ class GcsConfig:
     check_s: float = 25.0
     # A vehicle that failed a mission is not offered that incident again for this long.
     refuse_s: float = 5.0
+    # A fire takes one vehicle per this many burning cells (gcs._dispatch.vehicles_wanted):
+    # about what a pump reaching 3.5 cells wets from the fire's edge (half a disc, pi r^2 / 2).
+    cells_per_vehicle: int = 20
 
     def __post_init__(self) -> None:
         for name in ("extinguish_s", "max_alert_age_s", "max_alert_skew_s", "lost_grace_s"):
@@ -107,6 +112,9 @@ class GcsConfig:
                 raise ValueError(f"{name} must be a number > 0, got {getattr(self, name)}")
         if not self.near_fire_cost >= 1:
             raise ValueError(f"near_fire_cost must be >= 1, got {self.near_fire_cost}")
+        if not (isinstance(self.cells_per_vehicle, int) and self.cells_per_vehicle >= 1):
+            raise ValueError(f"cells_per_vehicle must be an integer >= 1, got "
+                             f"{self.cells_per_vehicle!r}")  # fmt: skip
         if not self.connections:
             raise ValueError("ground control needs at least one vehicle connection")
 
@@ -149,6 +157,9 @@ class _Tracked:
     # The vehicle flies ``mission`` (uploaded and started): until then its progress reports
     # belong to the mission it flew before, whose item numbers mean other things.
     started: bool = False
+    # It reached the approach cell of ``mission`` (and pumps): the incident's state says only
+    # how far the furthest of its vehicles got.
+    arrived: bool = False
     texts: deque[str] = field(default_factory=lambda: deque(maxlen=10))
 
     @property
@@ -204,6 +215,9 @@ class GroundControl:
         # incident -> vehicle -> loop time it failed that incident's mission (retried later)
         self._failed: dict[str, dict[int, float]] = {}
         self._fail_counts: dict[tuple[str, int], int] = {}
+        # incident -> vehicles that pumped it since it last had no vehicle: they wait by it
+        # while the others fight, rather than join it again at a part they have just wetted.
+        self._pumped: dict[str, set[int]] = {}
         self._unreachable_gen: dict[str, int] = {}
         self._generation = 0
         self._world_dirty = True
@@ -423,7 +437,8 @@ class GroundControl:
                 suspect=(),
                 checking_since_ns=None,
             )
-            for table in (self._refused, self._failed, self._unreachable_gen, self._received_perf):
+            for table in (self._refused, self._failed, self._unreachable_gen, self._received_perf,
+                          self._pumped):  # fmt: skip
                 table.pop(incident.id, None)
             for pair in [p for p in self._fail_counts if p[0] == incident.id]:
                 del self._fail_counts[pair]
@@ -469,6 +484,7 @@ class GroundControl:
     async def _round(self) -> None:
         now = asyncio.get_running_loop().time()
         self._release_lost(now)
+        self._release_orphans()
         self._expire_refusals(now)
         self._end_checks()
         # New fires first: the alert-to-mission time is the one that matters most.
@@ -479,9 +495,15 @@ class GroundControl:
             self._world_dirty = False
             await self._check_paths()
 
-        # A vehicle whose pumped fire is still being checked waits there: if it still burns,
-        # it is the nearest vehicle to go back to it.
+        # A vehicle whose pumped fire is still being checked, or still fought by others, waits
+        # there: if it still burns, it is the nearest vehicle to go back to it.
         checking = {i.vehicle for i in self.book.checking() if i.state is S.EXTINGUISHING}
+        checking |= {
+            v
+            for i in self.book.live()
+            if i.state is S.EXTINGUISHING
+            for v in self._pumped.get(i.id, ())
+        }
         for sysid, t in self.vehicles.items():
             if (
                 t.needs_home
@@ -502,15 +524,64 @@ class GroundControl:
                 out.append(incident)
         return sorted(out, key=lambda i: (i.first_seen_ns, int(i.id[1:])))
 
+    def wanted(self, incident: Incident) -> int:
+        """How many vehicles ``incident`` takes (:func:`gcs._dispatch.vehicles_wanted`)."""
+        return vehicles_wanted(len(incident.cells), self.config.cells_per_vehicle)
+
+    def _joinable(self) -> list[Incident]:
+        """Fires being fought that take another vehicle (not those being checked)."""
+        return [
+            i
+            for i in self.book.live()
+            if i.state in WITH_VEHICLE
+            and i.vehicles
+            and i.cells
+            and i.checking_since_ns is None
+            and len(i.vehicles) < self.wanted(i)
+        ]
+
+    def held_cells(self, incident: Incident, *, but: int | None = None) -> tuple[Cell, ...]:
+        """The approach cells of the vehicles on ``incident`` (other than ``but``)."""
+        out = []
+        for sysid in incident.vehicles:
+            t = self.vehicles.get(sysid)
+            mission = None
+            if t is not None and t.incident == incident.id:
+                mission = t.mission
+            elif sysid in self._pending_resync:
+                mission = self._pending_resync[sysid]["mission"]
+            if sysid != but and mission is not None and mission.cells:
+                out.append(mission.cells[-1])
+        return tuple(out)
+
+    def spacing(self) -> int:
+        return spacing_cells(self.config.cells_per_vehicle)
+
+    def _release_orphans(self) -> None:
+        """Free a vehicle whose incident merged into another (it is no longer in the book)."""
+        for sysid, t in self.vehicles.items():
+            if t.incident is not None and self.book.get(t.incident) is None:
+                log.info("vehicle %d: its incident %s merged into another: freed", sysid,
+                         t.incident)  # fmt: skip
+                if t.task is not None:
+                    t.task.cancel()
+                self._free(sysid, needs_home=True)
+
     async def _assign(self) -> None:
         waiting = self._waiting()
+        joinable = self._joinable()
         idle = {s: self.vehicle_cell(s) for s in sorted(self.vehicles) if self._available(s)}
-        if not waiting or not idle:
+        if not (waiting or joinable) or not idle:
             return
         grid = self._planning_grid()
-        cells = {i.id: i.cells for i in waiting}
+        fires = sorted(waiting + joinable, key=lambda i: (i.first_seen_ns, int(i.id[1:])))
+        cells = {i.id: i.cells for i in fires}
+        slots = {i.id: self.wanted(i) - len(i.vehicles) for i in fires}
+        held = {i.id: self.held_cells(i) for i in joinable}
         # A vehicle that failed an incident is not offered it again: it would fail again.
         exclude = {(v, i) for i, vs in self._refused.items() for v in vs}
+        # Nor does one that has just pumped a fire join it again while others still fight it.
+        exclude |= {(v, i.id) for i in joinable for v in self._pumped.get(i.id, ())}
         later = {(v, i) for i, vs in self._failed.items() for v in vs}
         escape = self._escape_grid()
         vehicles = {s: c for s, c in idle.items() if c is not None}
@@ -524,12 +595,15 @@ class GroundControl:
             exclude=exclude,
             later=later,
             escape=escape,
+            slots=slots,
+            held=held,
+            spacing=self.spacing(),
         )
         for a, path in decision.assignments:
             incident = self.book.get(a.incident)
             if (
                 incident is None
-                or incident.state not in (S.NEW, S.UNREACHABLE)
+                or not self._still_open(incident, a.apart_from)
                 or not self._available(a.sysid)
                 or a.sysid in self._refused.get(a.incident, set())
                 or a.sysid in self._failed.get(a.incident, {})
@@ -549,6 +623,18 @@ class GroundControl:
             self._book_dirty = True
             log.warning("incident %s unreachable: %s", incident_id, reason)
 
+    def _still_open(self, incident: Incident, apart_from: tuple[Cell, ...]) -> bool:
+        """Does the decision to send a vehicle to ``incident``, planned clear of
+        ``apart_from``, still hold now that the round's earlier assignments are made?"""
+        if not incident.vehicles:
+            return not apart_from and incident.state in (S.NEW, S.UNREACHABLE)
+        return (
+            incident.state in WITH_VEHICLE
+            and incident.checking_since_ns is None
+            and len(incident.vehicles) < self.wanted(incident)
+            and set(self.held_cells(incident)) <= set(apart_from)
+        )
+
     def _build(self, sysid: int, incident: Incident, path: Path) -> PlannedMission | None:
         """The builder's mission, or None (logged, the pair not offered again) when it refuses
         the path: a builder is another package's code and must not stop ground control."""
@@ -566,9 +652,10 @@ class GroundControl:
         if mission is None:
             return False
         t.incident, t.mission, t.needs_home, t.started = incident.id, mission, False, False
-        self.book.move(
-            incident.id, S.ASSIGNED, vehicle=sysid, reason=None, dispatched_ns=self.clock_ns()
-        )
+        t.arrived = False
+        if not incident.vehicles:
+            self._pumped.pop(incident.id, None)  # a new fight
+        self.book.join(incident.id, sysid, now_ns=self.clock_ns())
         self._book_dirty = True
         self.timings.append(
             DecisionTiming(
@@ -579,8 +666,9 @@ class GroundControl:
                 plan_s=plan_s,
             )
         )
-        log.info("incident %s -> vehicle %d (%d cells, cost %.1f)", incident.id, sysid,
-                 len(path.cells), path.cost)  # fmt: skip
+        log.info("incident %s -> vehicle %d (%d cells, cost %.1f; %d vehicle(s) on it)",
+                 incident.id, sysid, len(path.cells), path.cost,
+                 len(incident.vehicles) + 1)  # fmt: skip
         self._spawn(sysid, self._fly(sysid, incident.id, mission, replace=False))
         return True
 
@@ -648,23 +736,12 @@ class GroundControl:
             self._refuse(incident_id, sysid, passing=_passing(exc))
             if t.incident == incident_id:
                 t.incident, t.mission = None, None
-                incident = self.book.get(incident_id)
-                if incident is not None and incident.state in WITH_VEHICLE:
-                    self.book.move(incident_id, S.NEW, reason=reason)
-                self._book_dirty = self._dispatch_dirty = True
+                self.leave(incident_id, sysid, reason=reason)
                 self._wake.set()
             return
         incident = self.book.get(incident_id)
-        if (
-            t.incident == incident_id
-            and incident is not None
-            and incident.state
-            in (
-                S.ASSIGNED,
-                S.EN_ROUTE,
-            )
-        ):
-            self.book.move(incident_id, S.EN_ROUTE, vehicle=sysid)
+        if t.incident == incident_id and incident is not None and incident.state is S.ASSIGNED:
+            self.book.move(incident_id, S.EN_ROUTE)
             self._book_dirty = True
             self._wake.set()
 
@@ -709,9 +786,35 @@ class GroundControl:
                     async with asyncio.timeout(self.config.command_timeout_s):
                         await t.control.return_to_launch()
 
+    def leave(self, incident_id: str | None, sysid: int, *, reason: str) -> None:
+        """Take vehicle ``sysid`` off ``incident_id`` (the vehicle's own state is the
+        caller's). The last vehicle to leave a fire puts it back for dispatch (``new``), or,
+        when a vehicle has pumped it meanwhile, starts the check of what still burns."""
+        incident = None if incident_id is None else self.book.get(incident_id)
+        if incident is None:
+            return
+        if sysid in incident.vehicles:
+            incident = self.book.leave(incident.id, sysid)
+        self._book_dirty = self._dispatch_dirty = True
+        if incident.vehicles or incident.state not in WITH_VEHICLE:
+            return
+        if incident.state is S.EXTINGUISHING and self._pumped.get(incident.id):
+            if incident.checking_since_ns is None:
+                self._start_check(incident)
+        else:
+            self.book.move(incident.id, S.NEW, reason=reason)
+
+    def _start_check(self, incident: Incident) -> None:
+        now_ns = self.clock_ns()
+        # Pumped: out only once its cells stop reporting fire (see _end_checks); a cell
+        # reported again from now on is this fire still burning.
+        self.intake.close([*incident.cells, *incident.reported_by], out_ns=now_ns)
+        self.book.start_check(incident.id, now_ns=now_ns)
+        self._book_dirty = self._world_dirty = True
+
     def _free(self, sysid: int, *, needs_home: bool) -> None:
         t = self.vehicles[sysid]
-        t.incident, t.mission = None, None
+        t.incident, t.mission, t.arrived = None, None, False
         t.needs_home = needs_home
         self._generation += 1  # a vehicle somewhere new: unreachable fires get another look
         self._dispatch_dirty = True
@@ -725,11 +828,8 @@ class GroundControl:
             if t.lost_since_s is None:
                 t.lost_since_s = now_s
             if t.incident is not None and now_s - t.lost_since_s >= self.config.lost_grace_s:
-                incident = self.book.get(t.incident)
                 reason = f"vehicle {sysid} lost for {now_s - t.lost_since_s:.0f} s"
-                if incident is not None and incident.state in WITH_VEHICLE:
-                    self.book.move(incident.id, S.NEW, reason=reason)
-                    self._book_dirty = True
+                self.leave(t.incident, sysid, reason=reason)
                 log.warning("%s: its incident %s goes to another vehicle", reason, t.incident)
                 self._free(sysid, needs_home=False)
 
@@ -744,7 +844,8 @@ class GroundControl:
             if t.mission is None or t.incident is None:
                 continue
             incident = self.book.get(t.incident)
-            if incident is None or incident.state not in (S.ASSIGNED, S.EN_ROUTE):
+            # A vehicle that arrived is pumping: nothing of its path is left to replan.
+            if incident is None or incident.state not in WITH_VEHICLE or t.arrived:
                 continue
             cell = self.vehicle_cell(sysid)
             at = progress_index(t.mission.cells, t.mission.waypoint_index,
@@ -765,13 +866,20 @@ class GroundControl:
                 incident.cells,
                 planner=self.planner,
                 escape=self._escape_grid(),
+                apart_from=self.held_cells(incident, but=sysid),
+                spacing=self.spacing(),
             )
             if isinstance(found, NoApproach):
                 reason = f"replanning vehicle {sysid} ({why}): {found.reason}"
-                self._unreachable_gen[incident.id] = self._generation
-                self.book.move(incident.id, S.UNREACHABLE, reason=reason)
-                self._book_dirty = True
-                log.warning("incident %s unreachable: %s", incident.id, reason)
+                if len(incident.vehicles) > 1 or incident.state is S.EXTINGUISHING:
+                    # Others fight it (or have pumped it): this vehicle's part is gone.
+                    log.info("incident %s: vehicle %d leaves it: %s", incident.id, sysid, reason)
+                    self.leave(incident.id, sysid, reason=reason)
+                else:
+                    self._unreachable_gen[incident.id] = self._generation
+                    self.book.move(incident.id, S.UNREACHABLE, reason=reason)
+                    self._book_dirty = True
+                    log.warning("incident %s unreachable: %s", incident.id, reason)
                 self._free(sysid, needs_home=True)
                 continue
             log.info("vehicle %d replanned: %s", sysid, why)
@@ -826,29 +934,27 @@ class GroundControl:
         if t.mission is None or t.incident is None or not t.started:
             return
         incident = self.book.get(t.incident)
-        if incident is None:
+        if incident is None or incident.state not in WITH_VEHICLE:
             return
-        if seq == t.mission.arrive_seq and incident.state is S.ASSIGNED:
-            incident = self.book.move(incident.id, S.EN_ROUTE, vehicle=sysid)
-        if seq == t.mission.arrive_seq and incident.state is S.EN_ROUTE:
-            self.book.move(incident.id, S.EXTINGUISHING, vehicle=sysid,
-                           arrived_ns=incident.arrived_ns or self.clock_ns())  # fmt: skip
-            self._book_dirty = True
+        if seq == t.mission.arrive_seq and not t.arrived:
+            self._arrive(sysid, incident)
             # A mission that switches the pump itself (DO_SET_RELAY / DO_SET_SERVO items) must
             # not have it switched a second time from here.
             if not _switches_pump(t.mission):
                 t.pump_by_gcs = True
                 self._spawn(sysid, self._pump(sysid, on=True))
             self._wake.set()
-        elif seq == t.mission.done_seq and incident.state is S.EXTINGUISHING:
-            now_ns = self.clock_ns()
-            # Pumped: out only once its cells stop reporting fire (see _end_checks); a cell
-            # reported again from now on is this fire still burning.
-            self.intake.close([*incident.cells, *incident.reported_by], out_ns=now_ns)
-            self.book.start_check(incident.id, now_ns=now_ns)
+        elif seq == t.mission.done_seq and t.arrived and incident.state is S.EXTINGUISHING:
+            self._pumped.setdefault(incident.id, set()).add(sysid)
+            incident = self.book.leave(incident.id, sysid)
             self._book_dirty = self._world_dirty = True
-            log.info("incident %s pumped by vehicle %d: checking that it is out", incident.id,
-                     sysid)  # fmt: skip
+            if incident.vehicles:
+                log.info("incident %s pumped by vehicle %d; %s still on it", incident.id, sysid,
+                         ", ".join(map(str, incident.vehicles)))  # fmt: skip
+            else:
+                self._start_check(incident)
+                log.info("incident %s pumped by vehicle %d: checking that it is out",
+                         incident.id, sysid)  # fmt: skip
             # A mission that drives the vehicle home by itself after the fire needs no RTL.
             rest = t.mission.items[t.mission.done_seq + 1 :]
             returns = any(i.command in (Cmd.NAV_WAYPOINT, Cmd.NAV_RETURN_TO_LAUNCH) for i in rest)
@@ -856,6 +962,18 @@ class GroundControl:
             if t.pump_by_gcs:
                 t.pump_by_gcs = False
                 self._spawn(sysid, self._pump(sysid, on=False))
+
+    def _arrive(self, sysid: int, incident: Incident) -> None:
+        """Vehicle ``sysid`` reached its approach cell of ``incident``: on its record, and the
+        fire is being put out (if it was not already, by another vehicle)."""
+        self.vehicles[sysid].arrived = True
+        if incident.state is S.ASSIGNED:
+            incident = self.book.move(incident.id, S.EN_ROUTE)
+        if incident.state is S.EN_ROUTE:
+            arrived_ns = incident.arrived_ns or self.clock_ns()
+            incident = self.book.move(incident.id, S.EXTINGUISHING, arrived_ns=arrived_ns)
+        self.book.fought(incident.id, sysid)
+        self._book_dirty = True
 
     def _note_home(self, sysid: int) -> None:
         t = self.vehicles[sysid]
@@ -873,10 +991,15 @@ class GroundControl:
         incident = self.book.get(t.incident)
         if incident is None:
             return
-        if incident.state is S.EN_ROUTE and state.mission_seq > t.mission.arrive_seq:
+        if (
+            not t.arrived
+            and incident.state in WITH_VEHICLE
+            and state.mission_seq > t.mission.arrive_seq
+        ):
             self._reached(sysid, t.mission.arrive_seq)
         elif (
-            incident.state is S.EXTINGUISHING
+            t.arrived
+            and incident.state is S.EXTINGUISHING
             and not t.held
             and (
                 state.mission_seq > t.mission.done_seq
@@ -919,7 +1042,7 @@ class GroundControl:
             return
         t = self.vehicles[sysid]
         incident = self.book.get(saved["incident"])
-        if incident is None or incident.state not in WITH_VEHICLE or incident.vehicle != sysid:
+        if incident is None or incident.state not in WITH_VEHICLE or sysid not in incident.vehicles:
             return
         try:
             async with asyncio.timeout(self.config.command_timeout_s):
@@ -937,23 +1060,21 @@ class GroundControl:
         same = _same_mission(onboard, mission)
         seq = t.state.mission_seq
         if same and t.state.mode == "AUTO" and t.state.armed:
-            t.incident, t.mission, t.started = incident.id, mission, True
+            t.incident, t.mission, t.started, t.arrived = incident.id, mission, True, False
             log.info("vehicle %d still flies incident %s: resumed", sysid, incident.id)
             self._world_dirty = True
             if incident.state is S.ASSIGNED:
-                self.book.move(incident.id, S.EN_ROUTE, vehicle=sysid)
+                self.book.move(incident.id, S.EN_ROUTE)
             self._catch_up(sysid, t.state)
         elif same and seq is not None and seq >= mission.done_seq:
             # It finished the whole mission while ground control was away.
-            t.incident, t.mission, t.started = incident.id, mission, True
-            if incident.state is not S.EXTINGUISHING:
-                self.book.move(incident.id, S.EN_ROUTE, vehicle=sysid)
-                self._reached(sysid, mission.arrive_seq)
+            t.incident, t.mission, t.started, t.arrived = incident.id, mission, True, False
+            self._arrive(sysid, incident)
             self._reached(sysid, mission.done_seq)
             log.info("vehicle %d finished incident %s while ground control was away", sysid,
                      incident.id)  # fmt: skip
         else:
-            self.book.move(incident.id, S.NEW, reason=f"vehicle {sysid} lost its mission")
+            self.leave(incident.id, sysid, reason=f"vehicle {sysid} lost its mission")
             log.info("vehicle %d no longer flies incident %s: re-dispatching", sysid, incident.id)
             if t.incident == incident.id:
                 self._free(sysid, needs_home=False)
@@ -1048,8 +1169,13 @@ class GroundControl:
         # A saved commitment whose vehicle does not come back goes to another vehicle after
         # the lost grace period; one whose vehicle returns is checked by _resync.
         for incident in saved.incidents:
-            if incident.state in WITH_VEHICLE and incident.vehicle not in self._pending_resync:
+            if incident.state not in WITH_VEHICLE:
+                continue
+            back = tuple(v for v in incident.vehicles if v in self._pending_resync)
+            if not back:
                 self.book.move(incident.id, S.NEW, reason="ground control restarted")
+            elif back != incident.vehicles:
+                self.book.update(incident.id, vehicles=back, vehicle=back[0])
         log.info("restored %d incident(s) from %s", len(saved.incidents), self.config.state_file)
 
     # -- operator commands -----------------------------------------------------------------

@@ -13,7 +13,9 @@ status     --                                    site, planner, counts of alerts
 incidents  --                                    the incident list (as on ``gcs/incidents``)
 vehicles   --                                    every vehicle as on ``gcs/vehicles/<sysid>``
 dispatch   ``vehicle`` + ``incident`` or ``cell`` send that vehicle to that fire now (a cell
-                                                 outside every incident opens one)
+                                                 outside every incident opens one); on a fire
+                                                 that takes several vehicles it joins those
+                                                 there, on a one-vehicle fire it replaces it
 recall     ``vehicle``                           RTL; its fire goes to another vehicle; the
                                                  vehicle takes no fire until ``resume``
 hold       ``vehicle`` (optional)                the vehicle stops (HOLD), keeping its fire;
@@ -148,13 +150,11 @@ async def _vehicles(gcs: GroundControl, request: dict[str, Any]) -> dict[str, An
     return {"vehicles": [gcs.vehicle_json(s) for s in sorted(gcs.vehicles)]}
 
 
-def _release(gcs: GroundControl, incident_id: str | None, reason: str) -> None:
-    """Put a vehicle's incident back for another vehicle."""
+def _release(gcs: GroundControl, incident_id: str | None, sysid: int, reason: str) -> None:
+    """Take a vehicle off its incident: the last one off puts it back for another vehicle."""
     if incident_id is None:
         return
-    incident = gcs.book.get(incident_id)
-    if incident is not None and incident.state in WITH_VEHICLE:
-        gcs.book.move(incident_id, S.NEW, reason=reason)
+    gcs.leave(incident_id, sysid, reason=reason)
     gcs.touch(dispatch_=True, book=True)
 
 
@@ -206,23 +206,36 @@ async def _dispatch(gcs: GroundControl, request: dict[str, Any]) -> dict[str, An
             gcs.touch(world=True, book=True)
     if incident.state is S.OUT:
         raise OperatorError(code="bad_request", detail=f"incident {incident.id} is already out")
+    # A fire that takes several vehicles (gcs._app.GroundControl.wanted) keeps those on it, and
+    # this one works a part of it apart from theirs; a one-vehicle fire changes vehicle.
+    joining = _joins(gcs, incident, sysid)
+    apart = gcs.held_cells(incident, but=sysid) if joining else ()
     grid = gcs._planning_grid()
     found = await asyncio.to_thread(
-        approach_or_reason, grid, start, incident.cells, planner=gcs.planner
-    )
+        approach_or_reason, grid, start, incident.cells, planner=gcs.planner, apart_from=apart,
+        spacing=gcs.spacing(),
+    )  # fmt: skip
+    if isinstance(found, NoApproach) and apart:  # the operator insists: any other free cell
+        found = await asyncio.to_thread(
+            approach_or_reason, grid, start, incident.cells, planner=gcs.planner,
+            apart_from=apart,
+        )  # fmt: skip
     if isinstance(found, NoApproach):
         raise OperatorError(code="no_path", detail=f"vehicle {sysid} to {incident.id}: "
                             f"{found.reason}")  # fmt: skip
     # Re-read: the world may have moved while the path was planned.
     incident = gcs.book.get(incident.id)
     assert incident is not None
-    if incident.vehicle is not None and incident.vehicle != sysid:
-        _stop_task(gcs, incident.vehicle)
-        gcs._free(incident.vehicle, needs_home=True)
+    joining = joining and _joins(gcs, incident, sysid)
+    if not joining:
+        for other in incident.vehicles:
+            if other != sysid and gcs.vehicles.get(other) is not None:
+                _stop_task(gcs, other)
+                gcs._free(other, needs_home=True)
     if t.incident is not None and t.incident != incident.id:
-        _release(gcs, t.incident, f"operator moved vehicle {sysid} to {incident.id}")
+        _release(gcs, t.incident, sysid, f"operator moved vehicle {sysid} to {incident.id}")
     _stop_task(gcs, sysid)
-    if incident.state in WITH_VEHICLE:
+    if not joining and incident.state in WITH_VEHICLE:
         incident = gcs.book.move(incident.id, S.NEW, reason=None)
     t.held = t.recalled = False
     gcs._refused.pop(incident.id, None)
@@ -242,14 +255,25 @@ async def _dispatch(gcs: GroundControl, request: dict[str, Any]) -> dict[str, An
     }
 
 
+def _joins(gcs: GroundControl, incident: Incident, sysid: int) -> bool:
+    """Does ``sysid`` sent to ``incident`` join the vehicles there (rather than replace)?"""
+    others = [v for v in incident.vehicles if v != sysid]
+    return (
+        bool(others)
+        and incident.state in WITH_VEHICLE
+        and incident.checking_since_ns is None
+        and gcs.wanted(incident) > 1
+    )
+
+
 async def _recall(gcs: GroundControl, request: dict[str, Any]) -> dict[str, Any]:
     sysid = _vehicle(gcs, request)
     assert sysid is not None
     t = gcs.vehicles[sysid]
     released = t.incident
     _stop_task(gcs, sysid)
-    _release(gcs, released, f"vehicle {sysid} recalled by the operator")
-    t.incident, t.mission, t.recalled, t.needs_home = None, None, True, False
+    _release(gcs, released, sysid, f"vehicle {sysid} recalled by the operator")
+    t.incident, t.mission, t.recalled, t.needs_home, t.arrived = None, None, True, False, False
     await t.control.return_to_launch()
     return {"vehicle": sysid, "released_incident": released}
 

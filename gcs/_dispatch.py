@@ -20,6 +20,17 @@ Three steps, each a pure function over frozen values:
    It plans lazily (cheapest lower bound first), so a far vehicle is not planned for when a
    near one is already known to be cheaper.
 
+A large fire takes more than one vehicle. :func:`vehicles_wanted` is the rule: one vehicle for
+every ``cells_per_vehicle`` burning cells (what one pump covers from the fire's edge), rounded
+up. The default rule fills those extra places only after every waiting fire has its first
+vehicle (a fire nobody fights grows unchecked; one already fought is being held), and it fills
+them the same greedy way: of the idle vehicles and the places still open, the cheapest by
+planned path first. A vehicle that joins a fire plans to an approach cell at least
+:func:`spacing_cells` (Chebyshev) from every approach cell already held on that fire, so each
+vehicle works a different part of it and no two ever share a cell; when no free cell of the
+fire's edge is that far from the others, there is no part left for another vehicle and none
+joins.
+
 :func:`dispatch` puts the three together for one decision round.
 """
 
@@ -169,6 +180,33 @@ def region(grid: Grid, start: Cell, *, limit: int | None = None) -> set[Cell] | 
 POCKET_CELLS = 512
 
 
+def vehicles_wanted(burning_cells: int, cells_per_vehicle: int) -> int:
+    """How many vehicles a fire of ``burning_cells`` cells takes: one per ``cells_per_vehicle``.
+
+    >>> vehicles_wanted(1, 20), vehicles_wanted(20, 20), vehicles_wanted(21, 20)
+    (1, 1, 2)
+    """
+    if cells_per_vehicle < 1:
+        raise ValueError(f"cells_per_vehicle must be >= 1, got {cells_per_vehicle}")
+    return max(1, math.ceil(burning_cells / cells_per_vehicle))
+
+
+def spacing_cells(cells_per_vehicle: int) -> int:
+    """How far apart (Chebyshev cells) the approach cells of two vehicles on one fire are.
+
+    A vehicle's share of the fire is about a disc of ``cells_per_vehicle`` cells; two such discs
+    do not overlap when their centres are two radii apart, ``2 sqrt(c / pi)``.
+
+    >>> spacing_cells(1), spacing_cells(20), spacing_cells(57)
+    (2, 5, 9)
+    """
+    return max(2, round(2 * math.sqrt(cells_per_vehicle / math.pi)))
+
+
+def _chebyshev(a: Cell, b: Cell) -> int:
+    return max(abs(a[0] - b[0]), abs(a[1] - b[1]))
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class NoApproach:
     """Why a vehicle cannot reach a fire."""
@@ -183,12 +221,16 @@ def approach(
     *,
     planner: str,
     escape: Grid | None = None,
+    apart_from: Sequence[Cell] = (),
+    spacing: int = 1,
 ) -> Path | NoApproach:
     """The planned path from ``start`` to the best approach cell of ``fire``.
 
     ``grid`` is a :func:`planning_grid` (the fire's cells blocked); ``escape``, the map
     without the fire, lets a vehicle caught near burning cells out (:func:`free_start`).
-    Returns :class:`NoApproach` when the fire has no free neighbour or none in the vehicle's
+    ``apart_from`` are approach cells other vehicles hold on this fire: only cells at least
+    ``spacing`` (Chebyshev, and never less than 1) from each of them are tried. Returns
+    :class:`NoApproach` when the fire has no such free neighbour or none in the vehicle's
     region.
 
     Raises
@@ -209,6 +251,13 @@ def approach(
     ring = sorted((c for c in _ring(fire) if grid.is_free(c)), key=lambda c: (octile(start, c), c))
     if not ring:
         return NoApproach(reason="every cell around the fire is blocked or burning")
+    if apart_from:
+        apart = max(1, spacing)
+        ring = [c for c in ring if all(_chebyshev(c, h) >= apart for h in apart_from)]
+        if not ring:
+            return NoApproach(
+                reason=f"no free cell around the fire is {apart} cells from the vehicles on it"
+            )
     if start in ring:
         return plan(grid, start, start, planner=planner)
     walled = NoApproach(
@@ -240,6 +289,8 @@ def approach_or_reason(
     *,
     planner: str,
     escape: Grid | None = None,
+    apart_from: Sequence[Cell] = (),
+    spacing: int = 1,
 ) -> Path | NoApproach:
     """:func:`approach`, with a planner's own failure (one that gave up) as the reason instead
     of an exception; an unknown planner name still raises.
@@ -249,12 +300,14 @@ def approach_or_reason(
     """
     try:
         try:
-            return approach(grid, start, fire, planner=planner, escape=escape)
+            return approach(grid, start, fire, planner=planner, escape=escape,
+                            apart_from=apart_from, spacing=spacing)  # fmt: skip
         except UnsupportedGridError:
             if grid.cost is None and escape is None:
                 raise
             # Without costs the escape cells would be as cheap as any: not offered then.
-            return approach(grid.with_cost(None), start, fire, planner=planner)
+            return approach(grid.with_cost(None), start, fire, planner=planner,
+                            apart_from=apart_from, spacing=spacing)  # fmt: skip
     except UnknownPlannerError:
         raise
     except PlanningError as exc:
@@ -270,8 +323,19 @@ def _plan_or_fail(grid: Grid, start: Cell, goal: Cell, planner: str) -> Path | N
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Assignment:
+    """Vehicle ``sysid`` goes to ``incident``.
+
+    ``apart_from`` holds the approach cells its path keeps clear of: those of the vehicles
+    already on that fire or sent to it earlier in the same round (empty for a fire's first
+    vehicle).
+    """
+
     sysid: int
     incident: str
+    apart_from: tuple[Cell, ...] = ()
+
+
+ApproachTo = Callable[[int, str, tuple[Cell, ...]], tuple[float, Cell] | None]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -284,6 +348,14 @@ class DispatchProblem:
     exceeds ``cost`` (the octile distance to the nearest approach cell: every cell costs at
     least 1) and costs nothing. ``vehicle_cells`` and ``incident_cells`` give the geometry, for
     rules that want it.
+
+    A fire can take several vehicles: ``slots`` says how many more each incident takes (a
+    missing one takes one), and ``held`` the approach cells of the vehicles already on it (an
+    incident with held cells is being fought: it only takes extra vehicles).
+    ``approach_to(sysid, incident, apart_from)`` is the planned cost and approach cell of that
+    vehicle to that fire keeping :func:`spacing_cells` clear of ``apart_from``, or None; ``cost``
+    is its cost with ``apart_from`` the incident's ``held`` cells. A problem without
+    ``approach_to`` has no geometry: one vehicle per fire.
     """
 
     vehicles: tuple[int, ...]
@@ -292,6 +364,9 @@ class DispatchProblem:
     lower_bound: Callable[[int, str], float]
     vehicle_cells: Mapping[int, Cell] = field(default_factory=dict)
     incident_cells: Mapping[str, tuple[Cell, ...]] = field(default_factory=dict)
+    slots: Mapping[str, int] = field(default_factory=dict)
+    held: Mapping[str, tuple[Cell, ...]] = field(default_factory=dict)
+    approach_to: ApproachTo | None = None
 
     @classmethod
     def from_costs(
@@ -319,11 +394,18 @@ AssignmentRule = Callable[[DispatchProblem], tuple[Assignment, ...]]
 def nearest_by_path_cost(problem: DispatchProblem) -> tuple[Assignment, ...]:
     """Greedy on planned path cost: the cheapest (vehicle, fire) pair first, then the next.
 
-    Ties go to the older fire, then the lower system id. Pairs are planned lazily, cheapest
-    lower bound first: a pair is planned only while its bound could still beat the best pair
-    already planned, so the result is exactly that of planning every pair (a pair's entry in
-    the heap is its bound until planned, then its cost; an exact entry that comes off the heap
-    is no worse than any other pair's bound, hence than its cost).
+    Every fire nobody fights gets its first vehicle before any fire gets a second: the
+    cheapest pair of idle vehicle and unfought fire first, then the next. The vehicles left
+    then fill the open ``slots`` of large fires the same way, cheapest (vehicle, place) first,
+    each place planned clear of the approach cells already held on that fire. Ties go to the
+    older fire, then the lower system id.
+
+    Pairs are planned lazily, cheapest lower bound first: a pair is planned only while its
+    bound could still beat the best pair already planned, so the result is exactly that of
+    planning every pair (a pair's entry in the heap is its bound until planned, then its cost;
+    an exact entry that comes off the heap is no worse than any other pair's bound, hence than
+    its cost). A fire's exact entries planned before a vehicle joined it are stale once it has:
+    they go back as bounds.
 
     Examples
     --------
@@ -333,11 +415,14 @@ def nearest_by_path_cost(problem: DispatchProblem) -> tuple[Assignment, ...]:
     [(2, 'F1'), (1, 'F2')]
     """
     age = {incident: i for i, incident in enumerate(problem.incidents)}
+    unfought = [
+        i for i in problem.incidents if not problem.held.get(i) and problem.slots.get(i, 1) >= 1
+    ]
     # (key, age, sysid, exact, incident): an unplanned bound sorts before a planned cost of
     # the same key, so it is planned before that cost is trusted.
     heap = [
         (problem.lower_bound(sysid, incident), age[incident], sysid, False, incident)
-        for incident in problem.incidents
+        for incident in unfought
         for sysid in problem.vehicles
     ]
     heapq.heapify(heap)
@@ -356,6 +441,56 @@ def nearest_by_path_cost(problem: DispatchProblem) -> tuple[Assignment, ...]:
         taken_v.add(sysid)
         taken_i.add(incident)
         out.append(Assignment(sysid=sysid, incident=incident))
+    if problem.approach_to is None:
+        return tuple(out)
+    return tuple(out) + _extra_vehicles(problem, out, age)
+
+
+def _extra_vehicles(
+    problem: DispatchProblem, first: list[Assignment], age: Mapping[str, int]
+) -> tuple[Assignment, ...]:
+    """The second greedy pass of :func:`nearest_by_path_cost`: the open places of large fires."""
+    approach_to = problem.approach_to
+    assert approach_to is not None
+    apart = {i: tuple(problem.held.get(i, ())) for i in problem.incidents}
+    open_ = {i: problem.slots.get(i, 1) for i in problem.incidents}
+    taken_v = {a.sysid for a in first}
+    for done in first:
+        found = approach_to(done.sysid, done.incident, done.apart_from)
+        if found is None:  # the rule's cost said there was a path: the memo disagrees
+            continue
+        apart[done.incident] += (found[1],)
+        open_[done.incident] -= 1
+    # (key, age, sysid, exact, incident, version, goal): ``version`` is how many approach
+    # cells the entry's plan kept clear of; one planned before another vehicle joined is stale.
+    no_goal = (-1, -1)
+    heap = [
+        (problem.lower_bound(s, i), age[i], s, False, i, len(apart[i]), no_goal)
+        for i in problem.incidents
+        if open_[i] > 0
+        for s in problem.vehicles
+        if s not in taken_v
+    ]
+    heapq.heapify(heap)
+    out: list[Assignment] = []
+    while heap:
+        key, a, sysid, exact, incident, version, goal = heapq.heappop(heap)
+        if sysid in taken_v or open_[incident] <= 0 or math.isinf(key):
+            continue
+        current = len(apart[incident])
+        if not exact or version != current:
+            if exact:  # stale: its cost no longer bounds the new plan, the octile bound does
+                bound = problem.lower_bound(sysid, incident)
+                heapq.heappush(heap, (bound, a, sysid, False, incident, current, no_goal))
+                continue
+            found = approach_to(sysid, incident, apart[incident])
+            if found is not None:
+                heapq.heappush(heap, (found[0], a, sysid, True, incident, current, found[1]))
+            continue
+        taken_v.add(sysid)
+        open_[incident] -= 1
+        out.append(Assignment(sysid=sysid, incident=incident, apart_from=apart[incident]))
+        apart[incident] += (goal,)
     return tuple(out)
 
 
@@ -378,15 +513,21 @@ def dispatch(
     exclude: set[tuple[int, str]] | frozenset[tuple[int, str]] = frozenset(),
     later: set[tuple[int, str]] | frozenset[tuple[int, str]] = frozenset(),
     escape: Grid | None = None,
+    slots: Mapping[str, int] | None = None,
+    held: Mapping[str, tuple[Cell, ...]] | None = None,
+    spacing: int = 1,
 ) -> Decision:
-    """Plan every (idle vehicle, waiting fire) pair on ``grid`` and apply ``rule``.
+    """Plan (vehicle, fire) pairs on ``grid`` as ``rule`` asks, and apply it.
 
     ``incidents`` is ordered oldest first. ``exclude`` holds (vehicle, incident) pairs not to
     offer (a vehicle that already failed that mission). A fire is unreachable when no vehicle
     given has a path to it (the reason quotes each vehicle's); with no vehicle, nothing is
     decided. ``later`` holds pairs not to offer now but soon (a vehicle whose upload just
     failed): a fire that only such pairs could serve waits, it is not unreachable. ``escape``
-    is passed to :func:`approach`.
+    is passed to :func:`approach`. ``slots`` and ``held`` are the :class:`DispatchProblem`'s
+    (a fire with ``held`` cells is being fought: it takes extra vehicles, and is never called
+    unreachable here), ``spacing`` how far apart vehicles on one fire stand
+    (:func:`spacing_cells`).
 
     Raises
     ------
@@ -394,29 +535,36 @@ def dispatch(
         When the planner itself is wrong (an unknown name), not for a missing path.
     """
     began = time.perf_counter()
-    paths: dict[tuple[int, str], Path] = {}
-    reasons: dict[tuple[int, str], str] = {}
+    slots = {} if slots is None else slots
+    held = {} if held is None else held
+    paths: dict[tuple[int, str, tuple[Cell, ...]], Path] = {}
+    reasons: dict[tuple[int, str, tuple[Cell, ...]], str] = {}
+
+    def approach_to(
+        sysid: int, incident: str, apart: tuple[Cell, ...]
+    ) -> tuple[float, Cell] | None:
+        entry = (sysid, incident, apart)
+        if entry in paths:
+            return paths[entry].cost, paths[entry].goal
+        if entry in reasons:
+            return None
+        if (sysid, incident) in exclude:
+            reasons[entry] = "failed it before"
+            return None
+        if (sysid, incident) in later:
+            reasons[entry] = "failed it a moment ago"
+            return None
+        found = approach_or_reason(grid, vehicles[sysid], incidents[incident], planner=planner,
+                                   escape=escape, apart_from=apart, spacing=spacing)  # fmt: skip
+        if isinstance(found, NoApproach):
+            reasons[entry] = found.reason
+            return None
+        paths[entry] = found
+        return found.cost, found.goal
 
     def cost(sysid: int, incident: str) -> float | None:
-        pair = (sysid, incident)
-        if pair in paths:
-            return paths[pair].cost
-        if pair in reasons:
-            return None
-        if pair in exclude:
-            reasons[pair] = "failed it before"
-            return None
-        if pair in later:
-            reasons[pair] = "failed it a moment ago"
-            return None
-        found = approach_or_reason(
-            grid, vehicles[sysid], incidents[incident], planner=planner, escape=escape
-        )
-        if isinstance(found, NoApproach):
-            reasons[pair] = found.reason
-            return None
-        paths[pair] = found
-        return found.cost
+        found = approach_to(sysid, incident, tuple(held.get(incident, ())))
+        return None if found is None else found[0]
 
     def lower_bound(sysid: int, incident: str) -> float:
         start = vehicles[sysid]
@@ -430,13 +578,20 @@ def dispatch(
         lower_bound=lower_bound,
         vehicle_cells=dict(vehicles),
         incident_cells=dict(incidents),
+        slots=dict(slots),
+        held={i: tuple(c) for i, c in held.items()},
+        approach_to=approach_to,
     )
-    # A rule may only pick pairs that have a path; any other pick is dropped, not driven.
-    chosen = tuple(a for a in rule(problem) if (a.sysid, a.incident) in paths)
+    # A rule may only pick pairs that have a path, each vehicle once; any other pick is
+    # dropped, not driven.
+    chosen: list[Assignment] = []
+    for a in rule(problem):
+        if (a.sysid, a.incident, a.apart_from) in paths and all(c.sysid != a.sysid for c in chosen):
+            chosen.append(a)
     served = {a.incident for a in chosen}
     unreachable = {}
     for incident in incidents:
-        if incident in served or not vehicles:
+        if incident in served or held.get(incident) or not vehicles:
             continue
         # Waiting for a vehicle, or out of reach of all? One path settles it.
         order = sorted(vehicles, key=lambda s: (lower_bound(s, incident), s))
@@ -444,10 +599,10 @@ def dispatch(
             (sysid, incident) in later for sysid in order
         ):
             unreachable[incident] = "; ".join(
-                f"vehicle {sysid}: {reasons[(sysid, incident)]}" for sysid in order
+                f"vehicle {sysid}: {reasons[(sysid, incident, ())]}" for sysid in order
             )
     return Decision(
-        assignments=tuple((a, paths[(a.sysid, a.incident)]) for a in chosen),
+        assignments=tuple((a, paths[(a.sysid, a.incident, a.apart_from)]) for a in chosen),
         unreachable=unreachable,
         plan_s=time.perf_counter() - began,
     )

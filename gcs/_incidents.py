@@ -17,7 +17,14 @@ The life cycle (every other move raises :class:`IncidentStateError`)::
      +--> new, assigned                   (retried when something changed, or the operator)
 
 ``en_route -> en_route`` and ``assigned -> assigned`` are allowed: a replanned mission or a
-different vehicle. The book publishes as ``fireline.gcs.Incidents`` (``logs/_schemas_gcs``);
+different vehicle.
+
+A large fire can have several vehicles (``vehicles``, in the order they were sent; ``vehicle``
+is the first of them, and once none is left the last one, so an out fire keeps the vehicle that
+put it out). The state is then that of the furthest along: ``assigned`` until one flies its
+mission, ``en_route`` until one arrives, ``extinguishing`` from the first arrival until the fire
+is out or back to ``new``. ``fought_by`` lists every vehicle that ever reached the fire and
+pumped, for the record. The book publishes as ``fireline.gcs.Incidents`` (``logs/_schemas_gcs``);
 the sensor network reads a cell listed there as the acknowledgement that stops its repeats.
 """
 
@@ -67,6 +74,8 @@ class Incident:
     first_seen_sim_s: float
     state: IncidentState = IncidentState.NEW
     vehicle: int | None = None
+    vehicles: tuple[int, ...] = ()
+    fought_by: tuple[int, ...] = ()
     reason: str | None = None
     dispatched_ns: int | None = None
     accepted_ns: int | None = None
@@ -86,6 +95,8 @@ class Incident:
             "first_seen_sim_s": self.first_seen_sim_s,
             "reported_by": [list(c) for c in self.reported_by],
             "vehicle": self.vehicle,
+            "vehicles": list(self.vehicles),
+            "fought_by": list(self.fought_by),
             "reason": self.reason,
             "dispatched_ns": self.dispatched_ns,
             "mission_accepted_ns": self.accepted_ns,
@@ -97,14 +108,20 @@ class Incident:
 
     @classmethod
     def from_json(cls, obj: dict[str, Any]) -> Incident:
+        state = IncidentState(obj["state"])
+        vehicle = obj.get("vehicle")
+        # Written before several vehicles could share a fire: its one committed vehicle.
+        committed = [vehicle] if vehicle is not None and state in WITH_VEHICLE else []
         return cls(
             id=str(obj["id"]),
             cells=tuple((int(c[0]), int(c[1])) for c in obj["cells"]),
             reported_by=tuple((int(c[0]), int(c[1])) for c in obj["reported_by"]),
             first_seen_ns=int(obj["first_seen_ns"]),
             first_seen_sim_s=float(obj.get("first_seen_sim_s", 0.0)),
-            state=IncidentState(obj["state"]),
-            vehicle=obj.get("vehicle"),
+            state=state,
+            vehicle=vehicle,
+            vehicles=tuple(int(v) for v in obj.get("vehicles", committed)),
+            fought_by=tuple(int(v) for v in obj.get("fought_by", ())),
             reason=obj.get("reason"),
             dispatched_ns=obj.get("dispatched_ns"),
             accepted_ns=obj.get("mission_accepted_ns"),
@@ -260,9 +277,51 @@ class IncidentBook:
             )
         if state in (S.NEW, S.UNREACHABLE):  # an out fire keeps the vehicle that put it out
             fields.setdefault("vehicle", None)
+            fields.setdefault("vehicles", ())
         new = dataclasses.replace(old, state=state, **fields)
         self._store(new)
         return new
+
+    def join(self, incident_id: str, sysid: int, *, now_ns: int) -> Incident:
+        """Commit vehicle ``sysid`` to the fire: its first (``assigned``) or one more.
+
+        >>> from gcs._alerts import Alert
+        >>> book = IncidentBook()
+        >>> _ = book.add(Alert(cell=(3, 3), seq=0, stamp_ns=1, sim_s=0.0, temperature_c=90.0,
+        ...                    rule="threshold", via="direct", received_ns=1))
+        >>> i = book.join("F1", 2, now_ns=5)
+        >>> i = book.join("F1", 1, now_ns=6)
+        >>> i.state.value, i.vehicle, i.vehicles, i.dispatched_ns
+        ('assigned', 2, (2, 1), 5)
+        >>> book.leave("F1", 2).vehicles, book.get("F1").vehicle
+        ((1,), 1)
+        """
+        old = self._incidents.get(incident_id)
+        if old is None:
+            raise IncidentStateError(incident=incident_id, reason="no such incident")
+        if not old.vehicles:
+            return self.move(incident_id, S.ASSIGNED, vehicle=sysid, vehicles=(sysid,),
+                             reason=None, dispatched_ns=now_ns)  # fmt: skip
+        if old.state not in WITH_VEHICLE:
+            raise IncidentStateError(
+                incident=incident_id, reason=f"cannot take another vehicle when {old.state}"
+            )
+        if sysid in old.vehicles:
+            return old
+        return self.update(incident_id, vehicles=(*old.vehicles, sysid))
+
+    def leave(self, incident_id: str, sysid: int) -> Incident:
+        """Vehicle ``sysid`` is no longer on the fire; the state is the caller's to change."""
+        old = self._incidents[incident_id]
+        rest = tuple(v for v in old.vehicles if v != sysid)
+        return self.update(incident_id, vehicles=rest, vehicle=rest[0] if rest else old.vehicle)
+
+    def fought(self, incident_id: str, sysid: int) -> Incident:
+        """Vehicle ``sysid`` reached the fire (and pumps): it goes on its record."""
+        old = self._incidents[incident_id]
+        if sysid in old.fought_by:
+            return old
+        return self.update(incident_id, fought_by=(*old.fought_by, sysid))
 
     def update(self, incident_id: str, **fields: Any) -> Incident:
         """Change fields other than the state (a reason, a time)."""

@@ -55,6 +55,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="S",
         help="after pumping, a fire is out when its cells report nothing this long",
     )
+    p.add_argument("--cells-per-vehicle", type=int, default=20, metavar="N",
+                   help="a fire takes a vehicle per N burning cells (default 20)")  # fmt: skip
     p.add_argument("--max-alert-age", type=float, default=300.0, metavar="S",
                    help="refuse alerts sensed longer ago than this (default 300)")  # fmt: skip
     p.add_argument("--signing-key", metavar="FILE",
@@ -93,6 +95,7 @@ def run_gcs(args: argparse.Namespace) -> int:
             extinguish_s=args.extinguish_s,
             check_s=args.check_s,
             max_alert_age_s=args.max_alert_age,
+            cells_per_vehicle=args.cells_per_vehicle,
         )
     except (ValueError, OSError, PlanningError) as exc:
         return fail(str(exc))
