@@ -191,6 +191,18 @@ def vehicles_wanted(burning_cells: int, cells_per_vehicle: int) -> int:
     return max(1, math.ceil(burning_cells / cells_per_vehicle))
 
 
+def cells_per_pump(reach_m: float, cell_size_m: float) -> int:
+    """The burning cells one vehicle's pump covers from the fire's edge: half a disc of its
+    reach (the other half is the unburnt side it stands on), at least one.
+
+    >>> cells_per_pump(60.0, 10.0), cells_per_pump(3.5, 1.0), cells_per_pump(1.0, 10.0)
+    (57, 19, 1)
+    """
+    if not (reach_m > 0 and cell_size_m > 0):
+        raise ValueError(f"reach {reach_m} m and cell size {cell_size_m} m must be > 0")
+    return max(1, round(math.pi * (reach_m / cell_size_m) ** 2 / 2))
+
+
 def spacing_cells(cells_per_vehicle: int) -> int:
     """How far apart (Chebyshev cells) the approach cells of two vehicles on one fire are.
 

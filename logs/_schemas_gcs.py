@@ -44,7 +44,24 @@ INCIDENTS: dict[str, Any] = {
                     "first_seen_ns": {"type": "integer", "minimum": 0},
                     "first_seen_sim_s": {"type": "number"},
                     "reported_by": {"type": "array", "items": _CELL},
-                    "vehicle": {"type": ["integer", "null"]},
+                    "vehicle": {
+                        "type": ["integer", "null"],
+                        "description": "the first of the vehicles on it; once none is, the "
+                        "last that was (an out fire keeps the one that put it out)",
+                    },
+                    "vehicles": {
+                        "type": "array",
+                        "items": {"type": "integer", "minimum": 1, "maximum": 255},
+                        "uniqueItems": True,
+                        "description": "every vehicle on it now, in the order they were sent "
+                        "(a large fire takes several)",
+                    },
+                    "fought_by": {
+                        "type": "array",
+                        "items": {"type": "integer", "minimum": 1, "maximum": 255},
+                        "uniqueItems": True,
+                        "description": "every vehicle that reached it and pumped, first first",
+                    },
                     "reason": {"type": ["string", "null"]},
                     "dispatched_ns": _STAMP_OR_NULL,
                     "mission_accepted_ns": _STAMP_OR_NULL,

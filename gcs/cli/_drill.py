@@ -251,6 +251,7 @@ class _Drill:
         return EXIT_OK if report["summary"]["all_out"] else EXIT_NO_RESULT
 
     def _launch(self, sup: Any, mcap_path: Path) -> None:
+        from gcs._dispatch import cells_per_pump
         from logs import free_tcp_endpoint
         from missions import cell_to_latlon
 
@@ -357,6 +358,8 @@ class _Drill:
                 sc.planner,
                 "--extinguish-s",
                 f"{sc.pumping_s:g}",
+                "--cells-per-vehicle",
+                str(cells_per_pump(sc.pump_reach_m, sc.cell_size_m)),
                 # A node senses every 10 s (sim) and repeats an unacknowledged alert every 10 s:
                 # four of those, in wall time, let a cell still burning after the pump be
                 # reported again before its fire is called out.
@@ -509,6 +512,7 @@ class _Drill:
                         "cells": [list(c) for c in rec.cells],
                         "state": rec.state,
                         "vehicle": rec.vehicle,
+                        **rec.report_fields(),
                         "reason": rec.reason,
                         "ignited_s": _ignition_of(rec.cells, ignited),
                         "first_alert_s": None
@@ -570,7 +574,7 @@ class _Drill:
                 + [
                     (inc["cells"][0][0], inc["cells"][0][1])
                     for inc in incidents
-                    if inc["vehicle"] == sysid and inc["cells"]
+                    if sysid in (inc["vehicles"] or [inc["vehicle"]]) and inc["cells"]
                 ]
                 + [spec.cell]
             )
@@ -598,7 +602,7 @@ class _Drill:
             (
                 i["id"],
                 i["state"],
-                i["vehicle"],
+                ",".join(map(str, i["vehicles"])) or i["vehicle"],
                 *(
                     i[k]
                     for k in (
@@ -620,7 +624,7 @@ class _Drill:
                     (
                         "incident",
                         "state",
-                        "vehicle",
+                        "vehicles",
                         "ignited",
                         "alert",
                         "dispatched",

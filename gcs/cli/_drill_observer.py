@@ -42,6 +42,14 @@ class IncidentRecord:
     times: dict[str, float | None] = field(
         default_factory=lambda: dict.fromkeys(STATE_FIELDS.values())
     )
+    # Every vehicle that reached the fire and pumped, and every one ever sent to it, first
+    # first (a large fire takes several).
+    fought_by: list[int] = field(default_factory=list)
+    sent: list[int] = field(default_factory=list)
+
+    def report_fields(self) -> dict[str, list[int]]:
+        """The report's ``vehicles`` (those that fought it) and ``vehicles_sent``."""
+        return {"vehicles": list(self.fought_by), "vehicles_sent": list(self.sent)}
 
 
 @dataclass
@@ -113,6 +121,14 @@ class Observer:
                 self.incidents[inc["id"]] = rec
             rec.cells = [(c[0], c[1]) for c in inc["cells"]]
             rec.state, rec.vehicle, rec.reason = inc["state"], inc.get("vehicle"), inc.get("reason")
+            on = list(inc.get("vehicles", []))
+            if not on and inc.get("vehicle") is not None and rec.state in STATE_FIELDS:
+                on = [inc["vehicle"]]  # a ground control that names one vehicle only
+            fought = list(inc.get("fought_by", []))
+            if "fought_by" not in inc and rec.state in ("extinguishing", "out") and on:
+                fought = on
+            rec.sent += [v for v in on if v not in rec.sent]
+            rec.fought_by += [v for v in fought if v not in rec.fought_by]
             for report_field, ns_field in _NS_FIELDS.items():
                 ns = inc.get(ns_field)
                 if ns is not None and rec.times[report_field] is None:

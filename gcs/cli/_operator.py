@@ -252,12 +252,24 @@ def _print_result(result: dict[str, Any]) -> None:
         print(f"{k}: {json.dumps(v) if isinstance(v, dict | list) else v}")
 
 
+def _vehicles_of(incident: dict[str, Any]) -> str | None:
+    """The vehicles on an incident (``1,2``); once none is, the one that was (or put it out).
+
+    >>> _vehicles_of({"vehicle": 1, "vehicles": [1, 2]}), _vehicles_of({"vehicle": 2})
+    ('1,2', '2')
+    """
+    on = incident.get("vehicles") or []
+    if on:
+        return ",".join(str(v) for v in on)
+    return None if incident.get("vehicle") is None else str(incident["vehicle"])
+
+
 def _print_incidents(result: dict[str, Any]) -> None:
     rows = [
         (
             i["id"],
             i["state"],
-            i.get("vehicle"),
+            _vehicles_of(i),
             len(i["cells"]),
             " ".join(f"{c[0]},{c[1]}" for c in i["cells"][:4])
             + (" ..." if len(i["cells"]) > 4 else ""),
@@ -266,7 +278,7 @@ def _print_incidents(result: dict[str, Any]) -> None:
         for i in result.get("incidents", [])
     ]
     print(
-        table(rows, ("incident", "state", "vehicle", "cells", "where", "reason"))
+        table(rows, ("incident", "state", "vehicles", "cells", "where", "reason"))
         if rows
         else "no incidents"
     )
