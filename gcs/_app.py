@@ -160,6 +160,11 @@ class _Tracked:
     # It reached the approach cell of ``mission`` (and pumps): the incident's state says only
     # how far the furthest of its vehicles got.
     arrived: bool = False
+    # Its reported mission progress belongs to ``mission``: a state sent just after the new
+    # mission started can still carry the last one's item number, which read against the new
+    # mission would say "arrived and done" at once. Fresh once it reports an item at or before
+    # the approach waypoint, or any item reached.
+    seq_fresh: bool = False
     texts: deque[str] = field(default_factory=lambda: deque(maxlen=10))
 
     @property
@@ -652,7 +657,7 @@ class GroundControl:
         if mission is None:
             return False
         t.incident, t.mission, t.needs_home, t.started = incident.id, mission, False, False
-        t.arrived = False
+        t.arrived = t.seq_fresh = False
         if not incident.vehicles:
             self._pumped.pop(incident.id, None)  # a new fight
         self.book.join(incident.id, sysid, now_ns=self.clock_ns())
@@ -754,7 +759,13 @@ class GroundControl:
             return
         mission = None
         if cell is not None and home is not None:
+            # The cells of a fire being checked may still burn: not a way home.
+            checked = {c for i in self.book.checking() for c in i.suspect}
             grid = self._planning_grid()
+            if checked:
+                grid = planning_grid(self.grid, self.book.burning() | checked,
+                                     frozenset(self.obstacles),
+                                     near_fire_cost=self.config.near_fire_cost)  # fmt: skip
             try:
                 path = await asyncio.to_thread(
                     _plan_home, grid, self._escape_grid(), cell, home, self.planner
@@ -887,7 +898,7 @@ class GroundControl:
             if rebuilt is None:
                 continue  # keep driving the old mission: better than none
             mission = t.mission = rebuilt
-            t.started = False
+            t.started = t.seq_fresh = False
             self._book_dirty = True  # the state file must hold the new mission
             replanned.append(sysid)
             if t.task is not None:
@@ -922,6 +933,7 @@ class GroundControl:
                     self._dispatch_dirty = True  # its position became known, say
                     self._wake.set()
             elif isinstance(event, ItemReached):
+                t.seq_fresh = t.seq_fresh or t.started
                 self._reached(sysid, event.seq)
             elif isinstance(event, StatusText):
                 t.texts.append(event.text)
@@ -988,6 +1000,10 @@ class GroundControl:
         t = self.vehicles[sysid]
         if t.mission is None or t.incident is None or state.mission_seq is None or not t.started:
             return
+        if not t.seq_fresh:
+            if state.mission_seq > t.mission.arrive_seq:
+                return  # maybe the last mission's progress: wait for a report of this one
+            t.seq_fresh = True
         incident = self.book.get(t.incident)
         if incident is None:
             return
@@ -1018,6 +1034,12 @@ class GroundControl:
     def _blocked_report(self, sysid: int) -> None:
         t = self.vehicles[sysid]
         if t.mission is None:
+            if t.incident is None and not t.recalled:
+                # Stopped on its way home (a cell of a fire being checked still burns, say):
+                # plan the way home again from where it stands.
+                log.info("vehicle %d blocked on its way home: planning it again", sysid)
+                t.needs_home = True
+                self._wake.set()
             return
         at = progress_index(t.mission.cells, t.mission.waypoint_index, t.state.mission_seq,
                             self.vehicle_cell(sysid))  # fmt: skip
@@ -1061,6 +1083,7 @@ class GroundControl:
         seq = t.state.mission_seq
         if same and t.state.mode == "AUTO" and t.state.armed:
             t.incident, t.mission, t.started, t.arrived = incident.id, mission, True, False
+            t.seq_fresh = True  # the mission it reports on is this one
             log.info("vehicle %d still flies incident %s: resumed", sysid, incident.id)
             self._world_dirty = True
             if incident.state is S.ASSIGNED:
