@@ -25,9 +25,12 @@ if _TYPE_CHECKING:
         DispatchProblem,
         NoApproach,
         approach,
+        cells_per_pump,
         dispatch,
         nearest_by_path_cost,
         planning_grid,
+        spacing_cells,
+        vehicles_wanted,
     )
     from gcs._errors import (
         AlertError,
@@ -91,6 +94,7 @@ _WHERE = {
     "VehicleFactory": "gcs._app",
     "VehicleState": "gcs._vehicle",
     "approach": "gcs._dispatch",
+    "cells_per_pump": "gcs._dispatch",
     "dispatch": "gcs._dispatch",
     "fire_mission_from_items": "gcs._fire_mission",
     "interim_fire_mission": "gcs._fire_mission",
@@ -100,6 +104,8 @@ _WHERE = {
     "planning_grid": "gcs._dispatch",
     "run_ground_control": "gcs._app",
     "sign_alert": "gcs._signing",
+    "spacing_cells": "gcs._dispatch",
+    "vehicles_wanted": "gcs._dispatch",
     "Alert": "gcs._alerts",
 }
 
@@ -138,6 +144,7 @@ __all__ = [
     "VehicleFactory",
     "VehicleState",
     "approach",
+    "cells_per_pump",
     "dispatch",
     "fire_mission_from_items",
     "fire_response_builder",
@@ -147,6 +154,8 @@ __all__ = [
     "planning_grid",
     "run_ground_control",
     "sign_alert",
+    "spacing_cells",
+    "vehicles_wanted",
 ]
 
 

@@ -1,12 +1,13 @@
 """Ground control's durable state: one JSON file, replaced atomically after every change.
 
 What a restarted ground control cannot learn again from the network is written down: the
-incident book (ids, cells, states, times, the vehicle each is assigned to), the obstacles
+incident book (ids, cells, states, times, the vehicles each is assigned to), the obstacles
 vehicles reported, the planner and the hold flag, and for each committed vehicle the mission it
-was given. What the network does tell again is not: vehicles are re-read (mode, position, and
-their mission downloaded and compared with the saved one), and alerts that arrived while ground
-control was down come back because the sensor network repeats every alert until its cell is
-listed in ``gcs/incidents``.
+was given (several vehicles may share one incident: each has its own mission, and a restarted
+ground control follows every one that still flies it). What the network does tell again is
+not: vehicles are re-read (mode, position, and their mission downloaded and compared with the
+saved one), and alerts that arrived while ground control was down come back because the sensor
+network repeats every alert until its cell is listed in ``gcs/incidents``.
 
 The file is written to a temporary name in the same directory, flushed to disk and renamed
 over the old one, so a crash leaves either the previous state or the new one, never half of
