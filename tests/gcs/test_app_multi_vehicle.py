@@ -135,3 +135,30 @@ def test_a_restart_mid_fight_follows_both_vehicles_again(tmp_path: Path) -> None
             await east.stop()
 
     asyncio.run(scenario())
+
+
+def test_the_operator_adds_a_vehicle_to_a_large_fire_and_replaces_it_on_a_small_one() -> None:
+    async def scenario() -> None:
+        west = FakeRover(sysid=1, grid=GRID, cell=(0, 3), speedup=2.0)
+        east = FakeRover(sysid=2, grid=GRID, cell=(39, 3), speedup=2.0)
+        rovers = {"fake:1": west, "fake:2": east}
+        async with running_gcs(rovers, GRID, extinguish_s=1.0, cells_per_vehicle=4) as h:
+            await h.query("hold")  # no automatic dispatch: the operator decides
+            for x, y in FIRE:
+                h.alert(x, y)
+            await h.until(lambda: (i := h.incident("F1")) and len(i["cells"]) == len(FIRE))
+            assert (await h.query("dispatch", {"vehicle": 1, "incident": "F1"}))["ok"]
+            joined = await h.query("dispatch", {"vehicle": 2, "incident": "F1"})
+            assert joined["ok"], joined
+            assert h.gcs.book.get("F1").vehicles == (1, 2)
+            cells = [h.gcs.vehicles[s].mission.cells[-1] for s in (1, 2)]
+            assert max(abs(cells[0][0] - cells[1][0]), abs(cells[0][1] - cells[1][1])) >= 2
+            # A one-vehicle fire changes vehicle instead.
+            h.alert(2, 6)
+            await h.until(lambda: h.incident("F2"))
+            assert (await h.query("dispatch", {"vehicle": 1, "incident": "F2"}))["ok"]
+            assert (await h.query("dispatch", {"vehicle": 2, "incident": "F2"}))["ok"]
+            assert h.gcs.book.get("F2").vehicles == (2,)
+            assert h.gcs.vehicles[1].incident is None
+
+    asyncio.run(scenario())
