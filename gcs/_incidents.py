@@ -88,24 +88,10 @@ class Incident:
     suspect: tuple[Cell, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
-        return {
-            "id": self.id,
-            "cells": [list(c) for c in self.cells],
-            "state": self.state.value,
-            "first_seen_ns": self.first_seen_ns,
-            "first_seen_sim_s": self.first_seen_sim_s,
-            "reported_by": [list(c) for c in self.reported_by],
-            "vehicle": self.vehicle,
-            "vehicles": list(self.vehicles),
-            "fought_by": list(self.fought_by),
-            "reason": self.reason,
-            "dispatched_ns": self.dispatched_ns,
-            "mission_accepted_ns": self.accepted_ns,
-            "arrived_ns": self.arrived_ns,
-            "out_ns": self.out_ns,
-            "checking_since_ns": self.checking_since_ns,
-            "suspect": [list(c) for c in self.suspect],
-        }
+        out = self.to_json_shallow()
+        for name in ("cells", "reported_by", "suspect"):
+            out[name] = [list(c) for c in out[name]]
+        return out
 
     def to_json_shallow(self) -> dict[str, Any]:
         """:meth:`to_json` with the cells left as tuples (for ``json.dumps``, which writes a
@@ -118,6 +104,8 @@ class Incident:
             "first_seen_sim_s": self.first_seen_sim_s,
             "reported_by": self.reported_by,
             "vehicle": self.vehicle,
+            "vehicles": list(self.vehicles),
+            "fought_by": list(self.fought_by),
             "reason": self.reason,
             "dispatched_ns": self.dispatched_ns,
             "mission_accepted_ns": self.accepted_ns,

@@ -15,7 +15,7 @@ import pytest
 import gcs._app
 from gcs._alerts import Alert
 from gcs._app import INCIDENTS_MIN_S
-from gcs._incidents import IncidentBook, IncidentState
+from gcs._incidents import IncidentBook
 from logs import decode
 from logs._schemas import _validator
 from planners import Georef, Grid
@@ -94,10 +94,12 @@ def test_the_wire_bytes_are_the_book_and_hold_to_the_schema() -> None:
     for k, cell in enumerate([(3, 3), (4, 4), (9, 9), (5, 5)]):
         book.add(Alert(cell=cell, seq=0, stamp_ns=k + 1, sim_s=0.5, temperature_c=90.0,
                        rule="threshold", via="direct", received_ns=k + 1))  # fmt: skip
-    book.move("F1", IncidentState.ASSIGNED, vehicle=2, dispatched_ns=7)
+    book.join("F1", 2, now_ns=7)
+    book.join("F1", 3, now_ns=7)
     book.start_check("F2", now_ns=8)
     data = book.payload_bytes(123)
     assert json.loads(data) == book.payload(123)
     assert decode("gcs/incidents", data)["incidents"][0]["cells"] == [[3, 3], [4, 4], [5, 5]]
-    # jsonschema itself, not only the fast check.
+    assert json.loads(data)["incidents"][0]["vehicles"] == [2, 3]
+    # python-jsonschema itself, not only jsonschema-rs.
     assert not list(_validator("fireline.gcs.Incidents").iter_errors(json.loads(data)))
