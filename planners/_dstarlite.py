@@ -79,8 +79,8 @@ class DStarLite:
         self._grid = grid
         # A private workspace: the replanner's cells change, a shared one's never do.
         ws = Workspace(grid)
-        if metric == "hops":
-            ws.enter = np.ones_like(ws.enter)
+        if metric == "hops" or not ws.weighted:
+            ws.enter = np.ones(ws.blocked.shape[0], dtype=np.float64)
         # Costs may change from here on, so every move is charged from ``enter``.
         ws.weighted = True
         self._ws = ws

@@ -76,12 +76,14 @@ class Workspace:
         self.blocked = np.pad(grid.blocked, 1, constant_values=True).astype(np.uint8).ravel()
         n = self.blocked.shape[0]
         self.weighted = not grid.uniform
-        if grid.cost is not None:
+        # The kernels read ``enter`` only on a weighted grid: a uniform one (a 4096 x 4096
+        # map: 128 MiB) gets a single cell of it.
+        if self.weighted:
             self.enter = np.pad(
                 np.where(grid.blocked, np.inf, grid.cost), 1, constant_values=np.inf
             ).ravel()
         else:
-            self.enter = np.ones(n, dtype=np.float64)
+            self.enter = np.ones(1, dtype=np.float64)
         self.g = np.empty(n, dtype=np.float64)
         self.seen = np.zeros(n, dtype=np.int32)
         self.closed = np.zeros(n, dtype=np.int32)
@@ -91,6 +93,7 @@ class Workspace:
         self.lock = threading.Lock()
         self.tables: dict[tuple[int, bool], tuple[IntArray, IntArray, IntArray]] = {}
         self.jump_table: npt.NDArray[np.int32] | None = None
+        self.auto_queries = 0
 
     def next_gen(self) -> int:
         self.gen += 1
@@ -272,6 +275,10 @@ def _astar(grid: Grid, start: Cell, goal: Cell, moves: Moves, metric: Metric, na
 
 # JPS+ tables (8 int32 per cell) are kept only for grids up to this size: 4 M cells, 128 MiB.
 JPS_PLUS_MAX_CELLS = 4 * 1024 * 1024
+# auto builds a grid's JPS+ table on its second query: a grid queried once (a new fire map, a
+# 4096 x 4096 grid planned once) never pays for it. JPS and JPS+ expand the same jump points
+# in the same order, so the path does not depend on which ran.
+JPS_PLUS_FROM_QUERY = 2
 
 
 def jps_plus(
@@ -422,12 +429,13 @@ def auto(
 ) -> Path:
     """The optimal path by the fastest exact planner for this grid and rule.
 
-    On a uniform 8-connected grid under the octile metric: JPS+ without corner cutting (its
-    jump table is built on the grid's first query, up to ``JPS_PLUS_MAX_CELLS`` cells), JPS
-    with corner cutting or on a larger grid. Compiled A* otherwise (weighted cells,
-    4-connectivity, the hop metric). The path's ``planner`` says which ran (``"auto:jps+"``,
-    ``"auto:jps"`` or ``"auto:astar"``); the choice depends only on the grid and the rule, so
-    the same query always gets the same path.
+    On a uniform 8-connected grid under the octile metric: JPS, and from the grid's second
+    query on (``JPS_PLUS_FROM_QUERY``) JPS+ when corners may not be cut and the grid has at
+    most ``JPS_PLUS_MAX_CELLS`` cells (its jump table is built then and kept with the grid's
+    workspace). Compiled A* otherwise (weighted cells, 4-connectivity, the hop metric). The
+    path's ``planner`` says which ran (``"auto:jps+"``, ``"auto:jps"`` or ``"auto:astar"``).
+    JPS and JPS+ expand the same jump points in the same order, so the same query always gets
+    the same path, whichever of the two ran.
 
     Examples
     --------
@@ -436,15 +444,20 @@ def auto(
     ... ....
     ... ....
     ... ''')
-    >>> auto(grid, (0, 0), (3, 1)).planner
-    'auto:jps+'
+    >>> auto(grid, (0, 0), (3, 1)).planner, auto(grid, (0, 0), (3, 1)).planner
+    ('auto:jps', 'auto:jps+')
     >>> auto(grid.with_cost(np.full((2, 4), 2.0)), (0, 0), (3, 1)).planner
     'auto:astar'
     """
     moves = moves or Moves()
     if jps_refusal(grid, moves, metric) is None:
         if _jps_plus_refusal(grid, moves) is None:
-            return _jps_plus(grid, start, goal, moves, "auto:jps+")
+            ws = workspace(grid)
+            with ws.lock:
+                ws.auto_queries += 1
+                repeated = ws.jump_table is not None or ws.auto_queries >= JPS_PLUS_FROM_QUERY
+            if repeated:
+                return _jps_plus(grid, start, goal, moves, "auto:jps+")
         return _jps(grid, start, goal, moves, "auto:jps")
     return _astar(grid, start, goal, moves, metric, "auto:astar")
 

@@ -94,6 +94,8 @@ class Grid:
     cost: FloatArray | None = None
     georef: Georef = field(default_factory=Georef)
     blocked: BoolArray = field(init=False, repr=False)
+    # Computed once: auto asks on every query, and the answer is a pass over the whole grid.
+    _uniform: bool = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         occupied = np.asarray(self.occupied)
@@ -112,6 +114,8 @@ class Grid:
             object.__setattr__(self, "cost", _frozen(cost))
             blocked = occupied | np.isinf(cost)
         object.__setattr__(self, "blocked", _frozen(blocked))
+        uniform = self.cost is None or bool(np.all(self.cost[~blocked] == 1.0))
+        object.__setattr__(self, "_uniform", uniform)
 
     # -- constructors ----------------------------------------------------------------------
 
@@ -168,10 +172,7 @@ class Grid:
     @property
     def uniform(self) -> bool:
         """True when every free cell costs 1 (what JPS and the Moving AI optima assume)."""
-        if self.cost is None:
-            return True
-        free = ~self.blocked
-        return bool(np.all(self.cost[free] == 1.0))
+        return self._uniform
 
     def in_bounds(self, cell: Cell) -> bool:
         x, y = cell

@@ -115,7 +115,11 @@ def _h(mode, vx, vy, tx, ty):  # type: ignore[no-untyped-def]
 @njit(cache=True)
 def _many_h(mode, v, W, txs, tys, live):  # type: ignore[no-untyped-def]
     """The heuristic toward the nearest target not yet settled (0 when none is left)."""
-    vx, vy = v % W, v // W
+    return _many_hxy(mode, v % W, v // W, txs, tys, live)
+
+
+@njit(cache=True)
+def _many_hxy(mode, vx, vy, txs, tys, live):  # type: ignore[no-untyped-def]
     if txs.shape[0] == 1:
         return _h(mode, vx, vy, txs[0], tys[0])
     best = INF
@@ -240,63 +244,74 @@ def _free(blocked, W, x, y):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _jump_straight(blocked, i, st, sd, goalmark, cut):  # type: ignore[no-untyped-def]
-    """Walk from flat cell ``i`` by ``st``; the first jump point met, or -1 at a wall.
+def _scan(blocked, i, st, sd, goalmark, cut):  # type: ignore[no-untyped-def]
+    """Walk from flat cell ``i`` by ``st``: the steps to the first jump point, or -1 at a wall.
 
     ``sd`` is the unit step across the direction of travel (``W`` when moving along x, 1 along
-    y), so both sides are checked with the same two tests.
+    y), so both sides are checked with the same two tests. Steps, not the cell, are returned
+    so that the caller gets the jump point's coordinates without an integer division.
     """
+    k = 0
     if cut:
         # Harabor and Grastien 2011: a blocked side cell forces the diagonal past it.
         while True:
             i += st
+            k += 1
             if blocked[i]:
                 return -1
             if goalmark[i]:
-                return i
+                return k
             if (not blocked[i + st + sd] and blocked[i + sd]) or (
                 not blocked[i + st - sd] and blocked[i - sd]
             ):
-                return i
+                return k
     # SoCS 2012, no corner cutting: a side cell that opens up after a wall is forced.
     while True:
         i += st
+        k += 1
         if blocked[i]:
             return -1
         if goalmark[i]:
-            return i
+            return k
         if (not blocked[i + sd] and blocked[i + sd - st]) or (
             not blocked[i - sd] and blocked[i - sd - st]
         ):
-            return i
+            return k
 
 
 @njit(cache=True)
-def _jump(blocked, W, x, y, dx, dy, goalmark, cut):  # type: ignore[no-untyped-def]
-    i = y * W + x
+def _jump(blocked, W, i, dx, dy, goalmark, cut, level):  # type: ignore[no-untyped-def]
+    """The steps from flat cell ``i`` in direction (dx, dy) to the next jump point, or -1.
+
+    A diagonal walk also stops after ``level`` steps (-1: never), where it comes level with
+    the goal's row or column while heading toward it: Rabin's "target jump point" of JPS+,
+    kept here too so that JPS and JPS+ expand the same jump points and return the same path.
+    """
     sx = dx
     sy = dy * W
     if dy == 0:
-        return _jump_straight(blocked, i, sx, W, goalmark, cut)
+        return _scan(blocked, i, sx, W, goalmark, cut)
     if dx == 0:
-        return _jump_straight(blocked, i, sy, 1, goalmark, cut)
+        return _scan(blocked, i, sy, 1, goalmark, cut)
+    k = 0
     while True:
         if not cut and (blocked[i + sx] or blocked[i + sy]):
             return -1
         i += sx + sy
+        k += 1
         if blocked[i]:
             return -1
-        if goalmark[i]:
-            return i
+        if goalmark[i] or k == level:
+            return k
         if cut and (
             (not blocked[i - sx + sy] and blocked[i - sx])
             or (not blocked[i + sx - sy] and blocked[i - sy])
         ):
-            return i
-        if _jump_straight(blocked, i, sx, W, goalmark, cut) >= 0:
-            return i
-        if _jump_straight(blocked, i, sy, 1, goalmark, cut) >= 0:
-            return i
+            return k
+        if _scan(blocked, i, sx, W, goalmark, cut) >= 0:
+            return k
+        if _scan(blocked, i, sy, 1, goalmark, cut) >= 0:
+            return k
 
 
 @njit(cache=True)
@@ -392,16 +407,31 @@ def jps_kernel(  # type: ignore[no-untyped-def]
         dy = 1 if uy > py else (-1 if uy < py else 0)
         nd = _successor_dirs(blocked, W, ux, uy, dx, dy, cut, dirs)
         for k in range(nd):
-            j = _jump(blocked, W, ux, uy, dirs[k, 0], dirs[k, 1], goalmark, cut)
-            if j < 0 or closed[j] == gen:
+            ddx, ddy = dirs[k, 0], dirs[k, 1]
+            level = -1
+            if n_t == 1 and ddx != 0 and ddy != 0:
+                gx, gy = txs[0] - ux, tys[0] - uy
+                if gx * ddx > 0 and gy * ddy > 0:
+                    level = min(abs(gx), abs(gy))
+            steps = _jump(blocked, W, u, ddx, ddy, goalmark, cut, level)
+            if steps < 0:
                 continue
-            ng = gu + _h(H_OCTILE, j % W, j // W, ux, uy)
+            j = u + steps * (ddx + ddy * W)
+            if closed[j] == gen:
+                continue
+            # The same step costs as jps_plus_kernel (bit for bit), so ties break alike.
+            ng = gu + (SQRT2 * steps if ddx != 0 and ddy != 0 else float(steps))
             if seen[j] == gen and ng >= g[j]:
                 continue
             seen[j] = gen
             g[j] = ng
             parent[j] = u
-            hf, hg, hn = _lpush(hf, hg, hn, n, ng + _many_h(H_OCTILE, j, W, txs, tys, live), ng, j)
+            jx, jy = ux + ddx * steps, uy + ddy * steps
+            if n_t == 1:
+                hj = _h(H_OCTILE, jx, jy, txs[0], tys[0])
+            else:
+                hj = _many_hxy(H_OCTILE, jx, jy, txs, tys, live)
+            hf, hg, hn = _lpush(hf, hg, hn, n, ng + hj, ng, j)
             n += 1
     return n_t - remaining, expanded
 
@@ -757,6 +787,8 @@ def dstar_path(blocked, enter, W, s_start, s_goal, off, ox, oy, base, nmoves, cu
 # points"). Directions are indexed as ``DIRS``.
 
 DIRS = ((1, 0), (0, 1), (-1, 0), (0, -1), (1, 1), (-1, 1), (-1, -1), (1, -1))
+# The index in DIRS of (dx, dy), at (dy + 1) * 3 + dx + 1.
+DIR_INDEX = (6, 3, 7, 2, -1, 0, 5, 1, 4)
 
 
 @njit(cache=True)
@@ -844,7 +876,7 @@ def jps_plus_kernel(blocked, dist, W, s, t, g, seen, closed, parent, gen):  # ty
         gx, gy = tx - ux, ty - uy
         for k in range(nd):
             dx, dy = dirs[k, 0], dirs[k, 1]
-            d = _dir_index(dx, dy)
+            d = DIR_INDEX[(dy + 1) * 3 + dx + 1]
             jd = dist[d, u]
             reach = abs(jd)
             j = -1
@@ -879,14 +911,7 @@ def jps_plus_kernel(blocked, dist, W, s, t, g, seen, closed, parent, gen):  # ty
             seen[j] = gen
             g[j] = ng
             parent[j] = u
-            hf, hg, hn = _lpush(hf, hg, hn, n, ng + _h(H_OCTILE, j % W, j // W, tx, ty), ng, j)
+            hj = _h(H_OCTILE, ux + dx * steps, uy + dy * steps, tx, ty)
+            hf, hg, hn = _lpush(hf, hg, hn, n, ng + hj, ng, j)
             n += 1
     return False, expanded
-
-
-@njit(cache=True)
-def _dir_index(dx, dy):  # type: ignore[no-untyped-def]
-    for i in range(8):
-        if DIRS[i][0] == dx and DIRS[i][1] == dy:
-            return i
-    return -1

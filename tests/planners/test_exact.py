@@ -153,10 +153,13 @@ def test_movingai_scenarios_reproduce_the_optimum(planner: str) -> None:
 
 def test_the_default_is_auto_and_exact() -> None:
     grid, scenarios = _load("den312d.map.scen")
+    ran = []
     for s in scenarios[::10]:
         path = plan(grid, s.start, s.goal)
-        assert path.planner == "auto:jps+"
+        ran.append(path.planner)
         assert abs(path.cost - s.optimal_length) <= 1e-6
+    # JPS on the grid's first query at most, JPS+ once the grid is queried again.
+    assert set(ran[:1]) <= {"auto:jps", "auto:jps+"} and set(ran[1:]) == {"auto:jps+"}
     weighted = grid.with_cost(np.where(grid.blocked, 1.0, 2.0))
     s = scenarios[-1]
     path = plan(weighted, s.start, s.goal)

@@ -49,7 +49,8 @@ def test_jps_refuses_what_it_cannot_solve_exactly() -> None:
 
 def test_auto_picks_jps_on_uniform_grids_and_astar_otherwise() -> None:
     grid = _open()
-    assert auto(grid, (0, 0), (6, 5)).planner == "auto:jps+"
+    # A grid's first query scans (no jump table for a grid planned once); later ones use JPS+.
+    assert auto(grid, (0, 0), (6, 5)).planner == "auto:jps"
     assert plan(grid, (0, 0), (6, 5)).planner == "auto:jps+"
     assert plan(grid, (0, 0), (6, 5), corner_cutting=True).planner == "auto:jps"
     weighted = grid.with_cost(np.full((6, 7), 2.0))
@@ -82,7 +83,9 @@ def test_compiled_planners_are_deterministic_and_registered() -> None:
         assert name in PLANNERS
         a = plan(grid, start, goal, planner=name)
         b = plan(grid, start, goal, planner=name)
-        assert a == b
+        # auto names what ran (JPS on a grid's first query, JPS+ after): the path is the same.
+        assert (a.cells, a.cost, a.expanded) == (b.cells, b.cost, b.expanded)
+        assert a == b or name == "auto"
 
 
 def _reach(grid: Grid, a: tuple[int, int], b: tuple[int, int]) -> float:
