@@ -335,7 +335,7 @@ def _jps_plus(grid: Grid, start: Cell, goal: Cell, moves: Moves, name: str) -> P
         )  # fmt: skip
         if not found:
             raise NoPathError(start=start, goal=goal, planner=name, expanded=int(expanded))
-        flat = kn.fill_segments(kn.trace(ws.parent, s, t), ws.W)
+        flat = kn.trace_jumps(ws.parent, s, t, ws.W)
     return build_path(
         ws, flat, start=start, goal=goal, moves=moves, metric="octile", planner=name,
         expanded=expanded,
@@ -417,7 +417,7 @@ def _jps(grid: Grid, start: Cell, goal: Cell, moves: Moves, name: str) -> Path:
             ws.goalmark[t] = 0
         if not found:
             raise NoPathError(start=start, goal=goal, planner=name, expanded=int(expanded))
-        flat = kn.fill_segments(kn.trace(ws.parent, s, t), ws.W)
+        flat = kn.trace_jumps(ws.parent, s, t, ws.W)
     return build_path(
         ws, flat, start=start, goal=goal, moves=moves, metric="octile", planner=name,
         expanded=expanded,

@@ -35,17 +35,24 @@ INF = math.inf
 
 
 @njit(cache=True)
+def _lgrow(hf, hg, hn):  # type: ignore[no-untyped-def]
+    """The heap arrays at twice the size (copied in a loop: a slice copy would compile numba's
+    shape-mismatch error message, string formatting and all, into the first call)."""
+    n = hf.shape[0]
+    nf = np.empty(2 * n, dtype=np.float64)
+    ng = np.empty(2 * n, dtype=np.float64)
+    nn = np.empty(2 * n, dtype=np.int64)
+    for i in range(n):
+        nf[i] = hf[i]
+        ng[i] = hg[i]
+        nn[i] = hn[i]
+    return nf, ng, nn
+
+
+@njit(cache=True, inline="always")
 def _lpush(hf, hg, hn, n, f, g, v):  # type: ignore[no-untyped-def]
     if n == hf.shape[0]:
-        nf = np.empty(2 * n, dtype=np.float64)
-        nf[:n] = hf
-        hf = nf
-        ng = np.empty(2 * n, dtype=np.float64)
-        ng[:n] = hg
-        hg = ng
-        nn = np.empty(2 * n, dtype=np.int64)
-        nn[:n] = hn
-        hn = nn
+        hf, hg, hn = _lgrow(hf, hg, hn)
     i = n
     while i > 0:
         p = (i - 1) >> 1
@@ -61,7 +68,7 @@ def _lpush(hf, hg, hn, n, f, g, v):  # type: ignore[no-untyped-def]
     return hf, hg, hn
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _lsift_down(hf, hg, hn, i, n):  # type: ignore[no-untyped-def]
     lf, lg, ln = hf[i], hg[i], hn[i]
     while True:
@@ -81,7 +88,7 @@ def _lsift_down(hf, hg, hn, i, n):  # type: ignore[no-untyped-def]
     hn[i] = ln
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _lpop(hf, hg, hn, n):  # type: ignore[no-untyped-def]
     """Remove the top of a heap of ``n`` entries; returns its node and g."""
     v = hn[0]
@@ -104,7 +111,7 @@ def _h(mode, vx, vy, tx, ty):  # type: ignore[no-untyped-def]
             return dx + (SQRT2 - 1.0) * dy
         return dy + (SQRT2 - 1.0) * dx
     if mode == H_CHEBYSHEV:
-        return float(max(dx, dy))
+        return float(dx if dx > dy else dy)
     if mode == H_MANHATTAN:
         return float(dx + dy)
     if mode == H_EUCLID:
@@ -112,7 +119,7 @@ def _h(mode, vx, vy, tx, ty):  # type: ignore[no-untyped-def]
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _many_h(mode, v, W, txs, tys, live):  # type: ignore[no-untyped-def]
     """The heuristic toward the nearest target not yet settled (0 when none is left)."""
     return _many_hxy(mode, v % W, v // W, txs, tys, live)
@@ -131,15 +138,29 @@ def _many_hxy(mode, vx, vy, txs, tys, live):  # type: ignore[no-untyped-def]
     return 0.0 if best == INF else best
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _settle(u, targets, live):  # type: ignore[no-untyped-def]
     """Mark every copy of target ``u`` settled; returns how many were live."""
     hit = 0
     for i in range(targets.shape[0]):
         if live[i] and targets[i] == u:
-            live[i] = False
+            live[i] = 0
             hit += 1
     return hit
+
+
+@njit(cache=True)
+def _target_xy(targets, W):  # type: ignore[no-untyped-def]
+    """Every target live (1), and its padded coordinates."""
+    n_t = targets.shape[0]
+    live = np.empty(n_t, dtype=np.int64)
+    txs = np.empty(n_t, dtype=np.int64)
+    tys = np.empty(n_t, dtype=np.int64)
+    for i in range(n_t):
+        live[i] = 1
+        txs[i] = targets[i] % W
+        tys[i] = targets[i] // W
+    return live, txs, tys
 
 
 @njit(cache=True)
@@ -176,9 +197,7 @@ def astar_kernel(  # type: ignore[no-untyped-def]
     ``s``.
     """
     n_t = targets.shape[0]
-    live = np.ones(n_t, dtype=np.bool_)
-    txs = targets % W
-    tys = targets // W
+    live, txs, tys = _target_xy(targets, W)
     remaining = n_t
     hf = np.empty(1024, dtype=np.float64)
     hg = np.empty(1024, dtype=np.float64)
@@ -186,7 +205,11 @@ def astar_kernel(  # type: ignore[no-untyped-def]
     seen[s] = gen
     g[s] = 0.0
     parent[s] = s
-    hf, hg, hn = _lpush(hf, hg, hn, 0, _many_h(hmode, s, W, txs, tys, live), 0.0, s)
+    hf[0], hg[0], hn[0] = (
+        _many_h(hmode, s, W, txs, tys, live),
+        0.0,
+        s,
+    )  # the first entry: no push to compile
     n = 1
     expanded = 0
     while n > 0:
@@ -219,7 +242,7 @@ def astar_kernel(  # type: ignore[no-untyped-def]
     return n_t - remaining, expanded
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def trace(parent, s, t):  # type: ignore[no-untyped-def]
     """The node ids from ``s`` to ``t`` along ``parent`` pointers."""
     n = 1
@@ -238,7 +261,7 @@ def trace(parent, s, t):  # type: ignore[no-untyped-def]
 # -- jump point search ----------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _free(blocked, W, x, y):  # type: ignore[no-untyped-def]
     return not blocked[y * W + x]
 
@@ -279,7 +302,7 @@ def _scan(blocked, i, st, sd, goalmark, cut):  # type: ignore[no-untyped-def]
             return k
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _jump(blocked, W, i, dx, dy, goalmark, cut, level):  # type: ignore[no-untyped-def]
     """The steps from flat cell ``i`` in direction (dx, dy) to the next jump point, or -1.
 
@@ -289,10 +312,12 @@ def _jump(blocked, W, i, dx, dy, goalmark, cut, level):  # type: ignore[no-untyp
     """
     sx = dx
     sy = dy * W
-    if dy == 0:
-        return _scan(blocked, i, sx, W, goalmark, cut)
-    if dx == 0:
-        return _scan(blocked, i, sy, 1, goalmark, cut)
+    if dx == 0 or dy == 0:
+        # One call site, with run-time ints: every distinct call (a literal 1 for ``sd``, say)
+        # would be a specialisation of its own for numba to compile on the first query.
+        st, sd = (sx, W) if dy == 0 else (sy, sx * sx + 1)
+        return _scan(blocked, i, st, sd, goalmark, cut)
+    one = sx * sx  # 1, as a run-time int (see above)
     k = 0
     while True:
         if not cut and (blocked[i + sx] or blocked[i + sy]):
@@ -310,56 +335,59 @@ def _jump(blocked, W, i, dx, dy, goalmark, cut, level):  # type: ignore[no-untyp
             return k
         if _scan(blocked, i, sx, W, goalmark, cut) >= 0:
             return k
-        if _scan(blocked, i, sy, 1, goalmark, cut) >= 0:
+        if _scan(blocked, i, sy, one, goalmark, cut) >= 0:
             return k
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _successor_dirs(blocked, W, x, y, dx, dy, cut, out):  # type: ignore[no-untyped-def]
-    """The pruned directions out of a jump point entered moving (dx, dy); returns how many."""
+    """The pruned directions out of a jump point entered moving (dx, dy); returns how many.
+
+    Direction k is ``(out[2 k], out[2 k + 1])``.
+    """
     n = 0
     if dx == 0 and dy == 0:
         for ddx in (-1, 0, 1):
             for ddy in (-1, 0, 1):
                 if ddx != 0 or ddy != 0:
-                    out[n, 0] = ddx
-                    out[n, 1] = ddy
+                    out[2 * n] = ddx
+                    out[2 * n + 1] = ddy
                     n += 1
         return n
     if dx != 0 and dy != 0:
-        out[0, 0], out[0, 1] = dx, 0
-        out[1, 0], out[1, 1] = 0, dy
-        out[2, 0], out[2, 1] = dx, dy
+        out[0], out[1] = dx, 0
+        out[2], out[3] = 0, dy
+        out[4], out[5] = dx, dy
         n = 3
         if cut:
             if not _free(blocked, W, x - dx, y):
-                out[n, 0], out[n, 1] = -dx, dy
+                out[2 * n], out[2 * n + 1] = -dx, dy
                 n += 1
             if not _free(blocked, W, x, y - dy):
-                out[n, 0], out[n, 1] = dx, -dy
+                out[2 * n], out[2 * n + 1] = dx, -dy
                 n += 1
         return n
-    out[0, 0], out[0, 1] = dx, dy
+    out[0], out[1] = dx, dy
     n = 1
     if dx != 0:
         for side in (1, -1):
             if cut:
                 if not _free(blocked, W, x, y + side):
-                    out[n, 0], out[n, 1] = dx, side
+                    out[2 * n], out[2 * n + 1] = dx, side
                     n += 1
             elif _free(blocked, W, x, y + side) and not _free(blocked, W, x - dx, y + side):
-                out[n, 0], out[n, 1] = 0, side
-                out[n + 1, 0], out[n + 1, 1] = dx, side
+                out[2 * n], out[2 * n + 1] = 0, side
+                out[2 * n + 2], out[2 * n + 3] = dx, side
                 n += 2
     else:
         for side in (1, -1):
             if cut:
                 if not _free(blocked, W, x + side, y):
-                    out[n, 0], out[n, 1] = side, dy
+                    out[2 * n], out[2 * n + 1] = side, dy
                     n += 1
             elif _free(blocked, W, x + side, y) and not _free(blocked, W, x + side, y - dy):
-                out[n, 0], out[n, 1] = side, 0
-                out[n + 1, 0], out[n + 1, 1] = side, dy
+                out[2 * n], out[2 * n + 1] = side, 0
+                out[2 * n + 2], out[2 * n + 3] = side, dy
                 n += 2
     return n
 
@@ -374,18 +402,20 @@ def jps_kernel(  # type: ignore[no-untyped-def]
     a jump also stops on any target cell. Returns ``(settled, expanded)``.
     """
     n_t = targets.shape[0]
-    live = np.ones(n_t, dtype=np.bool_)
-    txs = targets % W
-    tys = targets // W
+    live, txs, tys = _target_xy(targets, W)
     remaining = n_t
-    dirs = np.empty((8, 2), dtype=np.int64)
+    dirs = np.empty(16, dtype=np.int64)
     hf = np.empty(1024, dtype=np.float64)
     hg = np.empty(1024, dtype=np.float64)
     hn = np.empty(1024, dtype=np.int64)
     seen[s] = gen
     g[s] = 0.0
     parent[s] = s
-    hf, hg, hn = _lpush(hf, hg, hn, 0, _many_h(H_OCTILE, s, W, txs, tys, live), 0.0, s)
+    hf[0], hg[0], hn[0] = (
+        _many_h(H_OCTILE, s, W, txs, tys, live),
+        0.0,
+        s,
+    )  # the first entry: no push to compile
     n = 1
     expanded = 0
     while n > 0:
@@ -407,12 +437,12 @@ def jps_kernel(  # type: ignore[no-untyped-def]
         dy = 1 if uy > py else (-1 if uy < py else 0)
         nd = _successor_dirs(blocked, W, ux, uy, dx, dy, cut, dirs)
         for k in range(nd):
-            ddx, ddy = dirs[k, 0], dirs[k, 1]
+            ddx, ddy = dirs[2 * k], dirs[2 * k + 1]
             level = -1
             if n_t == 1 and ddx != 0 and ddy != 0:
                 gx, gy = txs[0] - ux, tys[0] - uy
                 if gx * ddx > 0 and gy * ddy > 0:
-                    level = min(abs(gx), abs(gy))
+                    level = abs(gx) if abs(gx) < abs(gy) else abs(gy)
             steps = _jump(blocked, W, u, ddx, ddy, goalmark, cut, level)
             if steps < 0:
                 continue
@@ -436,13 +466,15 @@ def jps_kernel(  # type: ignore[no-untyped-def]
     return n_t - remaining, expanded
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fill_segments(points, W):  # type: ignore[no-untyped-def]
     """Jump points -> every cell between them (each segment is straight or diagonal)."""
     n = 1
     for i in range(points.shape[0] - 1):
         a, b = points[i], points[i + 1]
-        n += max(abs(b % W - a % W), abs(b // W - a // W))
+        ddx = abs(b % W - a % W)
+        ddy = abs(b // W - a // W)
+        n += ddx if ddx > ddy else ddy
     out = np.empty(n, dtype=np.int64)
     out[0] = points[0]
     k = 1
@@ -450,12 +482,21 @@ def fill_segments(points, W):  # type: ignore[no-untyped-def]
         a, b = points[i], points[i + 1]
         ddx = b % W - a % W
         ddy = b // W - a // W
-        step = ((ddx > 0) - (ddx < 0)) + ((ddy > 0) - (ddy < 0)) * W
-        for _ in range(max(abs(ddx), abs(ddy))):
-            a += step
+        sx = 1 if ddx > 0 else (-1 if ddx < 0 else 0)
+        sy = 1 if ddy > 0 else (-1 if ddy < 0 else 0)
+        steps = ddx * sx if ddx * sx > ddy * sy else ddy * sy
+        for _ in range(steps):
+            a += sx + sy * W
             out[k] = a
             k += 1
     return out
+
+
+@njit(cache=True)
+def trace_jumps(parent, s, t, W):  # type: ignore[no-untyped-def]
+    """Every cell from ``s`` to ``t`` along the jump points' ``parent`` pointers (one kernel
+    for the two steps, so the default planner's first call compiles one function less)."""
+    return fill_segments(trace(parent, s, t), W)
 
 
 # -- validation of a move-by-move path ------------------------------------------------------
@@ -471,7 +512,7 @@ def check_path(blocked, enter, weighted, W, cells, conn8, cut, diag_cost):  # ty
         a, b = cells[i - 1], cells[i]
         ddx = b % W - a % W
         ddy = b // W - a // W
-        if blocked[b] or max(abs(ddx), abs(ddy)) != 1:
+        if blocked[b] or ddx < -1 or ddx > 1 or ddy < -1 or ddy > 1 or (ddx == 0 and ddy == 0):
             return i, INF
         if ddx != 0 and ddy != 0:
             if not conn8:
@@ -525,7 +566,7 @@ def line_of_sight(blocked, W, a, b, cut):  # type: ignore[no-untyped-def]
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _euclid(W, a, b):  # type: ignore[no-untyped-def]
     dx = float(a % W - b % W)
     dy = float(a // W - b // W)
@@ -544,7 +585,11 @@ def theta_kernel(  # type: ignore[no-untyped-def]
     seen[s] = gen
     g[s] = 0.0
     parent[s] = s
-    hf, hg, hn = _lpush(hf, hg, hn, 0, _h(H_EUCLID, s % W, s // W, tx, ty), 0.0, s)
+    hf[0], hg[0], hn[0] = (
+        _h(H_EUCLID, s % W, s // W, tx, ty),
+        0.0,
+        s,
+    )  # the first entry: no push to compile
     n = 1
     expanded = 0
     while n > 0:
@@ -590,7 +635,7 @@ def theta_kernel(  # type: ignore[no-untyped-def]
 H_SCALE = 1.0 - 1e-9
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _kless(a, b, k1, k2):  # type: ignore[no-untyped-def]
     return k1[a] < k1[b] or (k1[a] == k1[b] and k2[a] < k2[b])
 
@@ -791,7 +836,7 @@ DIRS = ((1, 0), (0, 1), (-1, 0), (0, -1), (1, 1), (-1, 1), (-1, -1), (1, -1))
 DIR_INDEX = (6, 3, 7, 2, -1, 0, 5, 1, 4)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _forced(blocked, v, st, sd):  # type: ignore[no-untyped-def]
     return (not blocked[v + sd] and blocked[v + sd - st]) or (
         not blocked[v - sd] and blocked[v - sd - st]
@@ -848,14 +893,18 @@ def jps_plus_table(blocked, W, H):  # type: ignore[no-untyped-def]
 def jps_plus_kernel(blocked, dist, W, s, t, g, seen, closed, parent, gen):  # type: ignore[no-untyped-def]
     """JPS+ from ``s`` to ``t`` (no corner cutting); ``(found, expanded)`` as jps_kernel."""
     tx, ty = t % W, t // W
-    dirs = np.empty((8, 2), dtype=np.int64)
+    dirs = np.empty(16, dtype=np.int64)
     hf = np.empty(1024, dtype=np.float64)
     hg = np.empty(1024, dtype=np.float64)
     hn = np.empty(1024, dtype=np.int64)
     seen[s] = gen
     g[s] = 0.0
     parent[s] = s
-    hf, hg, hn = _lpush(hf, hg, hn, 0, _h(H_OCTILE, s % W, s // W, tx, ty), 0.0, s)
+    hf[0], hg[0], hn[0] = (
+        _h(H_OCTILE, s % W, s // W, tx, ty),
+        0.0,
+        s,
+    )  # the first entry: no push to compile
     n = 1
     expanded = 0
     while n > 0:
@@ -875,7 +924,7 @@ def jps_plus_kernel(blocked, dist, W, s, t, g, seen, closed, parent, gen):  # ty
         nd = _successor_dirs(blocked, W, ux, uy, pdx, pdy, False, dirs)
         gx, gy = tx - ux, ty - uy
         for k in range(nd):
-            dx, dy = dirs[k, 0], dirs[k, 1]
+            dx, dy = dirs[2 * k], dirs[2 * k + 1]
             d = DIR_INDEX[(dy + 1) * 3 + dx + 1]
             jd = dist[d, u]
             reach = abs(jd)
@@ -894,7 +943,7 @@ def jps_plus_kernel(blocked, dist, W, s, t, g, seen, closed, parent, gen):  # ty
                     continue
                 step_cost = float(steps)
             else:
-                m = min(abs(gx), abs(gy))
+                m = abs(gx) if abs(gx) < abs(gy) else abs(gy)
                 if gx * dx > 0 and gy * dy > 0 and m <= reach:
                     steps = m
                 elif jd > 0:
