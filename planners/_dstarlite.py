@@ -27,6 +27,13 @@ from planners._grid import Cell, Grid
 from planners._moves import Metric, Moves
 from planners._path import Path
 
+# update_cells searches afresh instead of repairing when the cells a change makes dearer weigh
+# more than this in all (each weighs how far back toward the goal it lies: see update_cells).
+# Measured on the 512 x 512 replanning benchmark: one cut anywhere on the path, or 20 within
+# 30 cells ahead of the vehicle, repair 10-25x faster than a fresh search; 5 or 20 cuts spread
+# over the whole path repair no faster than a fresh search, or slower (0.7x).
+FRESH_SEARCH_WEIGHT = 1.5
+
 
 class DStarLite:
     """An incremental planner from a (moving) start to a fixed goal over changing cells.
@@ -100,9 +107,21 @@ class DStarLite:
         self.s_last = self.s_start
         self.s_goal = ws.index(goal)
         self.expanded = 0
+        self.fresh_searches = 0
+        self._initialize()
+
+    def _initialize(self) -> None:
+        """The paper's Initialize() and first ComputeShortestPath(), from the current start."""
+        self.g[:] = math.inf
+        self.rhs[:] = math.inf
+        self._pos[:] = -1
+        self._size[0] = 0
+        self.km = 0.0
+        self.s_last = self.s_start
         self.rhs[self.s_goal] = 0.0
         kn._kset(self._heap, self._pos, self._k1, self._k2, self._size, self.s_goal,
                 *self.calculate_key(self.s_goal))  # fmt: skip
+        self.fresh_searches += 1
         self.compute_shortest_path()
 
     # -- the paper's procedures ------------------------------------------------------------
@@ -162,6 +181,15 @@ class DStarLite:
     def update_cells(self, changes: Mapping[Cell, float]) -> None:
         """Give cells new traversal costs (``inf`` blocks, 1 frees a cell) and repair.
 
+        The search is rooted at the goal, so a cell made dearer near the goal invalidates
+        the costs of everything behind it, and D* Lite's repair of a large invalidated region
+        costs more than searching it afresh. Each cell made dearer whose cost-to-goal ``g``
+        is below the start's weighs ``1 - g(cell) / g(start)`` (near the vehicle: about 0;
+        beside the goal: about 1); when the weights sum to more than
+        ``FRESH_SEARCH_WEIGHT`` the search starts over from the current start instead of
+        repairing (``fresh_searches`` counts the searches from scratch, the first included).
+        Either way the result is the optimum.
+
         Parameters
         ----------
         changes : mapping of (x, y) to cost
@@ -181,16 +209,24 @@ class DStarLite:
             c = float(cost)
             if math.isnan(c) or c < 1.0:
                 raise ValueError(f"cost {cost} of cell {cell} must be >= 1 or inf")
-        self.km += self._h(self.s_last, self.s_start)
-        self.s_last = self.s_start
+        g_start = float(self.g[self.s_start])
+        weight = 0.0
         for cell, cost in changes.items():
             i = ws.index(cell)
             c = float(cost)
+            dearer = math.isinf(c) if self.metric == "hops" else c > ws.enter[i]
+            if dearer and not ws.blocked[i] and self.g[i] < g_start:
+                weight += 1.0 - float(self.g[i]) / g_start
             ws.blocked[i] = math.isinf(c)
             if self.metric != "hops":
                 ws.enter[i] = c
             touched.add(i)
             touched.update(i + int(o) for o in self._off)
+        if math.isfinite(g_start) and weight > FRESH_SEARCH_WEIGHT:
+            self._initialize()
+            return
+        self.km += self._h(self.s_last, self.s_start)
+        self.s_last = self.s_start
         for u in sorted(touched):
             if u != self.s_goal:
                 self.rhs[u] = kn.dstar_rhs(

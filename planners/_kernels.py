@@ -772,9 +772,11 @@ def dstar_compute_shortest_path(  # type: ignore[no-untyped-def]
                 if s == s_goal or blocked[s]:
                     continue
                 c = _cost(blocked, enter, W, s, k, off, ox, oy, base, cut)
+                # UpdateVertex only where rhs fell: elsewhere g and rhs are as they were, and
+                # every inconsistent vertex is already queued (most of a first search's calls).
                 if c < INF and c + g[u] < rhs[s]:
                     rhs[s] = c + g[u]
-                dstar_update_vertex(s, g, rhs, heap, pos, k1, k2, size, s_start, km, hmode, W)
+                    dstar_update_vertex(s, g, rhs, heap, pos, k1, k2, size, s_start, km, hmode, W)
         else:
             g_old = g[u]
             g[u] = INF
@@ -787,9 +789,12 @@ def dstar_compute_shortest_path(  # type: ignore[no-untyped-def]
                     if blocked[s]:
                         continue
                     c = _cost(blocked, enter, W, s, k, off, ox, oy, base, cut)
-                if s != s_goal and (s == u or rhs[s] == c + g_old):
+                recomputed = s != s_goal and (s == u or rhs[s] == c + g_old)
+                if recomputed:
                     rhs[s] = dstar_rhs(blocked, enter, W, s, off, ox, oy, base, nmoves, cut, g)
-                dstar_update_vertex(s, g, rhs, heap, pos, k1, k2, size, s_start, km, hmode, W)
+                # As above: a vertex whose rhs was not recomputed kept its g and rhs.
+                if recomputed or s == u:
+                    dstar_update_vertex(s, g, rhs, heap, pos, k1, k2, size, s_start, km, hmode, W)
     return expanded
 
 
