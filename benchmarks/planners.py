@@ -325,7 +325,8 @@ def bench_queries(
     first_query: dict[str, float] = {}
     ran: set[str] = set()
     for name, (grid, qs) in data.items():
-        # The first query of a grid builds its workspace (and JPS+ jump table): timed apart.
+        # The first query of a grid builds its workspace and runs JPS: timed apart. The JPS+
+        # table is built on the second (qs[0] again, inside the every-scenario times).
         ms, first = timed(lambda grid=grid, q=qs[0]: plan(grid, q.start, q.goal))
         first_query[name] = ms
         ran.add(first.planner)
@@ -335,6 +336,7 @@ def bench_queries(
             fire_all.optimal.append(q.optimal)
             fire_all.family.append(q.family)
             fire_all.expanded.append(path.expanded)
+            ran.add(path.planner)
             fire_all.matches += abs(path.cost - q.optimal) <= 1e-6
             fire_sample[(name, i)] = ms
         sample = spread(qs, per_map)
@@ -381,9 +383,11 @@ def bench_queries(
         ))  # fmt: skip
     exact_line = (
         f"Fireline's default (`plan()` with no options: `auto`, which ran "
-        f"{', '.join(sorted(ran))}) matched the `.scen` optimum within 1e-6 on "
+        f"{', '.join(sorted(ran))}: JPS on each map's first query, JPS+ from its second) "
+        f"matched the `.scen` optimum within 1e-6 on "
         f"**{fire_all.matches} of {len(fire_all.times)}** scenarios. The first query on each "
-        f"map, which builds the grid's search arrays and JPS+ jump table, is timed apart: "
+        f"map, which builds the grid's search arrays and runs plain JPS, is timed apart (the "
+        f"second builds the JPS+ jump table and is counted with the rest): "
         f"median {median(first_query.values()):.1f} ms, max {max(first_query.values()):.1f} ms "
         f"(the kernels were already loaded)."
     )
@@ -467,7 +471,8 @@ def bench_replanning(maps: FsPath, trials: int, log: Callable[[str], None]) -> s
                     lambda changed=changed, s=s: DStarLite(changed, s.start, s.goal).path()
                 )
                 fresh_d.append(ms)
-                plan(changed, s.start, s.goal)  # the workspace of a new grid is built once
+                # What a fresh plan() on a new grid costs: its search arrays and plain JPS (auto
+                # builds a grid's JPS+ table only when it is queried again).
                 ms, fresh = timed(lambda changed=changed, s=s: plan(changed, s.start, s.goal))
                 fresh_auto.append(ms)
                 assert abs(d.cost - fresh.cost) < 1e-6, "D* Lite drifted from a fresh plan"
@@ -490,7 +495,7 @@ def bench_replanning(maps: FsPath, trials: int, log: Callable[[str], None]) -> s
                 "D* Lite replan ms",
                 "fresh D* Lite ms",
                 "speed-up",
-                "fresh plan() (auto: JPS+) ms",
+                "fresh plan() ms (auto on the new grid: JPS)",
                 "speed-up vs plan()",
             ],
             rows,
@@ -590,7 +595,8 @@ def bench_cold(log: Callable[[str], None]) -> str:
     log("  cold start done")
     return (
         "Cold start, each in a fresh process with its own numba cache directory: import, the "
-        "first `plan()` (the default: JPS+ here), then the first call of each other compiled "
+        "first `plan()` (the default: plain JPS on a grid's first query), then the first call "
+        "of each other compiled "
         "planner "
         f"({', '.join(others)}).\n\n"
         + table(["process", "import ms", "first plan() ms", "other planners' first calls ms"], rows)

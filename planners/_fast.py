@@ -78,7 +78,7 @@ class Workspace:
         self.weighted = not grid.uniform
         # The kernels read ``enter`` only on a weighted grid: a uniform one (a 4096 x 4096
         # map: 128 MiB) gets a single cell of it.
-        if self.weighted:
+        if grid.cost is not None and self.weighted:
             self.enter = np.pad(
                 np.where(grid.blocked, np.inf, grid.cost), 1, constant_values=np.inf
             ).ravel()
