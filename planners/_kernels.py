@@ -35,17 +35,24 @@ INF = math.inf
 
 
 @njit(cache=True)
+def _lgrow(hf, hg, hn):  # type: ignore[no-untyped-def]
+    """The heap arrays at twice the size (copied in a loop: a slice copy would compile numba's
+    shape-mismatch error message, string formatting and all, into the first call)."""
+    n = hf.shape[0]
+    nf = np.empty(2 * n, dtype=np.float64)
+    ng = np.empty(2 * n, dtype=np.float64)
+    nn = np.empty(2 * n, dtype=np.int64)
+    for i in range(n):
+        nf[i] = hf[i]
+        ng[i] = hg[i]
+        nn[i] = hn[i]
+    return nf, ng, nn
+
+
+@njit(cache=True, inline="always")
 def _lpush(hf, hg, hn, n, f, g, v):  # type: ignore[no-untyped-def]
     if n == hf.shape[0]:
-        nf = np.empty(2 * n, dtype=np.float64)
-        nf[:n] = hf
-        hf = nf
-        ng = np.empty(2 * n, dtype=np.float64)
-        ng[:n] = hg
-        hg = ng
-        nn = np.empty(2 * n, dtype=np.int64)
-        nn[:n] = hn
-        hn = nn
+        hf, hg, hn = _lgrow(hf, hg, hn)
     i = n
     while i > 0:
         p = (i - 1) >> 1
@@ -61,7 +68,7 @@ def _lpush(hf, hg, hn, n, f, g, v):  # type: ignore[no-untyped-def]
     return hf, hg, hn
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _lsift_down(hf, hg, hn, i, n):  # type: ignore[no-untyped-def]
     lf, lg, ln = hf[i], hg[i], hn[i]
     while True:
@@ -81,7 +88,7 @@ def _lsift_down(hf, hg, hn, i, n):  # type: ignore[no-untyped-def]
     hn[i] = ln
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _lpop(hf, hg, hn, n):  # type: ignore[no-untyped-def]
     """Remove the top of a heap of ``n`` entries; returns its node and g."""
     v = hn[0]
@@ -104,7 +111,7 @@ def _h(mode, vx, vy, tx, ty):  # type: ignore[no-untyped-def]
             return dx + (SQRT2 - 1.0) * dy
         return dy + (SQRT2 - 1.0) * dx
     if mode == H_CHEBYSHEV:
-        return float(max(dx, dy))
+        return float(dx if dx > dy else dy)
     if mode == H_MANHATTAN:
         return float(dx + dy)
     if mode == H_EUCLID:
@@ -112,10 +119,14 @@ def _h(mode, vx, vy, tx, ty):  # type: ignore[no-untyped-def]
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _many_h(mode, v, W, txs, tys, live):  # type: ignore[no-untyped-def]
     """The heuristic toward the nearest target not yet settled (0 when none is left)."""
-    vx, vy = v % W, v // W
+    return _many_hxy(mode, v % W, v // W, txs, tys, live)
+
+
+@njit(cache=True)
+def _many_hxy(mode, vx, vy, txs, tys, live):  # type: ignore[no-untyped-def]
     if txs.shape[0] == 1:
         return _h(mode, vx, vy, txs[0], tys[0])
     best = INF
@@ -127,15 +138,29 @@ def _many_h(mode, v, W, txs, tys, live):  # type: ignore[no-untyped-def]
     return 0.0 if best == INF else best
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _settle(u, targets, live):  # type: ignore[no-untyped-def]
     """Mark every copy of target ``u`` settled; returns how many were live."""
     hit = 0
     for i in range(targets.shape[0]):
         if live[i] and targets[i] == u:
-            live[i] = False
+            live[i] = 0
             hit += 1
     return hit
+
+
+@njit(cache=True)
+def _target_xy(targets, W):  # type: ignore[no-untyped-def]
+    """Every target live (1), and its padded coordinates."""
+    n_t = targets.shape[0]
+    live = np.empty(n_t, dtype=np.int64)
+    txs = np.empty(n_t, dtype=np.int64)
+    tys = np.empty(n_t, dtype=np.int64)
+    for i in range(n_t):
+        live[i] = 1
+        txs[i] = targets[i] % W
+        tys[i] = targets[i] // W
+    return live, txs, tys
 
 
 @njit(cache=True)
@@ -172,9 +197,7 @@ def astar_kernel(  # type: ignore[no-untyped-def]
     ``s``.
     """
     n_t = targets.shape[0]
-    live = np.ones(n_t, dtype=np.bool_)
-    txs = targets % W
-    tys = targets // W
+    live, txs, tys = _target_xy(targets, W)
     remaining = n_t
     hf = np.empty(1024, dtype=np.float64)
     hg = np.empty(1024, dtype=np.float64)
@@ -182,7 +205,11 @@ def astar_kernel(  # type: ignore[no-untyped-def]
     seen[s] = gen
     g[s] = 0.0
     parent[s] = s
-    hf, hg, hn = _lpush(hf, hg, hn, 0, _many_h(hmode, s, W, txs, tys, live), 0.0, s)
+    hf[0], hg[0], hn[0] = (
+        _many_h(hmode, s, W, txs, tys, live),
+        0.0,
+        s,
+    )  # the first entry: no push to compile
     n = 1
     expanded = 0
     while n > 0:
@@ -215,7 +242,7 @@ def astar_kernel(  # type: ignore[no-untyped-def]
     return n_t - remaining, expanded
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def trace(parent, s, t):  # type: ignore[no-untyped-def]
     """The node ids from ``s`` to ``t`` along ``parent`` pointers."""
     n = 1
@@ -234,117 +261,133 @@ def trace(parent, s, t):  # type: ignore[no-untyped-def]
 # -- jump point search ----------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _free(blocked, W, x, y):  # type: ignore[no-untyped-def]
     return not blocked[y * W + x]
 
 
 @njit(cache=True)
-def _jump_straight(blocked, i, st, sd, goalmark, cut):  # type: ignore[no-untyped-def]
-    """Walk from flat cell ``i`` by ``st``; the first jump point met, or -1 at a wall.
+def _scan(blocked, i, st, sd, goalmark, cut):  # type: ignore[no-untyped-def]
+    """Walk from flat cell ``i`` by ``st``: the steps to the first jump point, or -1 at a wall.
 
     ``sd`` is the unit step across the direction of travel (``W`` when moving along x, 1 along
-    y), so both sides are checked with the same two tests.
+    y), so both sides are checked with the same two tests. Steps, not the cell, are returned
+    so that the caller gets the jump point's coordinates without an integer division.
     """
+    k = 0
     if cut:
         # Harabor and Grastien 2011: a blocked side cell forces the diagonal past it.
         while True:
             i += st
+            k += 1
             if blocked[i]:
                 return -1
             if goalmark[i]:
-                return i
+                return k
             if (not blocked[i + st + sd] and blocked[i + sd]) or (
                 not blocked[i + st - sd] and blocked[i - sd]
             ):
-                return i
+                return k
     # SoCS 2012, no corner cutting: a side cell that opens up after a wall is forced.
     while True:
         i += st
+        k += 1
         if blocked[i]:
             return -1
         if goalmark[i]:
-            return i
+            return k
         if (not blocked[i + sd] and blocked[i + sd - st]) or (
             not blocked[i - sd] and blocked[i - sd - st]
         ):
-            return i
+            return k
 
 
-@njit(cache=True)
-def _jump(blocked, W, x, y, dx, dy, goalmark, cut):  # type: ignore[no-untyped-def]
-    i = y * W + x
+@njit(cache=True, inline="always")
+def _jump(blocked, W, i, dx, dy, goalmark, cut, level):  # type: ignore[no-untyped-def]
+    """The steps from flat cell ``i`` in direction (dx, dy) to the next jump point, or -1.
+
+    A diagonal walk also stops after ``level`` steps (-1: never), where it comes level with
+    the goal's row or column while heading toward it: Rabin's "target jump point" of JPS+,
+    kept here too so that JPS and JPS+ expand the same jump points and return the same path.
+    """
     sx = dx
     sy = dy * W
-    if dy == 0:
-        return _jump_straight(blocked, i, sx, W, goalmark, cut)
-    if dx == 0:
-        return _jump_straight(blocked, i, sy, 1, goalmark, cut)
+    if dx == 0 or dy == 0:
+        # One call site, with run-time ints: every distinct call (a literal 1 for ``sd``, say)
+        # would be a specialisation of its own for numba to compile on the first query.
+        st, sd = (sx, W) if dy == 0 else (sy, sx * sx + 1)
+        return _scan(blocked, i, st, sd, goalmark, cut)
+    one = sx * sx  # 1, as a run-time int (see above)
+    k = 0
     while True:
         if not cut and (blocked[i + sx] or blocked[i + sy]):
             return -1
         i += sx + sy
+        k += 1
         if blocked[i]:
             return -1
-        if goalmark[i]:
-            return i
+        if goalmark[i] or k == level:
+            return k
         if cut and (
             (not blocked[i - sx + sy] and blocked[i - sx])
             or (not blocked[i + sx - sy] and blocked[i - sy])
         ):
-            return i
-        if _jump_straight(blocked, i, sx, W, goalmark, cut) >= 0:
-            return i
-        if _jump_straight(blocked, i, sy, 1, goalmark, cut) >= 0:
-            return i
+            return k
+        if _scan(blocked, i, sx, W, goalmark, cut) >= 0:
+            return k
+        if _scan(blocked, i, sy, one, goalmark, cut) >= 0:
+            return k
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _successor_dirs(blocked, W, x, y, dx, dy, cut, out):  # type: ignore[no-untyped-def]
-    """The pruned directions out of a jump point entered moving (dx, dy); returns how many."""
+    """The pruned directions out of a jump point entered moving (dx, dy); returns how many.
+
+    Direction k is ``(out[2 k], out[2 k + 1])``.
+    """
     n = 0
     if dx == 0 and dy == 0:
         for ddx in (-1, 0, 1):
             for ddy in (-1, 0, 1):
                 if ddx != 0 or ddy != 0:
-                    out[n, 0] = ddx
-                    out[n, 1] = ddy
+                    out[2 * n] = ddx
+                    out[2 * n + 1] = ddy
                     n += 1
         return n
     if dx != 0 and dy != 0:
-        out[0, 0], out[0, 1] = dx, 0
-        out[1, 0], out[1, 1] = 0, dy
-        out[2, 0], out[2, 1] = dx, dy
+        out[0], out[1] = dx, 0
+        out[2], out[3] = 0, dy
+        out[4], out[5] = dx, dy
         n = 3
         if cut:
             if not _free(blocked, W, x - dx, y):
-                out[n, 0], out[n, 1] = -dx, dy
+                out[2 * n], out[2 * n + 1] = -dx, dy
                 n += 1
             if not _free(blocked, W, x, y - dy):
-                out[n, 0], out[n, 1] = dx, -dy
+                out[2 * n], out[2 * n + 1] = dx, -dy
                 n += 1
         return n
-    out[0, 0], out[0, 1] = dx, dy
+    out[0], out[1] = dx, dy
     n = 1
     if dx != 0:
         for side in (1, -1):
             if cut:
                 if not _free(blocked, W, x, y + side):
-                    out[n, 0], out[n, 1] = dx, side
+                    out[2 * n], out[2 * n + 1] = dx, side
                     n += 1
             elif _free(blocked, W, x, y + side) and not _free(blocked, W, x - dx, y + side):
-                out[n, 0], out[n, 1] = 0, side
-                out[n + 1, 0], out[n + 1, 1] = dx, side
+                out[2 * n], out[2 * n + 1] = 0, side
+                out[2 * n + 2], out[2 * n + 3] = dx, side
                 n += 2
     else:
         for side in (1, -1):
             if cut:
                 if not _free(blocked, W, x + side, y):
-                    out[n, 0], out[n, 1] = side, dy
+                    out[2 * n], out[2 * n + 1] = side, dy
                     n += 1
             elif _free(blocked, W, x + side, y) and not _free(blocked, W, x + side, y - dy):
-                out[n, 0], out[n, 1] = side, 0
-                out[n + 1, 0], out[n + 1, 1] = side, dy
+                out[2 * n], out[2 * n + 1] = side, 0
+                out[2 * n + 2], out[2 * n + 3] = side, dy
                 n += 2
     return n
 
@@ -359,18 +402,20 @@ def jps_kernel(  # type: ignore[no-untyped-def]
     a jump also stops on any target cell. Returns ``(settled, expanded)``.
     """
     n_t = targets.shape[0]
-    live = np.ones(n_t, dtype=np.bool_)
-    txs = targets % W
-    tys = targets // W
+    live, txs, tys = _target_xy(targets, W)
     remaining = n_t
-    dirs = np.empty((8, 2), dtype=np.int64)
+    dirs = np.empty(16, dtype=np.int64)
     hf = np.empty(1024, dtype=np.float64)
     hg = np.empty(1024, dtype=np.float64)
     hn = np.empty(1024, dtype=np.int64)
     seen[s] = gen
     g[s] = 0.0
     parent[s] = s
-    hf, hg, hn = _lpush(hf, hg, hn, 0, _many_h(H_OCTILE, s, W, txs, tys, live), 0.0, s)
+    hf[0], hg[0], hn[0] = (
+        _many_h(H_OCTILE, s, W, txs, tys, live),
+        0.0,
+        s,
+    )  # the first entry: no push to compile
     n = 1
     expanded = 0
     while n > 0:
@@ -392,27 +437,44 @@ def jps_kernel(  # type: ignore[no-untyped-def]
         dy = 1 if uy > py else (-1 if uy < py else 0)
         nd = _successor_dirs(blocked, W, ux, uy, dx, dy, cut, dirs)
         for k in range(nd):
-            j = _jump(blocked, W, ux, uy, dirs[k, 0], dirs[k, 1], goalmark, cut)
-            if j < 0 or closed[j] == gen:
+            ddx, ddy = dirs[2 * k], dirs[2 * k + 1]
+            level = -1
+            if n_t == 1 and ddx != 0 and ddy != 0:
+                gx, gy = txs[0] - ux, tys[0] - uy
+                if gx * ddx > 0 and gy * ddy > 0:
+                    level = abs(gx) if abs(gx) < abs(gy) else abs(gy)
+            steps = _jump(blocked, W, u, ddx, ddy, goalmark, cut, level)
+            if steps < 0:
                 continue
-            ng = gu + _h(H_OCTILE, j % W, j // W, ux, uy)
+            j = u + steps * (ddx + ddy * W)
+            if closed[j] == gen:
+                continue
+            # The same step costs as jps_plus_kernel (bit for bit), so ties break alike.
+            ng = gu + (SQRT2 * steps if ddx != 0 and ddy != 0 else float(steps))
             if seen[j] == gen and ng >= g[j]:
                 continue
             seen[j] = gen
             g[j] = ng
             parent[j] = u
-            hf, hg, hn = _lpush(hf, hg, hn, n, ng + _many_h(H_OCTILE, j, W, txs, tys, live), ng, j)
+            jx, jy = ux + ddx * steps, uy + ddy * steps
+            if n_t == 1:
+                hj = _h(H_OCTILE, jx, jy, txs[0], tys[0])
+            else:
+                hj = _many_hxy(H_OCTILE, jx, jy, txs, tys, live)
+            hf, hg, hn = _lpush(hf, hg, hn, n, ng + hj, ng, j)
             n += 1
     return n_t - remaining, expanded
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fill_segments(points, W):  # type: ignore[no-untyped-def]
     """Jump points -> every cell between them (each segment is straight or diagonal)."""
     n = 1
     for i in range(points.shape[0] - 1):
         a, b = points[i], points[i + 1]
-        n += max(abs(b % W - a % W), abs(b // W - a // W))
+        ddx = abs(b % W - a % W)
+        ddy = abs(b // W - a // W)
+        n += ddx if ddx > ddy else ddy
     out = np.empty(n, dtype=np.int64)
     out[0] = points[0]
     k = 1
@@ -420,12 +482,21 @@ def fill_segments(points, W):  # type: ignore[no-untyped-def]
         a, b = points[i], points[i + 1]
         ddx = b % W - a % W
         ddy = b // W - a // W
-        step = ((ddx > 0) - (ddx < 0)) + ((ddy > 0) - (ddy < 0)) * W
-        for _ in range(max(abs(ddx), abs(ddy))):
-            a += step
+        sx = 1 if ddx > 0 else (-1 if ddx < 0 else 0)
+        sy = 1 if ddy > 0 else (-1 if ddy < 0 else 0)
+        steps = ddx * sx if ddx * sx > ddy * sy else ddy * sy
+        for _ in range(steps):
+            a += sx + sy * W
             out[k] = a
             k += 1
     return out
+
+
+@njit(cache=True)
+def trace_jumps(parent, s, t, W):  # type: ignore[no-untyped-def]
+    """Every cell from ``s`` to ``t`` along the jump points' ``parent`` pointers (one kernel
+    for the two steps, so the default planner's first call compiles one function less)."""
+    return fill_segments(trace(parent, s, t), W)
 
 
 # -- validation of a move-by-move path ------------------------------------------------------
@@ -441,7 +512,7 @@ def check_path(blocked, enter, weighted, W, cells, conn8, cut, diag_cost):  # ty
         a, b = cells[i - 1], cells[i]
         ddx = b % W - a % W
         ddy = b // W - a // W
-        if blocked[b] or max(abs(ddx), abs(ddy)) != 1:
+        if blocked[b] or ddx < -1 or ddx > 1 or ddy < -1 or ddy > 1 or (ddx == 0 and ddy == 0):
             return i, INF
         if ddx != 0 and ddy != 0:
             if not conn8:
@@ -495,7 +566,7 @@ def line_of_sight(blocked, W, a, b, cut):  # type: ignore[no-untyped-def]
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _euclid(W, a, b):  # type: ignore[no-untyped-def]
     dx = float(a % W - b % W)
     dy = float(a // W - b // W)
@@ -514,7 +585,11 @@ def theta_kernel(  # type: ignore[no-untyped-def]
     seen[s] = gen
     g[s] = 0.0
     parent[s] = s
-    hf, hg, hn = _lpush(hf, hg, hn, 0, _h(H_EUCLID, s % W, s // W, tx, ty), 0.0, s)
+    hf[0], hg[0], hn[0] = (
+        _h(H_EUCLID, s % W, s // W, tx, ty),
+        0.0,
+        s,
+    )  # the first entry: no push to compile
     n = 1
     expanded = 0
     while n > 0:
@@ -560,7 +635,7 @@ def theta_kernel(  # type: ignore[no-untyped-def]
 H_SCALE = 1.0 - 1e-9
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _kless(a, b, k1, k2):  # type: ignore[no-untyped-def]
     return k1[a] < k1[b] or (k1[a] == k1[b] and k2[a] < k2[b])
 
@@ -697,9 +772,11 @@ def dstar_compute_shortest_path(  # type: ignore[no-untyped-def]
                 if s == s_goal or blocked[s]:
                     continue
                 c = _cost(blocked, enter, W, s, k, off, ox, oy, base, cut)
+                # UpdateVertex only where rhs fell: elsewhere g and rhs are as they were, and
+                # every inconsistent vertex is already queued (most of a first search's calls).
                 if c < INF and c + g[u] < rhs[s]:
                     rhs[s] = c + g[u]
-                dstar_update_vertex(s, g, rhs, heap, pos, k1, k2, size, s_start, km, hmode, W)
+                    dstar_update_vertex(s, g, rhs, heap, pos, k1, k2, size, s_start, km, hmode, W)
         else:
             g_old = g[u]
             g[u] = INF
@@ -712,9 +789,12 @@ def dstar_compute_shortest_path(  # type: ignore[no-untyped-def]
                     if blocked[s]:
                         continue
                     c = _cost(blocked, enter, W, s, k, off, ox, oy, base, cut)
-                if s != s_goal and (s == u or rhs[s] == c + g_old):
+                recomputed = s != s_goal and (s == u or rhs[s] == c + g_old)
+                if recomputed:
                     rhs[s] = dstar_rhs(blocked, enter, W, s, off, ox, oy, base, nmoves, cut, g)
-                dstar_update_vertex(s, g, rhs, heap, pos, k1, k2, size, s_start, km, hmode, W)
+                # As above: a vertex whose rhs was not recomputed kept its g and rhs.
+                if recomputed or s == u:
+                    dstar_update_vertex(s, g, rhs, heap, pos, k1, k2, size, s_start, km, hmode, W)
     return expanded
 
 
@@ -757,9 +837,11 @@ def dstar_path(blocked, enter, W, s_start, s_goal, off, ox, oy, base, nmoves, cu
 # points"). Directions are indexed as ``DIRS``.
 
 DIRS = ((1, 0), (0, 1), (-1, 0), (0, -1), (1, 1), (-1, 1), (-1, -1), (1, -1))
+# The index in DIRS of (dx, dy), at (dy + 1) * 3 + dx + 1.
+DIR_INDEX = (6, 3, 7, 2, -1, 0, 5, 1, 4)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _forced(blocked, v, st, sd):  # type: ignore[no-untyped-def]
     return (not blocked[v + sd] and blocked[v + sd - st]) or (
         not blocked[v - sd] and blocked[v - sd - st]
@@ -816,14 +898,18 @@ def jps_plus_table(blocked, W, H):  # type: ignore[no-untyped-def]
 def jps_plus_kernel(blocked, dist, W, s, t, g, seen, closed, parent, gen):  # type: ignore[no-untyped-def]
     """JPS+ from ``s`` to ``t`` (no corner cutting); ``(found, expanded)`` as jps_kernel."""
     tx, ty = t % W, t // W
-    dirs = np.empty((8, 2), dtype=np.int64)
+    dirs = np.empty(16, dtype=np.int64)
     hf = np.empty(1024, dtype=np.float64)
     hg = np.empty(1024, dtype=np.float64)
     hn = np.empty(1024, dtype=np.int64)
     seen[s] = gen
     g[s] = 0.0
     parent[s] = s
-    hf, hg, hn = _lpush(hf, hg, hn, 0, _h(H_OCTILE, s % W, s // W, tx, ty), 0.0, s)
+    hf[0], hg[0], hn[0] = (
+        _h(H_OCTILE, s % W, s // W, tx, ty),
+        0.0,
+        s,
+    )  # the first entry: no push to compile
     n = 1
     expanded = 0
     while n > 0:
@@ -843,8 +929,8 @@ def jps_plus_kernel(blocked, dist, W, s, t, g, seen, closed, parent, gen):  # ty
         nd = _successor_dirs(blocked, W, ux, uy, pdx, pdy, False, dirs)
         gx, gy = tx - ux, ty - uy
         for k in range(nd):
-            dx, dy = dirs[k, 0], dirs[k, 1]
-            d = _dir_index(dx, dy)
+            dx, dy = dirs[2 * k], dirs[2 * k + 1]
+            d = DIR_INDEX[(dy + 1) * 3 + dx + 1]
             jd = dist[d, u]
             reach = abs(jd)
             j = -1
@@ -862,7 +948,7 @@ def jps_plus_kernel(blocked, dist, W, s, t, g, seen, closed, parent, gen):  # ty
                     continue
                 step_cost = float(steps)
             else:
-                m = min(abs(gx), abs(gy))
+                m = abs(gx) if abs(gx) < abs(gy) else abs(gy)
                 if gx * dx > 0 and gy * dy > 0 and m <= reach:
                     steps = m
                 elif jd > 0:
@@ -879,14 +965,7 @@ def jps_plus_kernel(blocked, dist, W, s, t, g, seen, closed, parent, gen):  # ty
             seen[j] = gen
             g[j] = ng
             parent[j] = u
-            hf, hg, hn = _lpush(hf, hg, hn, n, ng + _h(H_OCTILE, j % W, j // W, tx, ty), ng, j)
+            hj = _h(H_OCTILE, ux + dx * steps, uy + dy * steps, tx, ty)
+            hf, hg, hn = _lpush(hf, hg, hn, n, ng + hj, ng, j)
             n += 1
     return False, expanded
-
-
-@njit(cache=True)
-def _dir_index(dx, dy):  # type: ignore[no-untyped-def]
-    for i in range(8):
-        if DIRS[i][0] == dx and DIRS[i][1] == dy:
-            return i
-    return -1
