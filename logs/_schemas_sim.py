@@ -130,7 +130,7 @@ FAIL = _request(
     "fail", "Fail sensor nodes (they drop their tokens).", {"cells": _SOME_CELLS}, ["cells"]
 )
 
-CMD_ERROR_KINDS = ("bad_request", "out_of_grid", "no_fuel")
+CMD_ERROR_CODES = ("bad_request", "out_of_grid", "no_fuel")
 
 CMD_REPLY: dict[str, Any] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
@@ -149,10 +149,10 @@ CMD_REPLY: dict[str, Any] = {
         "result": {"type": "object"},
         "error": {
             "type": "object",
-            "required": ["kind", "message"],
+            "required": ["code", "message"],
             "additionalProperties": False,
             "properties": {
-                "kind": {"enum": list(CMD_ERROR_KINDS)},
+                "code": {"enum": list(CMD_ERROR_CODES)},
                 "message": {"type": "string"},
             },
         },

@@ -340,16 +340,18 @@ class SimProcess:
         key = self._key(f"sim/cmd/{verb}")
         try:
             if query.payload is None:
-                raise CommandError(verb=verb, kind="bad_request", reason="the request is empty")
+                raise CommandError(verb=verb, code="bad_request", reason="the request is empty")
             try:
                 request = logs.decode(f"sim/cmd/{verb}", query.payload.to_bytes())
             except logs.PayloadError as exc:
-                raise CommandError(verb=verb, kind="bad_request", reason=exc.reason) from None
+                raise CommandError(verb=verb, code="bad_request", reason=exc.reason) from None
             result = self.command(verb, request)
         except CommandError as exc:
-            self.bad_payloads += exc.kind == "bad_request"
-            body = {"kind": exc.kind, "message": str(exc)}
-            query.reply_err(self._reply(verb, ok=False, error=body))
+            self.bad_payloads += exc.code == "bad_request"
+            # Ground control's convention (gcs/cmd): a normal reply that says ok false, so a
+            # client reads every answer the same way and an error reply means transport trouble.
+            body = {"code": exc.code, "message": str(exc)}
+            query.reply(key, self._reply(verb, ok=False, error=body))
             return
         query.reply(key, self._reply(verb, ok=True, result=result))
 
@@ -380,7 +382,7 @@ class SimProcess:
             self.network.fail_index(idx)
             self._update_tokens()
             return {"failed": before - self.network.alive_count()}
-        raise CommandError(verb=verb, kind="bad_request", reason=f"unknown verb {verb!r}")
+        raise CommandError(verb=verb, code="bad_request", reason=f"unknown verb {verb!r}")
 
     # -- outputs ---------------------------------------------------------------------------
 

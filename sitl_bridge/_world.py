@@ -28,7 +28,7 @@ import numpy.typing as npt
 from sitl_bridge._fire import BURNING, NO_FUEL, Fire, FireParams, Wind
 from sitl_bridge._terrain import Terrain
 
-CommandKind = str
+CommandCode = str
 
 
 class WorldError(Exception):
@@ -36,9 +36,9 @@ class WorldError(Exception):
 
 
 class CommandError(WorldError):
-    def __init__(self, *, verb: str, kind: CommandKind, reason: str) -> None:
-        self.verb, self.kind, self.reason = verb, kind, reason
-        super().__init__(f"{verb} refused ({kind}): {reason}")
+    def __init__(self, *, verb: str, code: CommandCode, reason: str) -> None:
+        self.verb, self.code, self.reason = verb, code, reason
+        super().__init__(f"{verb} refused ({code}): {reason}")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -140,12 +140,12 @@ class World:
             arr = np.asarray(cells, dtype=np.float64)
         except (TypeError, ValueError):
             raise CommandError(
-                verb=verb, kind="bad_request", reason="cells must be [x, y] pairs"
+                verb=verb, code="bad_request", reason="cells must be [x, y] pairs"
             ) from None
         if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] == 0:
-            raise CommandError(verb=verb, kind="bad_request", reason="cells must be [x, y] pairs")
+            raise CommandError(verb=verb, code="bad_request", reason="cells must be [x, y] pairs")
         if not np.all(arr == np.round(arr)):
-            raise CommandError(verb=verb, kind="bad_request", reason="cells must be integers")
+            raise CommandError(verb=verb, code="bad_request", reason="cells must be integers")
         out = arr.astype(np.intp)
         bad = (out[:, 0] < 0) | (out[:, 0] >= self.width) | (out[:, 1] < 0)
         bad |= out[:, 1] >= self.height
@@ -153,7 +153,7 @@ class World:
             x, y = out[bad][0]
             raise CommandError(
                 verb=verb,
-                kind="out_of_grid",
+                code="out_of_grid",
                 reason=f"cell {x},{y} is outside the {self.width} x {self.height} grid",
             )
         return out
@@ -162,7 +162,7 @@ class World:
         """Set cells on fire; every cell must be on the grid and at least one must hold fuel."""
         arr = self.check_cells("ignite", cells)
         if not (self.fire.state[arr[:, 1], arr[:, 0]] != NO_FUEL).any():
-            raise CommandError(verb="ignite", kind="no_fuel", reason="no fuel at those cells")
+            raise CommandError(verb="ignite", code="no_fuel", reason="no fuel at those cells")
         return self.fire.ignite(arr)
 
     def block(self, cells: Any, *, firebreak: bool = False) -> int:
@@ -184,7 +184,7 @@ class World:
         try:
             wind = Wind(speed_m_s=float(speed_m_s), from_deg=float(from_deg) % 360.0)
         except (TypeError, ValueError) as exc:
-            raise CommandError(verb="wind", kind="bad_request", reason=str(exc)) from None
+            raise CommandError(verb="wind", code="bad_request", reason=str(exc)) from None
         self.fire.set_wind(wind)
         return wind
 

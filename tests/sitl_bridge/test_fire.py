@@ -196,12 +196,18 @@ def test_bad_parameters_and_commands_are_refused() -> None:
     world = World.create(_terrain(5, 5), seed=0)
     with pytest.raises(CommandError) as err:
         world.ignite([(5, 0)])
-    assert err.value.kind == "out_of_grid"
+    assert err.value.code == "out_of_grid"
     with pytest.raises(CommandError) as err:
         world.ignite([(1.5, 0)])
-    assert err.value.kind == "bad_request"
+    assert err.value.code == "bad_request"
     world.block([[2, 2]], firebreak=True)
     with pytest.raises(CommandError) as err:
         world.ignite([(2, 2)])
-    assert err.value.kind == "no_fuel"
+    assert err.value.code == "no_fuel"
+    with pytest.raises(CommandError) as err:
+        world.set_wind("fast", 0)
+    assert err.value.code == "bad_request"
+    with pytest.raises(CommandError) as err:
+        world.block([[1, 2, 3]])
+    assert err.value.code == "bad_request"
     assert world.fire.burning_count() == 0

@@ -59,9 +59,9 @@ class Running:
         )
         assert len(replies) == 1
         reply = replies[0]
-        ok = reply.ok is not None
-        data = (reply.ok if ok else reply.err).payload.to_bytes()
-        return ok, logs.decode(f"sim/cmd/{verb}/reply", data)
+        assert reply.ok is not None  # refusals too are normal replies, saying ok false
+        data = logs.decode(f"sim/cmd/{verb}/reply", reply.ok.payload.to_bytes())
+        return bool(data["ok"]), data
 
 
 @contextmanager
@@ -304,7 +304,7 @@ def test_drill_commands_reply_with_results_or_typed_errors() -> None:
         assert ok
         assert reply["result"]["blocked"] == 2
         # Bad requests: typed errors, nothing changed.
-        for verb, body, kind in (
+        for verb, body, code in (
             ("ignite", {"version": 1, "cells": [[12, 0]]}, "out_of_grid"),
             ("ignite", {"version": 1, "cells": [[8, 8]]}, "no_fuel"),
             ("ignite", b"{not json", "bad_request"),
@@ -313,7 +313,7 @@ def test_drill_commands_reply_with_results_or_typed_errors() -> None:
         ):
             ok, reply = run.ask(verb, body)
             assert not ok, verb
-            assert reply["error"]["kind"] == kind, reply
+            assert reply["error"]["code"] == code, reply
         run.stop.set()
         run.finish()
     assert run.sim.world.fire.wind.speed_m_s == 6.5
