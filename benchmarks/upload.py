@@ -32,9 +32,16 @@ import sys
 import time
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
-from gcs.link import MavsdkMissionRaw, connect
-from missions import Cmd, Frame, ItemInt, MissionItem, MissionType, to_item_int
+# Run as a script, benchmarks/ is first on the path, and its planners.py would shadow the
+# planners package: the repository root takes its place.
+_HERE = Path(__file__).resolve().parent
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+sys.path.insert(0, str(_HERE.parent))
+
+from gcs.link import MavsdkMissionRaw, connect  # noqa: E402 (after the path fix)
+from missions import Cmd, Frame, ItemInt, MissionItem, MissionType, to_item_int  # noqa: E402
 
 HOME = (-35.363261, 149.165230)
 SIZES = (10, 100, 500)

@@ -4,10 +4,14 @@ A :class:`Link` sends and receives pymavlink messages. :class:`MavlinkLink` is t
 (TCP, UDP or serial); :class:`FakeLink` is an in-memory pair for tests that still packs and
 parses every message as MAVLink 2 bytes, so a test exercises the same encoding as the wire.
 
-Blocking calls stay at the edge (STYLE rule 8): a :class:`MavlinkLink` has one reader thread
-running the blocking ``recv``; it parses the bytes and hands each message to the event loop
-with ``loop.call_soon_threadsafe(queue.put_nowait, msg)``. Sending happens on the loop (a
-datagram, or a short ``sendall`` on a local socket).
+Sockets are read by the event loop itself (asyncio transports): the bytes of a vehicle's
+MISSION_REQUEST are parsed, answered and the reply handed to the kernel in one wake-up of one
+thread. A reader thread that blocks in ``recv`` and passes each message on with
+``loop.call_soon_threadsafe`` (STYLE rule 8) costs a second wake-up per message, of a second
+thread that must take the GIL back; on a clean link that hop was most of the client's share of
+a mission upload's round trip, and on a loaded machine each wake-up waits for a core (see
+``BENCHMARKS.md``, "Mission upload"). A serial port has no socket the loop can watch portably,
+so it keeps the reader thread, which is what rule 8 is for: the blocking call stays at the edge.
 """
 
 from __future__ import annotations
@@ -15,8 +19,8 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import random
-import socket
 import threading
+from collections.abc import Callable
 from types import TracebackType
 from typing import Any, Protocol, Self
 
@@ -25,8 +29,18 @@ from gcs.link._codec import GCS_COMPONENT_ID, GCS_SYSTEM_ID, Message, new_mavlin
 from gcs.link._connection import Connection, parse_connection
 from logs import enable_signing, refresh_signing_clock
 
-_READ_TIMEOUT_S = 0.2  # how often the reader thread looks at the stop flag
+_READ_TIMEOUT_S = 0.2  # how often the serial reader thread looks at the stop flag
 _RECONNECT_S = 0.5
+_CONNECT_TIMEOUT_S = 5.0
+_RECONNECT_TIMEOUT_S = 1.0
+# A vehicle that stops reading: beyond this much unsent data, frames are dropped and counted
+# (as a blocking send that timed out used to drop them) instead of piling up without bound.
+MAX_WRITE_BUFFER_BYTES = 256 * 1024
+
+
+Receiver = Callable[[Message | None], None]
+"""Called on the loop thread with each message received, and with ``None`` once the link
+closes. It must not raise."""
 
 
 class Link(Protocol):
@@ -41,6 +55,11 @@ class Link(Protocol):
 
     async def recv(self) -> Message: ...
 
+    def set_receiver(self, receiver: Receiver | None) -> None:
+        """Hand every message from now on to ``receiver`` instead of :meth:`recv` (those
+        already waiting first); ``None`` goes back to :meth:`recv`."""
+        ...
+
     def close(self) -> None: ...
 
 
@@ -51,11 +70,96 @@ class _Closed:
 _CLOSED = _Closed()
 
 
+class _Inbox:
+    """Where a link's received messages go: the queue :meth:`get` reads, or the receiver.
+
+    A receiver is called as each message is parsed, in the same loop callback that read the
+    bytes (``defer=False``, a socket's), or from a loop callback of its own (``defer=True``:
+    a :class:`FakeLink` delivers inside its peer's ``send``, where a reply sent at once would
+    re-enter the sender).
+    """
+
+    def __init__(self, name: str, *, defer: bool) -> None:
+        self._name = name
+        self._defer = defer
+        self._queue: asyncio.Queue[Message | _Closed] = asyncio.Queue()
+        self._receiver: Receiver | None = None
+        self._loop: asyncio.AbstractEventLoop | None = None
+
+    def put(self, msg: Message) -> None:
+        receiver = self._receiver
+        if receiver is None:
+            self._queue.put_nowait(msg)
+        elif self._defer and self._loop is not None:
+            self._loop.call_soon(receiver, msg)
+        else:
+            receiver(msg)
+
+    def close(self) -> None:
+        self._queue.put_nowait(_CLOSED)
+        receiver = self._receiver
+        if receiver is not None:
+            if self._defer and self._loop is not None:
+                self._loop.call_soon(receiver, None)
+            else:
+                receiver(None)
+
+    def set_receiver(self, receiver: Receiver | None) -> None:
+        self._receiver = receiver
+        if receiver is None:
+            return
+        self._loop = asyncio.get_running_loop()
+        while not self._queue.empty():
+            msg = self._queue.get_nowait()
+            if isinstance(msg, _Closed):
+                self._queue.put_nowait(msg)  # recv() keeps failing
+                receiver(None)
+                return
+            receiver(msg)
+
+    async def get(self) -> Message:
+        msg = await self._queue.get()
+        if isinstance(msg, _Closed):
+            self._queue.put_nowait(msg)  # wake any other waiter too
+            raise LinkError(connection=self._name, reason="the link is closed")
+        return msg
+
+
+class _Stream(asyncio.Protocol):
+    """The TCP connection's callbacks, on the loop thread."""
+
+    def __init__(self, link: MavlinkLink) -> None:
+        self._link = link
+
+    def data_received(self, data: bytes) -> None:
+        self._link._received(data)
+
+    def connection_lost(self, exc: Exception | None) -> None:
+        self._link._lost(self)
+
+
+class _Datagrams(asyncio.DatagramProtocol):
+    """The UDP socket's callbacks, on the loop thread."""
+
+    def __init__(self, link: MavlinkLink) -> None:
+        self._link = link
+
+    def datagram_received(self, data: bytes, addr: tuple[str | Any, int]) -> None:
+        if self._link.connection.kind == "udpin":
+            self._link._peer = addr  # answer whoever spoke last, as pymavlink's udpin does
+        self._link._received(data)
+
+    def error_received(self, exc: Exception) -> None:
+        # ICMP port unreachable for a udpout vehicle that is not up yet: keep sending.
+        pass
+
+
 class MavlinkLink:
     """A link over a TCP, UDP or serial connection (see :func:`parse_connection`).
 
     Use as a context manager: ``async with MavlinkLink("tcp:127.0.0.1:5760") as link``.
-    A TCP link reconnects by itself when the vehicle drops the connection.
+    A TCP link reconnects by itself when the vehicle drops the connection. The link belongs to
+    the loop it was opened on: send, recv and close it there.
     """
 
     def __init__(
@@ -69,41 +173,63 @@ class MavlinkLink:
         self.connection: Connection = parse_connection(connection)
         self._mav = new_mavlink(system=system, component=component)
         self._parser = new_mavlink(system=system, component=component)
+        self._signed = signing_key is not None
         self.frames_refused: dict[str, int] = {}  # by reason, when signing is on
         if signing_key is not None:
             # With a key, only the vehicle's correctly signed, fresh frames are telemetry:
             # unsigned, badly signed and replayed frames are dropped and counted.
             enable_signing(self._mav, signing_key)
             enable_signing(self._parser, signing_key, on_reject=self._refused)
-        self._queue: asyncio.Queue[Message | _Closed] = asyncio.Queue()
+        self._inbox = _Inbox(self.connection.text, defer=False)
         self._loop: asyncio.AbstractEventLoop | None = None
+        self._transport: asyncio.BaseTransport | None = None  # None while TCP reconnects
+        self._stream: _Stream | None = None  # the TCP connection now in use
+        self._reconnecting: asyncio.Task[None] | None = None
+        self._peer: tuple[str | Any, int] | None = None  # where UDP frames go
+        # Serial only: the reader thread and its stop flag.
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        self._sock: socket.socket | None = None
         self._serial: Any = None
-        self._peer: tuple[str, int] | None = None  # where UDP frames go
-        self._lock = threading.Lock()  # guards _sock between the reader (reconnects) and send
         self._closed = False
         self.bytes_sent = 0
         self.bytes_received = 0
-        self.frames_dropped = 0  # sends while the link was down
+        self.frames_dropped = 0  # sends while the link was down (or the vehicle not reading)
 
     @property
     def name(self) -> str:
         return self.connection.text
 
     def _refused(self, reason: str) -> None:
-        # The reader thread; a dict update under the GIL, read by tests and status.
         self.frames_refused[reason] = self.frames_refused.get(reason, 0) + 1
 
     async def open(self) -> Self:
-        """Open the connection and start the reader thread; raises :class:`LinkError`."""
-        self._loop = asyncio.get_running_loop()
-        await asyncio.to_thread(self._open_blocking)
-        self._thread = threading.Thread(
-            target=self._read_forever, name=f"mavlink-reader {self.name}", daemon=True
-        )
-        self._thread.start()
+        """Open the connection (and, for serial, start the reader thread); raises
+        :class:`LinkError`."""
+        self._loop = loop = asyncio.get_running_loop()
+        c = self.connection
+        try:
+            if c.kind == "tcp":
+                async with asyncio.timeout(_CONNECT_TIMEOUT_S):
+                    await self._connect_tcp()
+            elif c.kind == "udpin":
+                self._transport, _ = await loop.create_datagram_endpoint(
+                    lambda: _Datagrams(self), local_addr=(c.host, c.port)
+                )
+            elif c.kind == "udpout":
+                self._transport, _ = await loop.create_datagram_endpoint(
+                    lambda: _Datagrams(self),
+                    local_addr=("127.0.0.1" if c.host == "127.0.0.1" else "0.0.0.0", 0),
+                )
+                self._peer = (c.host, c.port)
+            else:
+                await asyncio.to_thread(self._open_serial)
+                self._thread = threading.Thread(
+                    target=self._read_serial, name=f"mavlink-reader {self.name}", daemon=True
+                )
+                self._thread.start()
+        except (OSError, ValueError, TimeoutError) as exc:
+            reason = str(exc) or f"no connection within {_CONNECT_TIMEOUT_S:g} s"
+            raise LinkError(connection=c.text, reason=reason) from None
         return self
 
     async def __aenter__(self) -> Self:
@@ -115,157 +241,166 @@ class MavlinkLink:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        await asyncio.to_thread(self.close)
+        if self._thread is not None:
+            await asyncio.to_thread(self.close)  # joins the serial reader thread
+        else:
+            self.close()
+        # Let the transport's connection_lost run before the loop may close.
+        await asyncio.sleep(0)
 
-    def _open_blocking(self) -> None:
+    # -- sockets: the loop reads -------------------------------------------------------------
+
+    async def _connect_tcp(self) -> None:
+        assert self._loop is not None
         c = self.connection
-        try:
-            if c.kind == "tcp":
-                self._sock = socket.create_connection((c.host, c.port), timeout=5.0)
-                self._sock.settimeout(_READ_TIMEOUT_S)
-                self._sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            elif c.kind == "udpin":
-                self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-                self._sock.bind((c.host, c.port))
-                self._sock.settimeout(_READ_TIMEOUT_S)
-            elif c.kind == "udpout":
-                self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-                self._sock.bind(("127.0.0.1" if c.host == "127.0.0.1" else "", 0))
-                self._sock.settimeout(_READ_TIMEOUT_S)
-                self._peer = (c.host, c.port)
-            else:
-                import serial
-
-                self._serial = serial.Serial(c.device, c.baud, timeout=_READ_TIMEOUT_S)
-        except (OSError, ValueError) as exc:
-            raise LinkError(connection=c.text, reason=str(exc)) from None
-
-    # -- the reader thread ---------------------------------------------------------------------
-
-    def _read_forever(self) -> None:
-        while not self._stop.is_set():
-            data = self._read_once()
-            if data:
-                self.bytes_received += len(data)
-                self._deliver(data)
-
-    def _read_once(self) -> bytes:
-        c = self.connection
-        try:
-            if self._serial is not None:
-                # read(n) would wait for n bytes or the timeout: take one, then what is there.
-                first = self._serial.read(1)
-                return bytes(first + self._serial.read(self._serial.in_waiting)) if first else b""
-            sock = self._sock
-            if sock is None:
-                self._reconnect()
-                return b""
-            if c.kind == "tcp":
-                data = sock.recv(65536)
-                if not data:
-                    self._drop_tcp()
-                return data
-            data, addr = sock.recvfrom(65536)
-            if c.kind == "udpin":
-                self._peer = addr  # answer whoever spoke last, as pymavlink's udpin does
-            return data
-        except TimeoutError:
-            return b""
-        except OSError:
-            if self._stop.is_set():
-                return b""
-            if c.kind == "tcp":
-                self._drop_tcp()
-            else:
-                self._stop.wait(_READ_TIMEOUT_S)
-            return b""
-
-    def _drop_tcp(self) -> None:
-        with self._lock:
-            if self._sock is not None:
-                self._sock.close()
-            self._sock = None
-
-    def _reconnect(self) -> None:
-        if self._stop.wait(_RECONNECT_S):
+        # asyncio's TCP transports set TCP_NODELAY: each frame goes out as it is written.
+        transport, stream = await self._loop.create_connection(
+            lambda: _Stream(self), c.host, c.port
+        )
+        if self._closed:
+            transport.close()
             return
-        c = self.connection
-        try:
-            sock = socket.create_connection((c.host, c.port), timeout=1.0)
-        except OSError:
-            return
-        sock.settimeout(_READ_TIMEOUT_S)
-        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        with self._lock:
-            self._sock = sock
+        self._transport, self._stream = transport, stream
 
-    def _deliver(self, data: bytes) -> None:
+    def _lost(self, stream: _Stream) -> None:
+        if stream is not self._stream:
+            return
+        self._transport, self._stream = None, None
+        if not self._closed and self._loop is not None and not self._loop.is_closed():
+            self._reconnecting = self._loop.create_task(self._reconnect())
+
+    async def _reconnect(self) -> None:
+        while not self._closed:
+            await asyncio.sleep(_RECONNECT_S)
+            try:
+                async with asyncio.timeout(_RECONNECT_TIMEOUT_S):
+                    await self._connect_tcp()
+                return
+            except (OSError, TimeoutError):
+                continue
+
+    def _received(self, data: bytes) -> None:
+        self.bytes_received += len(data)
+        for msg in self._parse(data):
+            self._inbox.put(msg)
+
+    def _parse(self, data: bytes) -> list[Message]:
         try:
             msgs = self._parser.parse_buffer(data) or []
         except Exception:  # pymavlink raises its bare MAVError on a frame it cannot decode
-            return
-        loop = self._loop
-        if loop is None or loop.is_closed():
-            return
-        for msg in msgs:
-            if msg.get_type() == "BAD_DATA":
+            return []
+        return [msg for msg in msgs if msg.get_type() != "BAD_DATA"]
+
+    # -- serial: the reader thread -------------------------------------------------------------
+
+    def _open_serial(self) -> None:
+        import serial
+
+        c = self.connection
+        self._serial = serial.Serial(c.device, c.baud, timeout=_READ_TIMEOUT_S)
+
+    def _read_serial(self) -> None:
+        port = self._serial
+        while not self._stop.is_set():
+            try:
+                # read(n) would wait for n bytes or the timeout: take one, then what is there.
+                first = port.read(1)
+                data = bytes(first + port.read(port.in_waiting)) if first else b""
+            except (OSError, ValueError):  # the port went away, or closed under us
+                if self._stop.wait(_READ_TIMEOUT_S):
+                    return
                 continue
-            with contextlib.suppress(RuntimeError):  # the loop closed under us
-                loop.call_soon_threadsafe(self._queue.put_nowait, msg)
+            if not data:
+                continue
+            self.bytes_received += len(data)
+            msgs = self._parse(data)
+            loop = self._loop
+            if loop is None or loop.is_closed():
+                return
+            for msg in msgs:
+                with contextlib.suppress(RuntimeError):  # the loop closed under us
+                    loop.call_soon_threadsafe(self._inbox.put, msg)
 
     # -- the loop side -------------------------------------------------------------------------
 
     def send(self, msg: Message) -> bytes:
-        refresh_signing_clock(self._mav)
+        if self._signed:
+            refresh_signing_clock(self._mav)
         buf = bytes(msg.pack(self._mav))
         self._mav.seq = (self._mav.seq + 1) % 256
-        try:
-            if self._serial is not None:
+        if self._serial is not None:
+            try:
                 self._serial.write(buf)
+            except (OSError, ValueError):
+                self.frames_dropped += 1
+                return buf
+        else:
+            transport = self._transport
+            if (
+                transport is None
+                or transport.is_closing()
+                or (self.connection.kind != "tcp" and self._peer is None)
+            ):
+                self.frames_dropped += 1
+                return buf
+            if self.connection.kind == "tcp":
+                assert isinstance(transport, asyncio.WriteTransport)
+                if transport.get_write_buffer_size() > MAX_WRITE_BUFFER_BYTES:
+                    self.frames_dropped += 1
+                    return buf
+                transport.write(buf)
             else:
-                with self._lock:
-                    sock = self._sock
-                    if sock is None or (self.connection.kind != "tcp" and self._peer is None):
-                        self.frames_dropped += 1
-                        return buf
-                    if self.connection.kind == "tcp":
-                        sock.sendall(buf)
-                    else:
-                        assert self._peer is not None
-                        sock.sendto(buf, self._peer)
-        except OSError:
-            self.frames_dropped += 1
-            return buf
+                # asyncio's datagram transport is not a DatagramTransport subclass in 3.11.
+                transport.sendto(buf, self._peer)  # type: ignore[attr-defined]
         self.bytes_sent += len(buf)
         return buf
 
     async def recv(self) -> Message:
         if self._closed:
             raise LinkError(connection=self.name, reason="the link is closed")
-        msg = await self._queue.get()
-        if isinstance(msg, _Closed):
-            self._queue.put_nowait(msg)  # wake any other waiter too
-            raise LinkError(connection=self.name, reason="the link is closed")
-        return msg
+        return await self._inbox.get()
+
+    def set_receiver(self, receiver: Receiver | None) -> None:
+        self._inbox.set_receiver(receiver)
 
     def close(self) -> None:
-        """Stop the reader and close the connection. Safe to call more than once."""
+        """Stop reading and close the connection. Safe to call more than once."""
         if self._closed:
             return
         self._closed = True
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
-        with self._lock:
-            if self._sock is not None:
-                self._sock.close()
-                self._sock = None
-        if self._serial is not None:
-            self._serial.close()
         loop = self._loop
         if loop is not None and not loop.is_closed():
+            # Transports belong to their loop: closed there, whichever thread calls this.
+            try:
+                here = asyncio.get_running_loop()
+            except RuntimeError:
+                here = None
+            if here is loop:
+                self._close_sockets()
+            else:
+                with contextlib.suppress(RuntimeError):
+                    loop.call_soon_threadsafe(self._close_sockets)
+        self._stop.set()
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout=2.0)
+        if self._serial is not None:
+            self._serial.close()
+        if loop is not None and not loop.is_closed():
             with contextlib.suppress(RuntimeError):
-                loop.call_soon_threadsafe(self._queue.put_nowait, _CLOSED)
+                loop.call_soon_threadsafe(self._inbox.close)
+
+    def _close_sockets(self) -> None:
+        if self._reconnecting is not None:
+            self._reconnecting.cancel()
+        transport = self._transport
+        if transport is not None:
+            self._transport, self._stream = None, None
+            if isinstance(transport, asyncio.WriteTransport) and transport.get_write_buffer_size():
+                # A backlog means the vehicle stopped reading: close() would wait for it to
+                # drain (and keep the socket open past the loop); drop it.
+                transport.abort()
+            else:
+                transport.close()
 
 
 class FakeLink:
@@ -288,7 +423,7 @@ class FakeLink:
         self._name = name
         self._mav = new_mavlink(system=system, component=component)
         self._parser = new_mavlink(system=system, component=component)
-        self._queue: asyncio.Queue[Message | _Closed] = asyncio.Queue()
+        self._inbox = _Inbox(name, defer=True)
         self._peer: FakeLink | None = None
         self._loss, self._duplicate = loss, duplicate
         self._rng = rng if rng is not None else random.Random(0)
@@ -346,19 +481,18 @@ class FakeLink:
         copies = 2 if self._rng.random() < self._duplicate else 1
         for _ in range(copies):
             for parsed in peer._parser.parse_buffer(buf) or []:
-                peer._queue.put_nowait(parsed)
+                peer._inbox.put(parsed)
         return buf
 
     async def recv(self) -> Message:
         if self._closed:
             raise LinkError(connection=self.name, reason="the link is closed")
-        msg = await self._queue.get()
-        if isinstance(msg, _Closed):
-            self._queue.put_nowait(msg)
-            raise LinkError(connection=self.name, reason="the link is closed")
-        return msg
+        return await self._inbox.get()
+
+    def set_receiver(self, receiver: Receiver | None) -> None:
+        self._inbox.set_receiver(receiver)
 
     def close(self) -> None:
         if not self._closed:
             self._closed = True
-            self._queue.put_nowait(_CLOSED)
+            self._inbox.close()

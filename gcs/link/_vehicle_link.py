@@ -276,24 +276,42 @@ class MavlinkVehicle:
     # -- the tasks -----------------------------------------------------------------------------
 
     async def _receive(self) -> None:
+        """Take every message as the link parses it (no queue, no task switch between the
+        bytes arriving and a mission transfer's reply going out), until the link closes."""
         loop = asyncio.get_running_loop()
-        while True:
-            try:
-                msg = await self.link.recv()
-            except LinkError:
+        ended: asyncio.Future[None] = loop.create_future()
+
+        def receive(msg: Message | None) -> None:
+            if ended.done():
                 return
-            src = msg.get_srcSystem()
-            if self._on_frame is not None:
-                self._on_frame("rx", src, bytes(msg.get_msgbuf()))
-            if self._sysid is None and self._is_autopilot_heartbeat(msg):
-                self._sysid, self._compid = src, msg.get_srcComponent()
-            if src != self._sysid:
-                continue
-            self._track(msg, loop.time())
-            for handler in list(self._handlers):
-                handler(msg)
-            for queue in self._subs:
-                queue.put_nowait(msg)
+            if msg is None:
+                ended.set_result(None)
+                return
+            try:
+                self._dispatch(msg, loop.time())
+            except Exception as exc:  # fails the task group, as a failing task would
+                ended.set_exception(exc)
+
+        self.link.set_receiver(receive)
+        try:
+            await ended
+        finally:
+            self.link.set_receiver(None)
+
+    def _dispatch(self, msg: Message, now: float) -> None:
+        src = msg.get_srcSystem()
+        if self._on_frame is not None:
+            self._on_frame("rx", src, bytes(msg.get_msgbuf()))
+        if self._sysid is None and self._is_autopilot_heartbeat(msg):
+            self._sysid, self._compid = src, msg.get_srcComponent()
+        if src != self._sysid:
+            return
+        # A running transfer first: its reply goes out before the bookkeeping is done.
+        for handler in list(self._handlers):
+            handler(msg)
+        self._track(msg, now)
+        for queue in self._subs:
+            queue.put_nowait(msg)
 
     @staticmethod
     def _is_autopilot_heartbeat(msg: Message) -> bool:
