@@ -13,9 +13,11 @@ both directions (``--drop P --impair-seed trial``), then times:
 
 A trial succeeds when the call returns without error and a read-back afterwards (Fireline's
 client, untimed, over the same lossy link) finds exactly the items sent. Times are medians
-over the successful trials. Run::
+over the successful trials; the three clients take turns going first from one seed to the next,
+and a second table gives Fireline's times over MAVSDK's (the ratio of the medians, and the
+median of the ratios of pairs run back to back on one seed). Run::
 
-    PYTHONPATH=$PWD python benchmarks/upload.py --trials 5 --markdown
+    PYTHONPATH=$PWD python benchmarks/upload.py --trials 5 --clean-trials 9 --markdown
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
+import faulthandler
 import json
 import os
 import socket
@@ -152,9 +155,13 @@ def run_trial(client: str, n: int, loss: float, seed: int, timeout_s: float) -> 
             job = _mavsdk(port, items)
         else:
             job = _fireline(port, items, verify=client == "fireline+verify")
+        # A trial that hangs past its own timeouts (a client stuck in a blocking call) prints
+        # where every thread is, instead of stalling the run in silence.
+        faulthandler.dump_traceback_later(3 * timeout_s + 30)
         try:
             seconds = asyncio.run(asyncio.wait_for(job, timeout_s))
         except Exception as exc:  # GcsError, TimeoutError, or MAVSDK's own errors
+            faulthandler.cancel_dump_traceback_later()
             return Trial(
                 client=client,
                 items=n,
@@ -167,6 +174,7 @@ def run_trial(client: str, n: int, loss: float, seed: int, timeout_s: float) -> 
         # What the rover now holds, read with Fireline's client (untimed; it copes with the
         # same loss): a client that reports success must have delivered every item.
         stored = asyncio.run(asyncio.wait_for(_read_back(port), timeout_s))
+        faulthandler.cancel_dump_traceback_later()
     ok = _matches(stored, items)
     return Trial(
         client=client,
@@ -182,6 +190,14 @@ def run_trial(client: str, n: int, loss: float, seed: int, timeout_s: float) -> 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--trials", type=int, default=5)
+    parser.add_argument(
+        "--clean-trials",
+        type=int,
+        default=0,
+        metavar="N",
+        help="trials for the 0 %% loss cells (default: --trials); the clean link's timings are "
+        "the noisiest on a shared machine and the goal's test",
+    )
     parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
     parser.add_argument("--losses", type=float, nargs="+", default=list(LOSSES))
     parser.add_argument("--clients", nargs="+", default=list(CLIENTS), choices=CLIENTS)
@@ -191,10 +207,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     trials: list[Trial] = []
+    load_before = os.getloadavg()
     for n in args.sizes:
         for loss in args.losses:
-            for seed in range(args.trials):
-                for client in args.clients:
+            count = args.clean_trials if loss == 0 and args.clean_trials else args.trials
+            for seed in range(count):
+                # The clients take turns going first, so that a drift in the machine's load
+                # during a cell does not favour one of them.
+                order = args.clients if seed % 2 == 0 else args.clients[::-1]
+                for client in order:
                     t = run_trial(client, n, loss, seed, args.timeout)
                     trials.append(t)
                     print(
@@ -206,9 +227,43 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         with open(args.json, "w") as f:
             json.dump([asdict(t) for t in trials], f, indent=1)
+    load_after = os.getloadavg()
     if args.markdown:
         print(table(trials, args.clients))
+        if "mavsdk" in args.clients:
+            print()
+            print(ratios(trials, [c for c in args.clients if c != "mavsdk"]))
+        print()
+        print(
+            f"Load average (1, 5, 15 min) before: {', '.join(f'{x:.1f}' for x in load_before)}; "
+            f"after: {', '.join(f'{x:.1f}' for x in load_after)}."
+        )
     return 0
+
+
+def ratios(trials: list[Trial], clients: list[str]) -> str:
+    """Each Fireline client against MAVSDK: the ratio of the medians, and the median of the
+    ratios of the pairs run back to back on the same seed (both successful)."""
+    head = "| items | loss | " + " | ".join(
+        f"{c} / mavsdk (medians) | {c} / mavsdk (median of pairs)" for c in clients
+    )
+    rows = [head + " |", "|---:|---:|" + "---:|---:|" * len(clients)]
+    for n, loss in sorted({(t.items, t.loss) for t in trials}):
+        cell = [t for t in trials if (t.items, t.loss) == (n, loss) and t.ok]
+        theirs = {t.seed: t.seconds for t in cell if t.client == "mavsdk"}
+        row = [f"{n}", f"{loss:.0%}"]
+        for c in clients:
+            mine = {t.seed: t.seconds for t in cell if t.client == c}
+            if mine and theirs:
+                row.append(
+                    f"{statistics.median(mine.values()) / statistics.median(theirs.values()):.2f}"
+                )
+            else:
+                row.append("-")
+            pairs = [mine[s] / theirs[s] for s in mine if s in theirs]
+            row.append(f"{statistics.median(pairs):.2f}" if pairs else "-")
+        rows.append("| " + " | ".join(row) + " |")
+    return "\n".join(rows)
 
 
 def table(trials: list[Trial], clients: list[str]) -> str:

@@ -186,6 +186,7 @@ class MavlinkLink:
         self._stream: _Stream | None = None  # the TCP connection now in use
         self._reconnecting: asyncio.Task[None] | None = None
         self._peer: tuple[str | Any, int] | None = None  # where UDP frames go
+        self._batch: list[bytes] | None = None  # TCP frames sent while one read is handled
         # Serial only: the reader thread and its stop flag.
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -281,8 +282,22 @@ class MavlinkLink:
 
     def _received(self, data: bytes) -> None:
         self.bytes_received += len(data)
-        for msg in self._parse(data):
-            self._inbox.put(msg)
+        msgs = self._parse(data)
+        if len(msgs) < 2 or self.connection.kind != "tcp":
+            for msg in msgs:
+                self._inbox.put(msg)
+            return
+        # Several frames in one read (a download's items come in bursts): the replies the
+        # receiver sends meanwhile go out in one write, one segment for the vehicle to read.
+        self._batch = []
+        try:
+            for msg in msgs:
+                self._inbox.put(msg)
+        finally:
+            batch, self._batch = self._batch, None
+            if batch and not self._write(b"".join(batch)):
+                self.frames_dropped += len(batch) - 1  # _write counted one
+                self.bytes_sent -= sum(len(frame) for frame in batch)
 
     def _parse(self, data: bytes) -> list[Message]:
         try:
@@ -344,16 +359,28 @@ class MavlinkLink:
                 self.frames_dropped += 1
                 return buf
             if self.connection.kind == "tcp":
-                assert isinstance(transport, asyncio.WriteTransport)
-                if transport.get_write_buffer_size() > MAX_WRITE_BUFFER_BYTES:
-                    self.frames_dropped += 1
+                if self._batch is not None:
+                    self._batch.append(buf)
+                elif not self._write(buf):
                     return buf
-                transport.write(buf)
             else:
                 # asyncio's datagram transport is not a DatagramTransport subclass in 3.11.
                 transport.sendto(buf, self._peer)  # type: ignore[attr-defined]
         self.bytes_sent += len(buf)
         return buf
+
+    def _write(self, data: bytes) -> bool:
+        """Hand ``data`` to the TCP transport; False (and counted) if it was dropped."""
+        transport = self._transport
+        if transport is None or transport.is_closing():
+            self.frames_dropped += 1
+            return False
+        assert isinstance(transport, asyncio.WriteTransport)
+        if transport.get_write_buffer_size() > MAX_WRITE_BUFFER_BYTES:
+            self.frames_dropped += 1
+            return False
+        transport.write(data)
+        return True
 
     async def recv(self) -> Message:
         if self._closed:

@@ -452,11 +452,15 @@ class MavlinkVehicle:
                 if not done.done():
                     done.set_result(None)
                 return
-            if machine.deadline != armed_for:
+            deadline = machine.deadline
+            assert deadline is not None
+            # Each answer moves the deadline a little later; a timer already set for an
+            # earlier time stays (it finds the deadline not reached and sets itself again), so
+            # a clean link costs one timer per timeout period instead of one per item.
+            if armed_for is None or deadline < armed_for:
                 if timer is not None:
                     timer.cancel()
-                armed_for = machine.deadline
-                assert armed_for is not None
+                armed_for = deadline
                 timer = loop.call_at(armed_for, on_timer)
 
         def on_timer() -> None:

@@ -149,6 +149,54 @@ def test_set_receiver_first_hands_over_what_recv_had_not_taken(
         assert asyncio.run(main(vehicle.port)) == [0, 1, 2, 3, 4]
 
 
+def test_replies_to_a_burst_go_out_in_one_write(no_stray_threads: None) -> None:
+    """Eight requests read at once (as a download's items arrive): the eight replies sent
+    while they are handled leave in one TCP write, in order."""
+
+    def script(conn: socket.socket, done: threading.Event) -> None:
+        mav = m.MAVLink(None, srcSystem=3, srcComponent=1)
+        conn.sendall(
+            b"".join(
+                bytes(m.MAVLink_mission_request_int_message(255, 190, seq, 0).pack(mav))
+                for seq in range(8)
+            )
+        )
+        done.wait(10)
+
+    async def main(port: int) -> tuple[list[bytes], list[int]]:
+        link = await MavlinkLink(f"tcp:127.0.0.1:{port}").open()
+        writes: list[bytes] = []
+        transport = link._transport
+        assert isinstance(transport, asyncio.WriteTransport)
+        real_write = transport.write
+        transport.write = lambda data: (writes.append(bytes(data)), real_write(data))[1]  # type: ignore[method-assign]
+        answered = asyncio.Event()
+        seqs: list[int] = []
+
+        def receive(msg: object) -> None:
+            if msg is not None and msg.get_type() == "MISSION_REQUEST_INT":  # type: ignore[attr-defined]
+                seqs.append(msg.seq)  # type: ignore[attr-defined]
+                link.send(m.MAVLink_mission_ack_message(3, 1, 0, 0))
+                if len(seqs) == 8:
+                    answered.set()
+
+        try:
+            link.set_receiver(receive)
+            async with asyncio.timeout(5):
+                await answered.wait()
+        finally:
+            link.close()
+        return writes, seqs
+
+    with _Vehicle(script) as vehicle:
+        writes, seqs = asyncio.run(main(vehicle.port))
+    assert seqs == list(range(8))
+    assert len(writes) == 1
+    frames = m.MAVLink(None).parse_buffer(writes[0])
+    assert [f.get_type() for f in frames] == ["MISSION_ACK"] * 8
+    assert [f.get_seq() for f in frames] == list(range(8))
+
+
 def test_a_vehicle_that_stops_reading_costs_dropped_frames_not_memory(
     no_stray_threads: None,
 ) -> None:
