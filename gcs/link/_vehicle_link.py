@@ -434,9 +434,10 @@ class MavlinkVehicle:
     async def _run(self, machine: Transfer) -> None:
         """Drive one state machine to its end over the link.
 
-        The receiver hands each message straight to the machine (:meth:`_receive` calls the
-        handler in the same loop iteration) and the machine's deadline is a loop timer, so a
-        reply goes out one loop iteration after its request arrived, with no queue between.
+        The link hands each message to :meth:`_receive`'s receiver as it is parsed, which
+        calls the handler at once, and the machine's deadline is a loop timer: a reply is
+        written in the same loop callback that read its request, with no queue, task switch
+        or thread between.
         """
         loop = asyncio.get_running_loop()
         target = self._target()
