@@ -276,24 +276,42 @@ class MavlinkVehicle:
     # -- the tasks -----------------------------------------------------------------------------
 
     async def _receive(self) -> None:
+        """Take every message as the link parses it (no queue, no task switch between the
+        bytes arriving and a mission transfer's reply going out), until the link closes."""
         loop = asyncio.get_running_loop()
-        while True:
-            try:
-                msg = await self.link.recv()
-            except LinkError:
+        ended: asyncio.Future[None] = loop.create_future()
+
+        def receive(msg: Message | None) -> None:
+            if ended.done():
                 return
-            src = msg.get_srcSystem()
-            if self._on_frame is not None:
-                self._on_frame("rx", src, bytes(msg.get_msgbuf()))
-            if self._sysid is None and self._is_autopilot_heartbeat(msg):
-                self._sysid, self._compid = src, msg.get_srcComponent()
-            if src != self._sysid:
-                continue
-            self._track(msg, loop.time())
-            for handler in list(self._handlers):
-                handler(msg)
-            for queue in self._subs:
-                queue.put_nowait(msg)
+            if msg is None:
+                ended.set_result(None)
+                return
+            try:
+                self._dispatch(msg, loop.time())
+            except Exception as exc:  # fails the task group, as a failing task would
+                ended.set_exception(exc)
+
+        self.link.set_receiver(receive)
+        try:
+            await ended
+        finally:
+            self.link.set_receiver(None)
+
+    def _dispatch(self, msg: Message, now: float) -> None:
+        src = msg.get_srcSystem()
+        if self._on_frame is not None:
+            self._on_frame("rx", src, bytes(msg.get_msgbuf()))
+        if self._sysid is None and self._is_autopilot_heartbeat(msg):
+            self._sysid, self._compid = src, msg.get_srcComponent()
+        if src != self._sysid:
+            return
+        # A running transfer first: its reply goes out before the bookkeeping is done.
+        for handler in list(self._handlers):
+            handler(msg)
+        self._track(msg, now)
+        for queue in self._subs:
+            queue.put_nowait(msg)
 
     @staticmethod
     def _is_autopilot_heartbeat(msg: Message) -> bool:
@@ -416,9 +434,10 @@ class MavlinkVehicle:
     async def _run(self, machine: Transfer) -> None:
         """Drive one state machine to its end over the link.
 
-        The receiver hands each message straight to the machine (:meth:`_receive` calls the
-        handler in the same loop iteration) and the machine's deadline is a loop timer, so a
-        reply goes out one loop iteration after its request arrived, with no queue between.
+        The link hands each message to :meth:`_receive`'s receiver as it is parsed, which
+        calls the handler at once, and the machine's deadline is a loop timer: a reply is
+        written in the same loop callback that read its request, with no queue, task switch
+        or thread between.
         """
         loop = asyncio.get_running_loop()
         target = self._target()
@@ -434,11 +453,15 @@ class MavlinkVehicle:
                 if not done.done():
                     done.set_result(None)
                 return
-            if machine.deadline != armed_for:
+            deadline = machine.deadline
+            assert deadline is not None
+            # Each answer moves the deadline a little later; a timer already set for an
+            # earlier time stays (it finds the deadline not reached and sets itself again), so
+            # a clean link costs one timer per timeout period instead of one per item.
+            if armed_for is None or deadline < armed_for:
                 if timer is not None:
                     timer.cancel()
-                armed_for = machine.deadline
-                assert armed_for is not None
+                armed_for = deadline
                 timer = loop.call_at(armed_for, on_timer)
 
         def on_timer() -> None:
