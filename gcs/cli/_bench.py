@@ -86,7 +86,7 @@ ENTRIES: tuple[Entry, ...] = (
           quick=("--repeats", "1", "--seed", "0"),
           how="every planner on the thesis's protocol, same maps, one process"),
     Entry(name="upload", kind="script", target="upload.py", heading="Mission upload",
-          full=("--trials", "5", "--markdown"),
+          full=("--trials", "5", "--clean-trials", "9", "--markdown"),
           quick=("--trials", "1", "--markdown", "--sizes", "10", "--losses", "0", "0.1"),
           how="Fireline's client and MAVSDK against the same simulated rover, same seeds",
           ratio=("mavsdk median s", "fireline median s")),
