@@ -8,6 +8,11 @@ assignment rule -- neither of which the ``fireline gcs`` process publishes. Igni
 ``sim/cmd/ignite`` as in ``fireline drill``; the fire is watched on ``sim/world`` and
 ``gcs/incidents`` (the drill's observer).
 
+The fire's physics, the pump and ground control's check default to the bundled drill's
+(``gcs/cli/scenarios/default.toml``, ``fireline drill``): a fire step of 3 min, a 60 m pump
+reach, 190 s of pumping, and a check of four sensing periods in wall time -- the settings with
+which rovers put fires out, so that a drill runs until every fire is out.
+
 Used by ``forest_scale.py`` and ``outcome.py``; not a benchmark itself.
 """
 
@@ -22,13 +27,20 @@ import math
 import os
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from gcs._app import GcsConfig, GroundControl, run_ground_control
-from gcs._dispatch import Assignment, AssignmentRule, DispatchProblem, nearest_by_path_cost
+from gcs._dispatch import (
+    Assignment,
+    AssignmentRule,
+    DispatchProblem,
+    dispatch,
+    nearest_by_path_cost,
+    planning_grid,
+)
 from gcs.cli._supervisor import Supervisor
 from logs import SimClock, ZenohOptions, free_tcp_endpoint, key, open_session, suffix_of
 from missions import cell_to_latlon
@@ -54,14 +66,20 @@ class LabDrill:
     wind_from_deg: float = 225.0
     seed: int = 1
     speedup: float = 30.0
-    horizon_s: float = 1800.0
-    fire_step_s: float = 60.0
-    burn_time_s: float = 60.0
-    pump_reach_m: float = 40.0
+    horizon_s: float = 7200.0
+    fire_step_s: float = 180.0
+    burn_time_s: float = 180.0
+    pump_reach_m: float = 60.0
     extinguish_time_s: float = 5.0
-    pumping_s: float = 30.0
+    pumping_s: float = 190.0
     planner: str = "auto"
     record: bool = True
+
+    @property
+    def check_s(self) -> float:
+        """Ground control's check (wall seconds), as ``fireline drill`` sets it: four sensing
+        periods of 10 sim s, at least 1.5 s."""
+        return max(1.5, 40.0 / self.speedup)
 
 
 @dataclass(slots=True)
@@ -69,6 +87,8 @@ class LabResult:
     outcome: str  # "all out", "horizon", or "failed: ..."
     drill_s: float
     wall_s: float
+    # Cells that ever burnt, by the world's own counters (burnt, extinguished included, plus
+    # burning) in the last sample: exact even for a cell put out between two samples.
     ever_burning: int
     burnt: int
     burning_at_end: int
@@ -83,6 +103,13 @@ class LabResult:
     # Ground control's alert intake: outcomes counted, and the deepest its queue got.
     alert_counts: dict[str, int] = field(default_factory=dict)
     alert_backlog_max: int = 0
+    # How far the fire's steps ran behind the drill clock at worst (sim seconds beyond one
+    # step), and the longest wall-time gap between two world samples: a loaded machine shows
+    # here first.
+    step_late_max_s: float = 0.0
+    world_gap_max_s: float = 0.0
+    # Sim seconds from ready to the sample that first showed every fire out (None: never).
+    out_at_s: float | None = None
 
 
 def straight_line(problem: DispatchProblem) -> tuple[Assignment, ...]:
@@ -133,16 +160,20 @@ class _World:
     site: str
     lock: threading.Lock = field(default_factory=threading.Lock)
     world: dict[str, Any] = field(default_factory=dict)
-    ever_burning: set[Cell] = field(default_factory=set)
     growth: list[tuple[float, int, int]] = field(default_factory=list)
+    arrived: float = 0.0  # time.monotonic() of the last sample
+    gap_max_s: float = 0.0
 
     def on_sample(self, sample: Any) -> None:
         if suffix_of(self.site, str(sample.key_expr)) != "sim/world":
             return
         obj = json.loads(bytes(sample.payload.to_bytes()))
         with self.lock:
+            now = time.monotonic()
+            if self.arrived:
+                self.gap_max_s = max(self.gap_max_s, now - self.arrived)
+            self.arrived = now
             self.world = obj
-            self.ever_burning.update((c[0], c[1]) for c in obj["burning"])
             burning = obj.get("burning_count", len(obj["burning"]))
             self.growth.append((obj["sim_s"], burning, obj.get("burnt_count", 0)))
 
@@ -177,9 +208,33 @@ def run_lab(
     rule: AssignmentRule = nearest_by_path_cost,
     progress: Callable[[str], None] | None = None,
     ready_timeout_s: float = 180.0,
+    stop_above_cells: int | None = None,
+    warm: bool = True,
 ) -> LabResult:
-    """Run one drill to its end (every fire out and seen out) or its horizon."""
-    return asyncio.run(_run(drill, run_dir, rule, progress, ready_timeout_s))
+    """Run one drill to its end (every fire out and seen out) or its horizon.
+
+    ``stop_above_cells``: stop (outcome ``"cut off"``) once more cells than this have burnt,
+    for a run that is only asked whether it beats that number. ``warm``: plan once on the
+    drill's map with its planner before the clock starts, so that no drill pays the compiled
+    planners' first load (about 2.5 s of wall time on a loaded 2-core machine, which
+    ``fireline gcs`` pays at its first decision) -- the first drill in a process would.
+    """
+    return asyncio.run(
+        _run(drill, run_dir, rule, progress, ready_timeout_s, stop_above_cells, warm)
+    )
+
+
+def _warm_up(grid: Grid, drill: LabDrill) -> None:
+    start = drill.vehicles[0]
+    fire = drill.ignitions[0][0]
+    with contextlib.suppress(Exception):  # a planner that fails here fails in the drill too
+        dispatch(
+            planning_grid(grid, {fire}),
+            {1: start},
+            {"warm": (fire,)},
+            planner=drill.planner,
+            escape=planning_grid(grid, set(), near_fire_cost=1.0),
+        )
 
 
 async def _run(
@@ -188,6 +243,8 @@ async def _run(
     rule: AssignmentRule,
     progress: Callable[[str], None] | None,
     ready_timeout_s: float,
+    stop_above_cells: int | None,
+    warm: bool,
 ) -> LabResult:
     site = "lab"
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -198,6 +255,8 @@ async def _run(
         origin_lat_deg=ORIGIN[0], origin_lon_deg=ORIGIN[1], cell_size_m=drill.cell_size_m
     )
     grid = await asyncio.to_thread(Grid.from_file, str(map_path), georef=georef)
+    if warm:
+        await asyncio.to_thread(_warm_up, grid, drill)
     clock = SimClock(speedup=drill.speedup)
     router = free_tcp_endpoint()
     session = await asyncio.to_thread(
@@ -216,6 +275,11 @@ async def _run(
     accepted: list[dict[str, Any]] = []
     outcome = "horizon"
     ignited: list[tuple[Cell, float]] = []
+    # Wall clock (ns) once the simulator had answered the last ignition: a world sample
+    # stamped later was computed with every fire lit.
+    lit_ns = 0
+    out_at_s: float | None = None
+    step_late = 0.0
     perf_to_wall = time.time_ns() - time.perf_counter_ns()
     world_lag: list[float] = []
     ready_s = 0.0
@@ -243,15 +307,17 @@ async def _run(
              "--wind", f"{drill.wind_m_s:g},{drill.wind_from_deg:g}"],
         )  # fmt: skip
         connections = []
+        rovers = []
         for i, cell in enumerate(drill.vehicles):
             port = int(free_tcp_endpoint().rsplit(":", 1)[1])
             lat, lon = cell_to_latlon(georef, cell)
-            sup.start(
-                f"sitl{i}",
-                ["sitl", "-I", str(i), "--port", str(port), f"--home={lat:.7f},{lon:.7f},0,0",
-                 *common, *tclock, *geo],
-            )  # fmt: skip
+            args = ["sitl", "-I", str(i), "--port", str(port),
+                    f"--home={lat:.7f},{lon:.7f},0,0", *common, *tclock, *geo]  # fmt: skip
+            rovers.append(sup.start(f"sitl{i}", args))
             connections.append(f"tcp:127.0.0.1:{port}")
+        # Ground control backs off 1, 2, 4, 8 s while a rover is not yet listening: waiting
+        # for every rover to say it listens saves that wait in every drill.
+        await _listening(sup, rovers, time.monotonic() + ready_timeout_s)
         link: Any = importlib.import_module("gcs.link")
         config = GcsConfig(
             grid=grid,
@@ -260,6 +326,7 @@ async def _run(
             planner=drill.planner,
             state_file=str(run_dir / "gcs-state.json"),
             extinguish_s=drill.pumping_s,
+            check_s=drill.check_s,
         )
         ready: asyncio.Future[GroundControl] = asyncio.get_running_loop().create_future()
         gcs_task = asyncio.create_task(
@@ -273,9 +340,12 @@ async def _run(
         try:
             gcs = await asyncio.wait_for(asyncio.shield(ready), ready_timeout_s)
             deadline = time.monotonic() + ready_timeout_s
-            # Ready: every vehicle linked, and the simulator publishing its world.
-            while not all(t.state.link == "ok" for t in gcs.vehicles.values()) or not (
-                observer.world
+            # Ready: every vehicle linked, and the simulator publishing its world. Ground control
+            # knows a vehicle only once it has linked: count them, or an empty table is "all".
+            while (
+                len(gcs.vehicles) < len(drill.vehicles)
+                or not all(t.state.link == "ok" for t in gcs.vehicles.values())
+                or not observer.world
             ):
                 _check(sup)
                 if time.monotonic() > deadline:
@@ -296,6 +366,7 @@ async def _run(
                     if not reply or not reply.get("ok"):
                         raise RuntimeError(f"the simulator refused to ignite {cell}: {reply}")
                     ignited.append((cell, now))
+                    lit_ns = time.time_ns()
                 timings = list(gcs.timings)
                 for t in timings[seen_timings:]:
                     if not t.received_perf_ns:
@@ -316,6 +387,11 @@ async def _run(
                 if w_now is not None and w_now != last_world:
                     world_lag.append(clock.sim_s() - float(w_now))
                     last_world = w_now
+                # The world's time moves in fire steps; a step later than its time shows the
+                # simulator falling behind the clock (counted once it has caught up with the
+                # clock it started behind).
+                if w_now is not None and float(w_now) >= ready_s - drill.fire_step_s:
+                    step_late = max(step_late, clock.sim_s() - float(w_now) - drill.fire_step_s)
                 backlog = max(backlog, gcs._alerts.qsize())
                 if time.monotonic() - last_rss >= 1.0:
                     parts = {c.name: _rss_mib(c.process.pid) for c in sup.children}
@@ -324,10 +400,14 @@ async def _run(
                     if total > rss_peak:
                         rss_peak, rss_parts = total, parts
                     last_rss = time.monotonic()
-                if _all_out(observer, ignited, len(drill.ignitions)):
+                if _all_out(observer, lit_ns, len(ignited), len(drill.ignitions)):
                     outcome = "all out"
+                    out_at_s = now - ready_s
                     break
                 if now >= ready_s + drill.horizon_s:
+                    break
+                if stop_above_cells is not None and _burnt_ever(observer) > stop_above_cells:
+                    outcome = "cut off"
                     break
                 if progress and time.monotonic() - last_print > 5:
                     with observer.lock:
@@ -362,10 +442,11 @@ async def _run(
     await asyncio.to_thread(session.close)
     gcs_log.removeHandler(handler)
     handler.close()
+    ever = _burnt_ever(observer)
     with observer.lock:
         world = dict(observer.world)
-        ever = len(observer.ever_burning)
         rows = list(observer.growth)
+        gap = observer.gap_max_s
     return LabResult(
         outcome=outcome,
         drill_s=drill_s,
@@ -382,7 +463,25 @@ async def _run(
         world_lag_s=world_lag,
         alert_counts=alert_counts,
         alert_backlog_max=backlog,
+        step_late_max_s=max(0.0, step_late),
+        world_gap_max_s=gap,
+        out_at_s=out_at_s,
     )
+
+
+async def _listening(sup: Supervisor, rovers: list[Any], deadline: float) -> None:
+    """Wait until every rover has printed its ``fireline sitl: rover ... on tcp:`` line."""
+    waiting = list(rovers)
+    while waiting:
+        _check(sup)
+        waiting = [
+            c
+            for c in waiting
+            if "fireline sitl: rover" not in c.log_path.read_text(errors="replace")
+        ]
+        if waiting and time.monotonic() > deadline:
+            raise TimeoutError(f"{waiting[0].name} never listened")
+        await asyncio.sleep(0.1)
 
 
 def _check(sup: Supervisor) -> None:
@@ -404,13 +503,24 @@ def _ignite(session: Any, site: str, cell: Cell) -> dict[str, Any] | None:
     return None
 
 
-def _all_out(observer: _World, ignited: Sequence[tuple[Cell, float]], want: int) -> bool:
-    if len(ignited) < want:
+def _burnt_ever(observer: _World) -> int:
+    """Cells that ever burnt by the last world sample: burnt (extinguished too) plus burning."""
+    with observer.lock:
+        w = observer.world
+        return int(w.get("burnt_count", 0)) + int(w.get("burning_count", len(w.get("burning", []))))
+
+
+def _all_out(observer: _World, lit_ns: int, ignited: int, want: int) -> bool:
+    """Every ignition struck, and a world sample computed after the last shows no fire.
+
+    The sample's ``stamp_ns`` (wall clock, taken as it is built) orders it after the
+    simulator's answer to the last ignition; its ``sim_s`` cannot, as it moves in fire steps.
+    A fire put out before any sample showed it burning still counts (in ``burnt_count``).
+    """
+    if ignited < want:
         return False
     with observer.lock:
         world = observer.world
-        if not world or world["sim_s"] <= max(at for _, at in ignited):
-            return False
-        if any(c not in observer.ever_burning for c, _ in ignited):
+        if not world or int(world["stamp_ns"]) <= lit_ns:
             return False
         return not world.get("burning_count", len(world["burning"]))

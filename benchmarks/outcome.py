@@ -11,23 +11,38 @@ each time:
 - ``straight_line``: greedy on straight-line distance instead of path cost (planner ``auto``).
 
 The drill is ``benchmarks/_drill_lab.py`` (the drill's processes, ground control in this one,
-so that its assignment rule can be swapped). A drill ends when every fire is out or at the
-horizon; the burnt area is the number of cells that ever burnt, counted from ``sim/world``.
-Results go to a JSON-lines file as they come (``--results``), so a long run can be resumed
-and reported at any point.
+so that its assignment rule can be swapped), with the bundled drill's fire, pump and check.
+A drill runs until every fire is out (the simulator's ground truth shows nothing burning after
+the last ignition); ``--horizon`` is only a safety stop, and a run that reaches it says so.
+The burnt area is the cells that ever burnt, from the world's own counters (extinguished
+cells included). A run whose simulator fell behind the clock or stopped publishing is
+*stalled* and is never reported as a result, nor is a failed one.
 
-    PYTHONPATH=$PWD .venv/bin/python benchmarks/outcome.py [--quick] [--write]
+Runs are one at a time (the parts of one drill already share the machine). ``fireline`` and
+``straight_line`` run on every scenario first, then the thesis planners scenario by scenario.
+A thesis run stops once it has burnt ``--cutoff`` times what ``fireline`` burnt in the same
+scenario (it has lost; its number is then a lower bound). Results go to a JSON-lines file as
+they come (``--results``), each with the revision of the code it measured (a hash of the
+packages and the lab); a re-run skips the (scenario, variant, run) rows already there for the
+same revision, speed-up and horizon, so it resumes after an interruption or re-measures after
+a change.
+
+    PYTHONPATH=$PWD .venv/bin/python benchmarks/outcome.py --results FILE [--quick] [--write]
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import importlib.util
 import json
+import os
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -55,7 +70,13 @@ lab = _sibling("_drill_lab")
 
 HEADING = "Outcome"
 THESIS = ("trigonometry", "direction", "neural", "genetic", "line", "aco")
-VARIANTS = ("fireline", *(f"thesis:{n}" for n in THESIS), "straight_line")
+VARIANTS = ("fireline", "straight_line", *(f"thesis:{n}" for n in THESIS))
+# What a drill's result depends on: the packages it runs and the lab that runs them.
+CODE = ("gcs", "planners", "sitl_bridge", "missions", "logs", "benchmarks/_drill_lab.py")
+# A stalled run: the fire's steps more than this many sim seconds behind the clock, or no
+# world sample for this many wall seconds (the simulator publishes one every 0.5 s).
+STALL_LATE_S = 90.0
+STALL_GAP_S = 5.0
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -66,11 +87,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default=",".join(VARIANTS),
         help=f"comma-separated, of {', '.join(VARIANTS)}",
     )
-    p.add_argument("--speedup", type=float, default=60.0)
-    p.add_argument("--horizon", type=float, default=1800.0, help="drill seconds after ready")
+    p.add_argument("--only", help="comma-separated scenario numbers to run (default: all)")
+    p.add_argument("--runs", type=int, default=1, help="runs of each (scenario, variant)")
+    p.add_argument("--speedup", type=float, default=30.0)
+    p.add_argument("--horizon", type=float, default=3600.0, help="drill seconds after ready")
+    p.add_argument(
+        "--cutoff",
+        type=float,
+        default=2.0,
+        help="stop a thesis run once it burnt this many times fireline's area (0: never)",
+    )
     p.add_argument("--quick", action="store_true", help="3 scenarios, fireline and straight line")
     p.add_argument("--results", type=Path, help="JSON lines, appended; runs already in it are kept")
     p.add_argument("--report-only", action="store_true", help="only tabulate --results")
+    p.add_argument("--keep", type=Path, help="keep each run's logs under this folder")
     p.add_argument(
         "--write",
         type=Path,
@@ -114,12 +144,79 @@ def scenarios(count: int, seed: int, speedup: float, horizon_s: float) -> list[t
     return out
 
 
-def run_variant(drill: Any, variant: str, tmp: Path) -> Any:
-    from dataclasses import replace
+def code_revision(root: Path = sections.REPO) -> str:
+    """A hash of every file a drill runs (``CODE``), as they are on disk now."""
+    h = hashlib.sha256()
+    for part in CODE:
+        path = root / part
+        files = sorted(path.rglob("*.py")) if path.is_dir() else [path]
+        for f in files:
+            h.update(str(f.relative_to(root)).encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()[:12]
 
+
+def git_revision(root: Path = sections.REPO) -> str:
+    """``git rev-parse --short HEAD``, with ``+changes`` when a ``CODE`` file differs from it."""
+    try:
+        head = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
+            capture_output=True, text=True, check=True,
+        ).stdout.strip()  # fmt: skip
+        dirty = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain", "--", *CODE],
+            capture_output=True, text=True, check=True,
+        ).stdout.strip()  # fmt: skip
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + ("+changes" if dirty else "")
+
+
+def run_variant(drill: Any, variant: str, tmp: Path, stop_above_cells: int | None = None) -> Any:
     rule = lab.RULES["straight_line" if variant == "straight_line" else "path_cost"]
     planner = variant.split(":", 1)[1] if variant.startswith("thesis:") else "auto"
-    return lab.run_lab(replace(drill, planner=planner), tmp, rule=rule)
+    return lab.run_lab(
+        replace(drill, planner=planner), tmp, rule=rule, stop_above_cells=stop_above_cells
+    )
+
+
+def verdict(r: Any) -> str:
+    """The run's outcome, or ``stalled: ...`` when the machine could not keep the pace."""
+    if r.outcome.startswith("failed"):
+        return str(r.outcome)
+    if r.step_late_max_s > STALL_LATE_S:
+        return f"stalled: fire steps {r.step_late_max_s:.0f} sim s behind the clock"
+    if r.world_gap_max_s > STALL_GAP_S:
+        return f"stalled: no world sample for {r.world_gap_max_s:.1f} s"
+    return str(r.outcome)
+
+
+def _result(row: dict[str, Any]) -> bool:
+    """A row that is a result: the drill ran at pace and ended (out, horizon or cut off)."""
+    return row["outcome"] in ("all out", "horizon", "cut off")
+
+
+def _key(row: dict[str, Any]) -> tuple[Any, ...]:
+    return (row["seed"], row["scenario"], row["variant"], row["run"], row["code"],
+            row["speedup"], row["horizon_s"])  # fmt: skip
+
+
+def load(path: Path) -> list[dict[str, Any]]:
+    if not path.exists():
+        return []
+    return [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line]
+
+
+def plan_runs(names: list[str], variants: list[str], runs: int) -> list[tuple[int, str, str]]:
+    """(run, scenario, variant) in the order to run them: run 0 before repeats; within a run,
+    ``fireline`` and ``straight_line`` on every scenario, then the thesis planners scenario by
+    scenario (a scenario's row fills before the next one starts)."""
+    first = [v for v in variants if not v.startswith("thesis:")]
+    thesis = [v for v in variants if v.startswith("thesis:")]
+    order = []
+    for run in range(runs):
+        order += [(run, n, v) for n in names for v in first]
+        order += [(run, n, v) for n in names for v in thesis]
+    return order
 
 
 def main(args: argparse.Namespace) -> int:
@@ -132,114 +229,189 @@ def main(args: argparse.Namespace) -> int:
     if args.quick:
         count, variants = 3, ["fireline", "straight_line"]
     results_path = args.results or Path(tempfile.gettempdir()) / "fireline-outcome.jsonl"
-    done: dict[tuple[str, str], dict[str, Any]] = {}
-    if results_path.exists():
-        for line in results_path.read_text(encoding="utf-8").splitlines():
-            row = json.loads(line)
-            done[(row["scenario"], row["variant"])] = row
     todo = scenarios(count, args.seed, args.speedup, args.horizon)
+    drills = dict(todo)
+    picked = [n for n, _ in todo]
+    if args.only:
+        wanted = {int(k) for k in args.only.split(",") if k.strip()}
+        picked = [n for k, n in enumerate(picked) if k in wanted]
+    code = code_revision()
+    rows = load(results_path)
+    done = {_key(r) for r in rows if _result(r)}
     if not args.report_only:
-        for name, drill in todo:
-            for variant in variants:
-                if (name, variant) in done:
-                    continue
-                began = time.monotonic()
-                with tempfile.TemporaryDirectory(prefix="fireline-outcome-") as tmp:
-                    r = run_variant(drill, variant, Path(tmp))
-                row = {
-                    "scenario": name,
-                    "variant": variant,
-                    "outcome": r.outcome,
-                    "burnt_cells": r.ever_burning,
-                    "burning_at_end": r.burning_at_end,
-                    "drill_s": round(r.drill_s, 1),
-                    "wall_s": round(time.monotonic() - began, 1),
-                    "incidents": len(r.incidents),
-                    "unreachable": sum(i["state"] == "unreachable" for i in r.incidents),
-                }
-                done[(name, variant)] = row
-                with results_path.open("a", encoding="utf-8") as f:
-                    f.write(json.dumps(row) + "\n")
-                print(json.dumps(row), file=sys.stderr, flush=True)
-    body = report([n for n, _ in todo], variants, done, args, results_path)
+        git = git_revision()
+        for run, name, variant in plan_runs(picked, variants, args.runs):
+            key = (args.seed, name, variant, run, code, args.speedup, args.horizon)
+            if key in done:
+                continue
+            stop_above = None
+            if variant.startswith("thesis:") and args.cutoff > 0:
+                base = [r["burnt_cells"] for r in rows if r["outcome"] == "all out"
+                        and _key(r)[:2] == key[:2] and r["variant"] == "fireline"
+                        and _key(r)[4:] == key[4:]]  # fmt: skip
+                if base:
+                    stop_above = int(args.cutoff * max(base))
+            load_before = os.getloadavg()[0]
+            began = time.monotonic()
+            with tempfile.TemporaryDirectory(prefix="fireline-outcome-") as tmp:
+                run_dir = Path(tmp)
+                if args.keep:
+                    run_dir = args.keep / f"{name.split()[0]}-{variant.replace(':', '-')}-{run}"
+                r = run_variant(drills[name], variant, run_dir, stop_above)
+            row = {
+                "seed": args.seed,
+                "scenario": name,
+                "variant": variant,
+                "run": run,
+                "outcome": verdict(r),
+                "burnt_cells": r.ever_burning,
+                "burning_at_end": r.burning_at_end,
+                "out_at_s": None if r.out_at_s is None else round(r.out_at_s, 1),
+                "drill_s": round(r.drill_s, 1),
+                "wall_s": round(time.monotonic() - began, 1),
+                "incidents": len(r.incidents),
+                "unreachable": sum(i["state"] == "unreachable" for i in r.incidents),
+                "dispatches": len(r.decision_ms),
+                "cut_off_above": stop_above,
+                "step_late_max_s": round(r.step_late_max_s, 1),
+                "world_gap_max_s": round(r.world_gap_max_s, 2),
+                "load": [round(load_before, 1), round(os.getloadavg()[0], 1)],
+                "speedup": args.speedup,
+                "horizon_s": args.horizon,
+                "code": code,
+                "git": git,
+            }
+            rows.append(row)
+            if _result(row):
+                done.add(key)
+            with results_path.open("a", encoding="utf-8") as f:
+                f.write(json.dumps(row) + "\n")
+            print(json.dumps(row), file=sys.stderr, flush=True)
+    current = [
+        r for r in rows
+        if r.get("code") == code and r.get("seed") == args.seed
+        and r.get("speedup") == args.speedup and r.get("horizon_s") == args.horizon
+    ]  # fmt: skip
+    body = report([n for n, _ in todo], variants, current, args, code)
     print(body)
     if args.write:
         sections.write_section(args.write, HEADING, body)
     return 0
 
 
+def _cell(r: dict[str, Any] | None) -> tuple[str, int | None]:
+    """The table's text for one run, and its burnt area when it is a final result."""
+    if r is None:
+        return "-", None
+    if r["outcome"] == "all out":
+        return str(r["burnt_cells"]), r["burnt_cells"]
+    if r["outcome"] == "horizon":
+        return f"{r['burnt_cells']} (horizon)", None
+    if r["outcome"] == "cut off":
+        return f">{r['cut_off_above']} (cut off)", None
+    return ("stalled" if r["outcome"].startswith("stalled") else "failed"), None
+
+
 def report(
     names: list[str],
     variants: list[str],
-    done: dict[tuple[str, str], dict[str, Any]],
+    rows: list[dict[str, Any]],
     args: argparse.Namespace,
-    results_path: Path,
+    code: str,
 ) -> str:
-    shown = [v for v in variants if any((n, v) in done for n in names)]
+    first: dict[tuple[str, str], dict[str, Any]] = {}
+    every: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for r in rows:
+        k = (r["scenario"], r["variant"])
+        every.setdefault(k, []).append(r)
+        if r["run"] == 0 and (k not in first or not _result(first[k])):
+            first[k] = r
+    shown = [v for v in variants if any((n, v) in first for n in names)]
     header = ["scenario", *shown, "least"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     wins = dict.fromkeys(shown, 0)
+    finished = dict.fromkeys(shown, 0)
     ratios: dict[str, list[float]] = {v: [] for v in shown}
-    complete = 0
     for n in names:
-        cells = []
-        row_vals: dict[str, int] = {}
+        texts, vals = {}, {}
         for v in shown:
-            r = done.get((n, v))
-            if r is None:
-                cells.append("-")
-                continue
-            mark = "" if r["outcome"] == "all out" else (
-                " (failed)" if r["outcome"].startswith("failed") else " (horizon)"
-            )  # fmt: skip
-            cells.append(f"{r['burnt_cells']}{mark}")
-            if not r["outcome"].startswith("failed"):
-                row_vals[v] = r["burnt_cells"]
-        if not row_vals:
+            texts[v], vals[v] = _cell(first.get((n, v)))
+        final = {v: b for v, b in vals.items() if b is not None}
+        if all(t == "-" for t in texts.values()):
             continue
-        if len(row_vals) == len(shown):
-            complete += 1
-        least = min(row_vals.values())
-        best = [v for v, b in row_vals.items() if b == least]
+        least = min(final.values()) if final else None
+        best = [v for v, b in final.items() if b == least]
+        for v in final:
+            finished[v] += 1
         for v in best:
             wins[v] += 1
-        base = row_vals.get("fireline")
+            texts[v] = f"**{texts[v]}**"
+        base = final.get("fireline")
         if base:
-            for v, b in row_vals.items():
+            for v, b in final.items():
                 ratios[v].append(b / base)
-        lines.append("| " + " | ".join([n, *cells, ", ".join(best)]) + " |")
+        cells = [texts[v] for v in shown]
+        lines.append("| " + " | ".join([n, *cells, ", ".join(best) or "-"]) + " |")
     summary = [
-        "| variant | scenarios least burnt (ties count for each) | burnt vs fireline, median |",
-        "|---|---|---|",
+        "| variant | scenarios run | all out | least burnt (ties count for each) "
+        "| burnt vs fireline, median (both out) |",
+        "|---|---|---|---|---|",
     ]
     for v in shown:
+        ran = sum((n, v) in first for n in names)
         med = statistics.median(ratios[v]) if ratios[v] else float("nan")
-        summary.append(f"| {v} | {wins[v]} | {med:.2f}x |")
+        summary.append(f"| {v} | {ran} | {finished[v]} | {wins[v]} | {med:.2f}x |")
+    spread = ["| scenario | variant | burnt, run by run | spread |", "|---|---|---|---|"]
+    for (n, v), rs in sorted(every.items()):
+        vals = [r["burnt_cells"] for r in sorted(rs, key=lambda r: r["run"])
+                if r["outcome"] == "all out"]  # fmt: skip
+        if len(vals) >= 2:
+            spread.append(
+                f"| {n} | {v} | {', '.join(map(str, vals))} | "
+                f"{max(vals) - min(vals)} cells ({(max(vals) - min(vals)) / min(vals):.0%}) |"
+            )
+    stalled = [r for r in rows if not _result(r)]
+    loads = [x for r in rows for x in r.get("load", [])]
+    gits = sorted({r["git"] for r in rows})
+    walls = [r["wall_s"] for r in rows if _result(r)]
     return "\n".join(
         [
             f"Seeded drills (`--seed {args.seed}`): generated forests of 50-90 cells a side "
             "(10 m cells), obstacle density 8-18 %, wind 0-6 m/s, 1-3 vehicles at a base, 1-5 "
-            f"ignitions at random cells in the first 4 drill minutes, at {args.speedup:g}x. "
-            "Each scenario is run once per variant with the same events; the number is the "
-            "cells that ever burnt (from `sim/world`). A drill ends when every fire is out; "
-            f"`(horizon)` marks one stopped at {args.horizon:g} drill seconds with fire still "
-            "burning (its count is then the area burnt by the horizon), `(failed)` one whose "
-            "drill broke. `fireline` is ground control's rule (greedy on planned path cost) "
-            "with planner `auto`; `thesis:NAME` the same rule with that thesis planner; "
-            "`straight_line` greedy on straight-line distance. Ground control runs in the "
-            "benchmark's process (`benchmarks/_drill_lab.py`) so that the rule can be swapped; "
-            "the other parts are the drill's processes.",
-            "",
-            f"{complete} of {len(names)} scenarios ran with every variant shown.",
+            "ignitions at random cells in the first 4 drill minutes; the bundled drill's fire "
+            "(a step of 3 min), pump (60 m reach, 190 s) and check, at "
+            f"{args.speedup:g}x. Each number is the cells that ever burnt before every fire "
+            "was out (the world's own counters, extinguished cells included); bold is the "
+            "least in its row. `(horizon)`: still burning at the "
+            f"{args.horizon:g} s safety stop (a lower bound); `(cut off)`: a thesis run "
+            f"stopped once it had burnt {args.cutoff:g}x what `fireline` burnt (it has lost); "
+            "`stalled`/`failed`: the machine could not keep the pace or a part broke (not a "
+            "result). `fireline` is ground control's rule (greedy on planned path cost) with "
+            "planner `auto`; `straight_line` greedy on straight-line distance (planner "
+            "`auto`); `thesis:NAME` ground control's rule with every path planned by that "
+            "thesis planner. Ground control runs in the benchmark's process "
+            "(`benchmarks/_drill_lab.py`) so that the rule can be swapped; the other parts "
+            "are the drill's processes, one drill at a time.",
             "",
             *lines,
             "",
             *summary,
             "",
+            "Run-to-run spread (the same scenario, variant and seed run again):",
+            "",
+            *(spread if len(spread) > 2 else ["(no scenario run twice yet)"]),
+            "",
+            f"{len(rows) - len(stalled)} runs are results, {len(stalled)} stalled or failed "
+            f"(not shown); {sum(walls) / 60:.0f} min of wall time, "
+            f"{statistics.median(walls) if walls else float('nan'):.0f} s a drill (median). "
+            f"Code revision `{code}` (`git` {', '.join(gits) or '-'}); load average "
+            f"{min(loads, default=float('nan')):.1f}-{max(loads, default=float('nan')):.1f} "
+            "over the runs.",
+            "",
             sections.machine(),
             "",
             "Reproduce: `PYTHONPATH=$PWD .venv/bin/python benchmarks/outcome.py --results "
-            f"outcome.jsonl --write` (variants: `--variants {','.join(variants)}`).",
+            "benchmarks/outcome_results.jsonl --write` (resumes: only the missing rows run).",
         ]
     )
 
