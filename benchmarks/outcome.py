@@ -139,9 +139,30 @@ def scenarios(count: int, seed: int, speedup: float, horizon_s: float) -> list[t
             horizon_s=horizon_s,
             record=False,
         )
+        drill = _open_base(drill)
         name = f"s{k:02d} {size}x{size} w{drill.wind_m_s:g} v{vehicles} f{fires}"
         out.append((name, drill))
     return out
+
+
+def _open_base(drill: Any) -> Any:
+    """The drill with a map whose base is not walled in.
+
+    A base in a pocket of obstacles (s01's first map: 35 cells) lets no vehicle reach any fire,
+    whatever the rule or planner, and so measures nothing. Such a map is replaced by the next
+    seed (the scenario's other draws unchanged) until the base's region holds half the map.
+    A fire in a pocket stays: that is a fire no vehicle can reach, which ground control must
+    handle.
+    """
+    from gcs._dispatch import region
+    from planners import Grid
+
+    with tempfile.TemporaryDirectory(prefix="fireline-outcome-map-") as tmp:
+        while True:
+            grid = Grid.from_file(str(lab.write_map(drill, Path(tmp) / "forest.map")))
+            if len(region(grid, drill.vehicles[0]) or ()) >= drill.width * drill.height // 2:
+                return drill
+            drill = replace(drill, map_seed=drill.map_seed % 9_999 + 1)
 
 
 def code_revision(root: Path = sections.REPO) -> str:
