@@ -89,8 +89,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--only", help="comma-separated scenario numbers to run (default: all)")
     p.add_argument("--runs", type=int, default=1, help="runs of each (scenario, variant)")
-    p.add_argument("--speedup", type=float, default=30.0)
-    p.add_argument("--horizon", type=float, default=3600.0, help="drill seconds after ready")
+    p.add_argument("--speedup", type=float, default=20.0)
+    p.add_argument("--horizon", type=float, default=1800.0, help="drill seconds after ready")
     p.add_argument(
         "--cutoff",
         type=float,
@@ -200,10 +200,37 @@ def run_variant(drill: Any, variant: str, tmp: Path, stop_above_cells: int | Non
     )
 
 
-def verdict(r: Any) -> str:
-    """The run's outcome, or ``stalled: ...`` when the machine could not keep the pace."""
+# Lines of ground control's log counted per run: the load shows in cancelled uploads (a rover
+# under a speed-up cancels an upload whose next item is late) before it stalls anything.
+LOG_COUNTS = {
+    "upload_cancels": "upload cancelled by the vehicle",
+    "missions_failed": "failed the mission",
+    "pumped_again": "still burns at",
+    "blocked": "marked as an obstacle",
+    "links_lost": "link lost",
+}
+
+
+def _log_counts(path: Path) -> dict[str, int]:
+    text = path.read_text(errors="replace") if path.exists() else ""
+    # A kept folder run again holds the earlier run's log first: count from the last start.
+    text = text[text.rfind("ground control up") :] if "ground control up" in text else text
+    return {name: text.count(needle) for name, needle in LOG_COUNTS.items()}
+
+
+def verdict(r: Any, log: dict[str, int]) -> str:
+    """The run's outcome, or ``stalled: ...`` when the machine could not keep the pace.
+
+    Ground control's process starved for 3 s loses its vehicle links; a rover whose upload
+    waits 8 sim s for an item cancels it, and three such failures take the vehicle off that
+    fire: either changes what the rule decided, so the run is not a result.
+    """
     if r.outcome.startswith("failed"):
         return str(r.outcome)
+    if log.get("links_lost"):
+        return f"stalled: {log['links_lost']} vehicle links lost (ground control starved)"
+    if log.get("missions_failed"):
+        return f"stalled: {log['missions_failed']} missions failed (uploads timed out)"
     if r.step_late_max_s > STALL_LATE_S:
         return f"stalled: fire steps {r.step_late_max_s:.0f} sim s behind the clock"
     if r.world_gap_max_s > STALL_GAP_S:
@@ -279,12 +306,13 @@ def main(args: argparse.Namespace) -> int:
                 if args.keep:
                     run_dir = args.keep / f"{name.split()[0]}-{variant.replace(':', '-')}-{run}"
                 r = run_variant(drills[name], variant, run_dir, stop_above)
+                log = _log_counts(run_dir / "logs" / "gcs.log")
             row = {
                 "seed": args.seed,
                 "scenario": name,
                 "variant": variant,
                 "run": run,
-                "outcome": verdict(r),
+                "outcome": verdict(r, log),
                 "burnt_cells": r.ever_burning,
                 "burning_at_end": r.burning_at_end,
                 "out_at_s": None if r.out_at_s is None else round(r.out_at_s, 1),
@@ -294,6 +322,7 @@ def main(args: argparse.Namespace) -> int:
                 "unreachable": sum(i["state"] == "unreachable" for i in r.incidents),
                 "dispatches": len(r.decision_ms),
                 "cut_off_above": stop_above,
+                **log,
                 "step_late_max_s": round(r.step_late_max_s, 1),
                 "world_gap_max_s": round(r.world_gap_max_s, 2),
                 "load": [round(load_before, 1), round(os.getloadavg()[0], 1)],
