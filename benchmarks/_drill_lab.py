@@ -351,7 +351,12 @@ async def _run(
                 if time.monotonic() > deadline:
                     raise TimeoutError("the vehicles never linked")
                 await asyncio.sleep(0.2)
-            ready_s = clock.sim_s()
+            # The drill's time zero is the first fire step after ready: the fire steps every
+            # ``fire_step_s`` of the clock from its epoch, and an ignition's phase within a step
+            # (whether the fire spreads once more before a vehicle arrives) otherwise varies
+            # with the start-up time from run to run -- at one vehicle and one fire, 1 cell
+            # burnt in one run and 5 in the next.
+            ready_s = math.ceil(clock.sim_s() / drill.fire_step_s) * drill.fire_step_s
             events = sorted((ready_s + at, c) for c, at in drill.ignitions)
             seen_timings = 0
             last_world = None
