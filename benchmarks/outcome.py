@@ -16,16 +16,17 @@ A drill runs until every fire is out (the simulator's ground truth shows nothing
 the last ignition); ``--horizon`` is only a safety stop, and a run that reaches it says so.
 The burnt area is the cells that ever burnt, from the world's own counters (extinguished
 cells included). A run whose simulator fell behind the clock or stopped publishing is
-*stalled* and is never reported as a result, nor is a failed one.
+*stalled* and is never reported as a result, nor is a failed one; see the last paragraph.
 
 Runs are one at a time (the parts of one drill already share the machine). ``fireline`` and
 ``straight_line`` run on every scenario first, then the thesis planners scenario by scenario.
-A thesis run stops once it has burnt ``--cutoff`` times what ``fireline`` burnt in the same
-scenario (it has lost; its number is then a lower bound). Results go to a JSON-lines file as
-they come (``--results``), each with the revision of the code it measured (a hash of the
-packages and the lab); a re-run skips the (scenario, variant, run) rows already there for the
-same revision, speed-up and horizon, so it resumes after an interruption or re-measures after
-a change.
+A thesis run stops once it has burnt ``--cutoff`` times (and 10 cells more than) what
+``fireline`` burnt in the same scenario (it has lost; its number is then a lower bound).
+Results go to a JSON-lines file as they come (``--results``), each with the revision of the
+code it measured (a hash of the packages and the lab); a re-run skips the (scenario, variant,
+run) rows already there for the same revision, speed-up and horizon, so it resumes after an
+interruption or re-measures after a change. A run whose ground control lost a vehicle link
+(its process starved for 3 s) or failed a mission (uploads timed out) is stalled as well.
 
     PYTHONPATH=$PWD .venv/bin/python benchmarks/outcome.py --results FILE [--quick] [--write]
 """
@@ -298,7 +299,8 @@ def main(args: argparse.Namespace) -> int:
                         and _key(r)[:2] == key[:2] and r["variant"] == "fireline"
                         and _key(r)[4:] == key[4:]]  # fmt: skip
                 if base:
-                    stop_above = int(args.cutoff * max(base))
+                    # At least 10 cells more: a few cells apart is within the run-to-run spread.
+                    stop_above = max(int(args.cutoff * max(base)), max(base) + 10)
             load_before = os.getloadavg()[0]
             began = time.monotonic()
             with tempfile.TemporaryDirectory(prefix="fireline-outcome-") as tmp:
@@ -434,7 +436,8 @@ def report(
             "was out (the world's own counters, extinguished cells included); bold is the "
             "least in its row. `(horizon)`: still burning at the "
             f"{args.horizon:g} s safety stop (a lower bound); `(cut off)`: a thesis run "
-            f"stopped once it had burnt {args.cutoff:g}x what `fireline` burnt (it has lost); "
+            f"stopped once it had burnt {args.cutoff:g}x (and 10 cells more than) what `fireline` "
+            "burnt (it has lost); "
             "`stalled`/`failed`: the machine could not keep the pace or a part broke (not a "
             "result). `fireline` is ground control's rule (greedy on planned path cost) with "
             "planner `auto`; `straight_line` greedy on straight-line distance (planner "
