@@ -351,6 +351,17 @@ def main(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bound(r: dict[str, Any] | None) -> int | None:
+    """What a run that did not end burnt at least (None: it ended, or is no result)."""
+    if r is None:
+        return None
+    if r["outcome"] == "horizon":
+        return int(r["burnt_cells"])
+    if r["outcome"] == "cut off":
+        return int(r["cut_off_above"]) + 1
+    return None
+
+
 def _cell(r: dict[str, Any] | None) -> tuple[str, int | None]:
     """The table's text for one run, and its burnt area when it is a final result."""
     if r is None:
@@ -392,7 +403,13 @@ def report(
         if all(t == "-" for t in texts.values()):
             continue
         least = min(final.values()) if final else None
+        bounds = [b for v in shown if (b := _bound(first.get((n, v)))) is not None]
+        # A run stopped early burnt at least its number: below the least, nobody is best.
         best = [v for v, b in final.items() if b == least]
+        if least is not None and any(b < least for b in bounds):
+            best = []
+        if len(final) + len(bounds) < 2:  # nothing to compare with (a stalled run is none)
+            best = []
         for v in final:
             finished[v] += 1
         for v in best:
@@ -411,8 +428,8 @@ def report(
     ]
     for v in shown:
         ran = sum((n, v) in first for n in names)
-        med = statistics.median(ratios[v]) if ratios[v] else float("nan")
-        summary.append(f"| {v} | {ran} | {finished[v]} | {wins[v]} | {med:.2f}x |")
+        med = f"{statistics.median(ratios[v]):.2f}x" if ratios[v] else "-"
+        summary.append(f"| {v} | {ran} | {finished[v]} | {wins[v]} | {med} |")
     spread = ["| scenario | variant | burnt, run by run | spread |", "|---|---|---|---|"]
     for (n, v), rs in sorted(every.items()):
         vals = [r["burnt_cells"] for r in sorted(rs, key=lambda r: r["run"])
