@@ -293,6 +293,8 @@ class GroundControl:
             stack.callback(sub.undeclare)
             queryable = self.session.declare_queryable(key(self.site, "gcs/cmd/*"), on_query)
             stack.callback(queryable.undeclare)
+            # Alerts wait in the inbox meanwhile; the first fire must not pay the load.
+            warm_up(self.planner)
             async with asyncio.TaskGroup() as tg:
                 self._tg = tg
                 tg.create_task(self._intake_loop())
@@ -1283,6 +1285,30 @@ class GroundControl:
 
     def bump_generation(self) -> None:
         self._generation += 1
+
+
+def warm_up(planner: str) -> float:
+    """Plan once on a small uniform and a small weighted grid; the seconds it took.
+
+    The compiled planners load (or, with an empty numba cache, compile) on their first call:
+    measured 2.0-2.5 s of wall time at ground control's first decision, 40-75 s of drill time
+    at 20x before the first vehicle left. Paid here, before ground control reports itself up.
+
+    >>> warm_up("auto") >= 0.0
+    True
+    """
+    began = time.perf_counter()
+    uniform = Grid.from_ascii("\n".join(["." * 8] * 8))
+    # Dispatch plans on costs (near a fire), which takes the weighted kernels.
+    weighted = uniform.with_cost([[1.0 + (x + y) % 2 for x in range(8)] for y in range(8)])
+    for grid in (uniform, weighted):
+        # A planner that cannot serve this grid (a thesis planner's own limits) says so when
+        # it is used for real; warming it is best effort.
+        with contextlib.suppress(PlanningError):
+            plan(grid, (0, 0), (7, 7), planner=planner)
+    took = time.perf_counter() - began
+    log.info("planner %s warmed up in %.2f s", planner, took)
+    return took
 
 
 def aim_cell(incident: Incident, path: Path) -> Cell:
