@@ -115,7 +115,8 @@ class GcsConfig:
     # After a vehicle has pumped, this long (seconds) without a fresh report from the fire's
     # cells means it is out; a node repeats an unacknowledged alert every 10 s of its time.
     check_s: float = 25.0
-    # A vehicle that failed a mission is not offered that incident again for this long.
+    # A vehicle whose mission to an incident broke in transfer is not offered that incident
+    # again for this long, doubled for each further failure (up to REFUSE_MAX_S).
     refuse_s: float = 5.0
     # A fire takes one vehicle per this many burning cells (gcs._dispatch.vehicles_wanted):
     # about what a pump reaching 3.5 cells wets from the fire's edge (half a disc, pi r^2 / 2).
@@ -711,22 +712,27 @@ class GroundControl:
         return True
 
     def _refuse(self, incident_id: str, sysid: int, *, passing: bool) -> None:
-        """Do not offer ``incident_id`` to ``sysid`` again; or, when the failure was passing
-        (an upload cut short, a lossy moment), not for ``refuse_s``, then retry it -- up to
-        :data:`FAILURES_BEFORE_REFUSED` times."""
+        """Do not offer ``incident_id`` to ``sysid`` again when the vehicle refused it; when
+        the failure was passing (an upload cut short, a lossy moment), not for ``refuse_s``,
+        doubled for each further failure up to :data:`REFUSE_MAX_S`, then retry it.
+
+        Passing failures never refuse for good: under load three broken uploads in a row took
+        every vehicle off one large fire for the rest of a drill (the outcome benchmark, 30x).
+        """
+        if not passing:
+            self._refused.setdefault(incident_id, set()).add(sysid)
+            return
         count = self._fail_counts[(incident_id, sysid)] = (
             self._fail_counts.get((incident_id, sysid), 0) + 1
         )
-        if not passing or count >= FAILURES_BEFORE_REFUSED:
-            self._refused.setdefault(incident_id, set()).add(sysid)
-            return
-        now = asyncio.get_running_loop().time()
-        self._failed.setdefault(incident_id, {})[sysid] = now
+        wait_s = min(self.config.refuse_s * 2 ** (count - 1), REFUSE_MAX_S)
+        until = asyncio.get_running_loop().time() + wait_s
+        self._failed.setdefault(incident_id, {})[sysid] = until
 
     def _expire_refusals(self, now_s: float) -> None:
         for incident_id in list(self._failed):
             vehicles = self._failed[incident_id]
-            for sysid in [v for v, at in vehicles.items() if now_s - at >= self.config.refuse_s]:
+            for sysid in [v for v, until in vehicles.items() if now_s >= until]:
                 del vehicles[sysid]
                 self._dispatch_dirty = True
             if not vehicles:
@@ -1322,9 +1328,9 @@ UPLOAD_TRIES = 3
 # cancels an upload whose next item is late (8 s of its clock, a quarter second under a 30x
 # SITL speed-up), a download cut short by a new upload ends in ERROR, a lost reply times out.
 PASSING = frozenset({"OPERATION_CANCELLED", "ERROR", "TIMEOUT"})
-# A vehicle that failed one incident's mission this many times for passing reasons is not
-# offered that incident again.
-FAILURES_BEFORE_REFUSED = 3
+# The longest a vehicle whose missions to an incident keep breaking in transfer waits before it
+# is offered that incident again (loop seconds).
+REFUSE_MAX_S = 60.0
 
 
 def _passing(exc: BaseException) -> bool:

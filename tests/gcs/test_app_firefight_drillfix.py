@@ -109,6 +109,28 @@ def test_a_cancelled_upload_is_retried_and_the_fire_never_called_unreachable() -
     asyncio.run(scenario())
 
 
+def test_uploads_that_keep_breaking_delay_the_vehicle_but_never_take_it_off_the_fire() -> None:
+    # Ten cancels: three missions fail in transfer (three tries each), each failure doubling
+    # the wait before the pair is offered again; the fourth goes through. A loaded 30x drill
+    # once lost every vehicle from one large fire to three such failures.
+    grid = Grid.from_ascii("\n".join(["." * 30] * 6), georef=GEO)
+
+    async def scenario() -> None:
+        rover = CancellingRover(sysid=1, grid=grid, cell=(0, 0), speedup=40.0, cancels=10)
+        async with running_gcs(
+            {"fake:1": rover}, grid, extinguish_s=1.0, refuse_s=0.2
+        ) as h:  # fmt: skip
+            h.alert(20, 4)
+            await h.until(lambda: (i := h.incident("F1")) and i["state"] == "out", 30)
+            starts = rover.upload_started_ns
+            assert len(starts) >= 11
+            # The pauses between failed missions grew: 0.2 s, 0.4 s, 0.8 s at least.
+            gaps_s = [(starts[k + 1] - starts[k]) / 1e9 for k in (2, 5, 8)]
+            assert gaps_s[0] >= 0.2 and gaps_s[1] >= 0.4 and gaps_s[2] >= 0.8, gaps_s
+
+    asyncio.run(scenario())
+
+
 def test_a_vehicle_in_or_next_to_the_fire_can_still_plan_its_way_out() -> None:
     base = Grid.from_ascii("\n".join(["." * 12] * 12), georef=GEO)
     # The vehicle at 2,2 stands in a burning patch; a second fire burns at 9,9.
