@@ -58,7 +58,7 @@ from gcs._fire_mission import (
     turning_points,
 )
 from gcs._incidents import LIVE, WITH_VEHICLE, Incident, IncidentBook, IncidentState
-from gcs._replan import cell_ahead, path_cut, progress_index, reports_blocked
+from gcs._replan import cell_ahead, path_cut, progress_index, reported_cell, reports_blocked
 from gcs._state import SavedState, load_state, save_state
 from gcs._vehicle import ItemReached, StateChanged, StatusText, VehicleControl, VehicleState
 from logs import PayloadError, ZenohOptions, encode, key, open_session, suffix_of
@@ -978,7 +978,7 @@ class GroundControl:
                 t.texts.append(event.text)
                 log.info("vehicle %d says: %s", sysid, event.text)
                 if reports_blocked(event.text):
-                    self._blocked_report(sysid)
+                    self._blocked_report(sysid, reported_cell(event.text))
 
     def _reached(self, sysid: int, seq: int) -> None:
         t = self.vehicles[sysid]
@@ -1070,7 +1070,7 @@ class GroundControl:
         except (GcsError, TimeoutError) as exc:
             log.warning("vehicle %d pump %s refused: %s", sysid, "on" if on else "off", exc)
 
-    def _blocked_report(self, sysid: int) -> None:
+    def _blocked_report(self, sysid: int, named: Cell | None = None) -> None:
         t = self.vehicles[sysid]
         if t.mission is None:
             if t.incident is None and not t.recalled:
@@ -1082,7 +1082,10 @@ class GroundControl:
             return
         at = progress_index(t.mission.cells, t.mission.waypoint_index, t.state.mission_seq,
                             self.vehicle_cell(sysid))  # fmt: skip
-        ahead = cell_ahead(t.mission.cells, at)
+        # The cell the vehicle names when it names one on the map: ground control's own idea of
+        # where it is can be a report or two old, and marking a free cell blocks it for good.
+        ahead = named if named is not None and self.grid.in_bounds(named) else None
+        ahead = ahead or cell_ahead(t.mission.cells, at)
         if ahead is not None:
             log.info("vehicle %d blocked: cell %d,%d marked as an obstacle", sysid, *ahead)
             self.obstacles.add(ahead)

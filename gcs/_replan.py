@@ -111,6 +111,22 @@ def reports_blocked(text: str) -> bool:
     return _BLOCKED_TEXT.search(text) is not None
 
 
+_BLOCKED_CELL = re.compile(r"\bat cell (\d+),(\d+)")
+
+
+def reported_cell(text: str) -> Cell | None:
+    """The cell a blocked vehicle names ("Obstacle ahead at cell 50,34: stopped"), if any.
+
+    The simulated rover names the cell its range check found blocked; a vehicle that does not
+    (ArduPilot's own texts) leaves ground control to take the next cell on its path.
+
+    >>> reported_cell("Obstacle ahead at cell 50,34: stopped"), reported_cell("Obstacle ahead")
+    ((50, 34), None)
+    """
+    found = _BLOCKED_CELL.search(text)
+    return None if found is None else (int(found[1]), int(found[2]))
+
+
 def cell_ahead(cells: Sequence[Cell], index: int) -> Cell | None:
     """The next cell the vehicle was to enter after ``index`` (None at the end of its path)."""
     return cells[index + 1] if index + 1 < len(cells) else None

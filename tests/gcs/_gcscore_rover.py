@@ -71,6 +71,10 @@ class FakeRover:
         self._listeners: list[asyncio.Queue[VehicleEvent | None]] = []
         self._task: asyncio.Task[None] | None = None
 
+    def blocked_text(self, cell: tuple[int, int]) -> str:
+        """What it says when stopped: the simulated rover's words, naming the cell."""
+        return f"Obstacle ahead at cell {cell[0]},{cell[1]}: stopped"
+
     # -- VehicleControl --------------------------------------------------------------------
 
     @property
@@ -208,7 +212,7 @@ class FakeRover:
             if self._stopped_for != ncell:
                 self._stopped_for = ncell
                 self._emit(StatusText(sysid=self._state.sysid, severity=4,
-                                      text=f"Obstacle ahead at {ncell}: blocked"))  # fmt: skip
+                                      text=self.blocked_text(ncell)))  # fmt: skip
             return
         self.pos = nxt
         if not self.driven_cells or self.driven_cells[-1] != self.cell():

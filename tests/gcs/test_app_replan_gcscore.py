@@ -110,6 +110,30 @@ def test_a_vehicle_reporting_it_is_blocked_is_replanned_round_the_obstacle() -> 
     asyncio.run(scenario())
 
 
+class FarSightedRover(FakeRover):
+    """Stops at the first blocked cell but names the one two cells further on."""
+
+    def blocked_text(self, cell: tuple[int, int]) -> str:
+        return super().blocked_text((cell[0] + 2, cell[1]))
+
+
+def test_the_cell_a_blocked_vehicle_names_is_the_one_marked() -> None:
+    # Ground control's own guess (the next cell on its path, from a position a report or two
+    # old) once marked free cells as obstacles for good; a named cell is taken as named.
+    grid = Grid.from_ascii(CORRIDOR, georef=GEO)
+
+    async def scenario() -> None:
+        rover = FarSightedRover(
+            sysid=1, grid=grid, cell=(0, 2), speedup=30.0, world_blocked={(12, 2)}
+        )
+        async with running_gcs({"fake:1": rover}, grid, extinguish_s=1.0) as h:
+            h.alert(30, 2)
+            await h.until(lambda: (14, 2) in h.gcs.obstacles)
+            assert (12, 2) not in h.gcs.obstacles and (13, 2) not in h.gcs.obstacles
+
+    asyncio.run(scenario())
+
+
 def test_a_cut_with_no_way_round_makes_the_fire_unreachable() -> None:
     grid = Grid.from_ascii(CORRIDOR, georef=GEO)
 
