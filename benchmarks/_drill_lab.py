@@ -74,6 +74,9 @@ class LabDrill:
     pumping_s: float = 190.0
     planner: str = "auto"
     record: bool = True
+    # Rectangles of blocked cells drawn over the generated forest, ((x0, y0), (x1, y1))
+    # inclusive: walls with a gap, where straight-line distance misleads dispatch.
+    walls: tuple[tuple[Cell, Cell], ...] = ()
 
     @property
     def check_s(self) -> float:
@@ -191,16 +194,22 @@ def _rss_mib(pid: int) -> float:
 
 def write_map(drill: LabDrill, path: Path) -> Path:
     keep = [*drill.vehicles, *(c for c, _ in drill.ignitions)]
-    path.write_text(
-        generate_forest(
-            drill.width,
-            drill.height,
-            seed=drill.map_seed,
-            obstacle_density=drill.obstacle_density,
-            clear=keep,
-        ),
-        encoding="ascii",
+    text = generate_forest(
+        drill.width,
+        drill.height,
+        seed=drill.map_seed,
+        obstacle_density=drill.obstacle_density,
+        clear=keep,
     )
+    if drill.walls:
+        lines = text.splitlines()
+        top = lines.index("map") + 1  # the Moving AI header, then rows from the north
+        for (x0, y0), (x1, y1) in drill.walls:
+            for y in range(y0, y1 + 1):
+                row = top + drill.height - 1 - y
+                lines[row] = lines[row][:x0] + "@" * (x1 - x0 + 1) + lines[row][x1 + 1 :]
+        text = "\n".join(lines) + "\n"
+    path.write_text(text, encoding="ascii")
     return path
 
 

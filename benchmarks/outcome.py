@@ -99,6 +99,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="stop a thesis run once it burnt this many times fireline's area (0: never)",
     )
     p.add_argument("--quick", action="store_true", help="3 scenarios, fireline and straight line")
+    p.add_argument(
+        "--walled",
+        action="store_true",
+        help="instead: 4 drills where a wall makes straight-line dispatch choose wrong",
+    )
     p.add_argument("--results", type=Path, help="JSON lines, appended; runs already in it are kept")
     p.add_argument("--report-only", action="store_true", help="only tabulate --results")
     p.add_argument("--keep", type=Path, help="keep each run's logs under this folder")
@@ -143,6 +148,36 @@ def scenarios(count: int, seed: int, speedup: float, horizon_s: float) -> list[t
         drill = _open_base(drill)
         name = f"s{k:02d} {size}x{size} w{drill.wind_m_s:g} v{vehicles} f{fires}"
         out.append((name, drill))
+    return out
+
+
+def walled_scenarios(speedup: float, horizon_s: float) -> list[tuple[str, Any]]:
+    """Drills where straight-line distance misleads: a long wall with a gap at one end lies
+    between the fire and the vehicle nearest to it as the crow flies; the other vehicle is
+    farther as the crow flies but on the fire's side. Sparse forest (5 %) otherwise."""
+    out = []
+    for k, (wind, from_deg) in enumerate([(0.0, 0.0), (2.0, 225.0), (4.0, 90.0), (6.0, 180.0)]):
+        size = 90
+        wall_y = 60
+        fire = (40 + 3 * k, 72 + k)
+        behind = (fire[0], wall_y - 4)  # 16 cells from the fire as the crow flies
+        beside = (8, 84 - k)  # 32-35 cells away, no wall between
+        drill = lab.LabDrill(
+            width=size,
+            height=size,
+            map_seed=500 + k,
+            obstacle_density=0.05,
+            vehicles=(behind, beside),
+            ignitions=((fire, 10.0),),
+            wind_m_s=wind,
+            wind_from_deg=from_deg,
+            seed=100 + k,
+            speedup=speedup,
+            horizon_s=horizon_s,
+            record=False,
+            walls=(((0, wall_y), (size - 6, wall_y)),),  # the gap: the last 5 cells, east
+        )
+        out.append((f"w{k:02d} {size}x{size} wall w{wind:g} v2 f1", drill))
     return out
 
 
@@ -279,6 +314,8 @@ def main(args: argparse.Namespace) -> int:
         count, variants = 3, ["fireline", "straight_line"]
     results_path = args.results or Path(tempfile.gettempdir()) / "fireline-outcome.jsonl"
     todo = scenarios(count, args.seed, args.speedup, args.horizon)
+    if args.walled:
+        todo = walled_scenarios(args.speedup, args.horizon)
     drills = dict(todo)
     picked = [n for n, _ in todo]
     if args.only:
