@@ -488,9 +488,9 @@ class GroundControl:
         """The map without the fire: where a vehicle caught by the fire may still drive out."""
         return planning_grid(self.grid, set(), frozenset(self.obstacles), near_fire_cost=1.0)
 
-    def _planning_grid(self) -> Grid:
+    def _planning_grid(self, also_burning: frozenset[Cell] = frozenset()) -> Grid:
         # Built once per state of the world: on a large map it costs tens of milliseconds.
-        world = (frozenset(self.book.burning()), frozenset(self.obstacles))
+        world = (frozenset(self.book.burning()) | also_burning, frozenset(self.obstacles))
         if self._grid_cache is None or self._grid_cache[0] != world:
             grid = planning_grid(
                 self.grid, set(world[0]), world[1], near_fire_cost=self.config.near_fire_cost
@@ -567,17 +567,18 @@ class GroundControl:
         """How many vehicles ``incident`` takes (:func:`gcs._dispatch.vehicles_wanted`)."""
         return vehicles_wanted(len(incident.cells), self.config.cells_per_vehicle)
 
+    def _takes_another(self, incident: Incident) -> bool:
+        """A fire being fought (not checked) that has room for one more vehicle."""
+        return (
+            incident.state in WITH_VEHICLE
+            and bool(incident.vehicles)
+            and incident.checking_since_ns is None
+            and len(incident.vehicles) < self.wanted(incident)
+        )
+
     def _joinable(self) -> list[Incident]:
         """Fires being fought that take another vehicle (not those being checked)."""
-        return [
-            i
-            for i in self.book.live()
-            if i.state in WITH_VEHICLE
-            and i.vehicles
-            and i.cells
-            and i.checking_since_ns is None
-            and len(i.vehicles) < self.wanted(i)
-        ]
+        return [i for i in self.book.live() if i.cells and self._takes_another(i)]
 
     def held_cells(self, incident: Incident, *, but: int | None = None) -> tuple[Cell, ...]:
         """The approach cells of the vehicles on ``incident`` (other than ``but``)."""
@@ -667,12 +668,7 @@ class GroundControl:
         ``apart_from``, still hold now that the round's earlier assignments are made?"""
         if not incident.vehicles:
             return not apart_from and incident.state in (S.NEW, S.UNREACHABLE)
-        return (
-            incident.state in WITH_VEHICLE
-            and incident.checking_since_ns is None
-            and len(incident.vehicles) < self.wanted(incident)
-            and set(self.held_cells(incident)) <= set(apart_from)
-        )
+        return self._takes_another(incident) and set(self.held_cells(incident)) <= set(apart_from)
 
     def _build(self, sysid: int, incident: Incident, path: Path) -> PlannedMission | None:
         """The builder's mission, or None (logged, the pair not offered again) when it refuses
@@ -799,12 +795,8 @@ class GroundControl:
         mission = None
         if cell is not None and home is not None:
             # The cells of a fire being checked may still burn: not a way home.
-            checked = {c for i in self.book.checking() for c in i.suspect}
-            grid = self._planning_grid()
-            if checked:
-                grid = planning_grid(self.grid, self.book.burning() | checked,
-                                     frozenset(self.obstacles),
-                                     near_fire_cost=self.config.near_fire_cost)  # fmt: skip
+            checked = frozenset(c for i in self.book.checking() for c in i.suspect)
+            grid = self._planning_grid(also_burning=checked)
             try:
                 path = await asyncio.to_thread(
                     _plan_home, grid, self._escape_grid(), cell, home, self.planner
