@@ -106,12 +106,12 @@ class SensorParams:
                 raise ValueError(f"{name} must be positive")
         if self.repeat_max_s is not None and not self.repeat_max_s >= self.repeat_s:
             raise ValueError("repeat_max_s must be at least repeat_s")
+        if self.heat_radius_cells < 0 or self.noise_c < 0 or self.failure_rate_per_h < 0:
+            raise ValueError("heat radius, noise and failure rate must not be negative")
 
     @property
     def longest_wait_s(self) -> float:
         return 3.0 * self.repeat_s if self.repeat_max_s is None else self.repeat_max_s
-        if self.heat_radius_cells < 0 or self.noise_c < 0 or self.failure_rate_per_h < 0:
-            raise ValueError("heat radius, noise and failure rate must not be negative")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -138,3 +138,17 @@ def test_the_simulator_acts_on_the_newest_incident_list_only() -> None:
         assert len(alerts.of(fire_cell)) == settled
         run.stop.set()
         run.finish()
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("repeat_max_s", 5.0, "repeat_max_s"),
+        ("heat_radius_cells", -1, "must not be negative"),
+        ("noise_c", -0.5, "must not be negative"),
+        ("failure_rate_per_h", -1.0, "must not be negative"),
+    ],
+)
+def test_bad_sensor_parameters_are_refused(field: str, value: float, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        SensorParams(**{field: value})  # type: ignore[arg-type]
