@@ -14,8 +14,8 @@ fire, lets the pumps act and has every node sense; between steps it polls its Ze
 - the ground truth on ``sim/world`` every ``world_period_s`` of wall time.
 
 Drill commands are queryables on ``sim/cmd/{ignite,block,wind,fail}``: a JSON request, and a
-JSON ``fireline.sim.CmdReply`` with the result (a Zenoh reply) or a typed error (an error
-reply). Every payload received is validated; a bad one is logged, counted and dropped. (An
+JSON ``fireline.sim.CmdReply``, always a normal Zenoh reply: ``ok`` true with the result, or
+false with a typed error ``{code, message}`` (ground control's convention). Every payload received is validated; a bad one is logged, counted and dropped. (An
 incident list superseded by a newer one before the loop reads it is dropped unread: each is the
 whole list.)
 
