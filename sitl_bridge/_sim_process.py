@@ -15,9 +15,9 @@ fire, lets the pumps act and has every node sense; between steps it polls its Ze
 
 Drill commands are queryables on ``sim/cmd/{ignite,block,wind,fail}``: a JSON request, and a
 JSON ``fireline.sim.CmdReply``, always a normal Zenoh reply: ``ok`` true with the result, or
-false with a typed error ``{code, message}`` (ground control's convention). Every payload received is validated; a bad one is logged, counted and dropped. (An
-incident list superseded by a newer one before the loop reads it is dropped unread: each is the
-whole list.)
+false with a typed error ``{code, message}`` (ground control's convention). Every payload
+received is validated; a bad one is logged, counted and dropped. (An incident list superseded
+by a newer one before the loop reads it is dropped unread: each is the whole list.)
 
 When the loop falls behind the clock (a step takes longer than its wall budget) it runs the
 late steps back to back and reports the lag in the summary.
