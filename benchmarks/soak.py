@@ -23,6 +23,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 from logs import free_tcp_endpoint
 
@@ -119,6 +120,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-rss-growth-mib", type=float, default=30.0)
     ap.add_argument("--max-fd-growth", type=int, default=8)
     ap.add_argument("--json", type=Path, help="write the samples here")
+    ap.add_argument("--keep", type=Path, metavar="DIR", help="keep the run folder (logs) here")
+    ap.add_argument(
+        "--trace-memory",
+        type=Path,
+        metavar="DIR",
+        help="every process writes tracemalloc, gc and malloc totals to DIR/<part>-<pid>.jsonl "
+        "(benchmarks/memwatch/sitecustomize.py; slows every part down)",
+    )
+    ap.add_argument("--trace-every-s", type=float, default=30.0, help="with --trace-memory")
+    ap.add_argument(
+        "--env", action="append", default=[], metavar="NAME=VALUE", help="for every process"
+    )
     ap.add_argument(
         "--quick", action="store_true", help="one simulated hour (about 40 s), for fireline bench"
     )
@@ -138,69 +151,119 @@ def main(argv: list[str] | None = None) -> int:
         scenario = Path(tmp) / "soak.toml"
         scenario.write_text(SCENARIO.format(speedup=args.speedup, duration_s=duration_s,
                                             ignitions=ignitions))  # fmt: skip
-        drill = subprocess.Popen(
-            [sys.executable, "-m", "gcs.cli", "drill", "--scenario", str(scenario), "--quiet",
-             "--out", str(Path(tmp) / "run"), "--listen", free_tcp_endpoint()],
-            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-        )  # fmt: skip
-        began = time.monotonic()
-        first: dict[str, tuple[float, int, int]] = {}
-        last: dict[str, tuple[float, int, int]] = {}
-        samples: list[dict[str, object]] = []
-        try:
-            while drill.poll() is None:
-                time.sleep(args.sample_s)
-                t = time.monotonic() - began
-                for pid in _tree(drill.pid):
-                    got = _sample(pid)
-                    if got is None:
-                        continue
-                    try:
-                        name = _name(pid)
-                    except OSError:
-                        continue
-                    samples.append({"t_s": round(t, 1), "process": name, "rss_kib": got[0],
-                                    "fds": got[1]})  # fmt: skip
-                    last[name] = (t, *got)
-                    if t >= args.warmup_s:
-                        first.setdefault(name, (t, *got))
-        finally:
-            if drill.poll() is None:
-                drill.terminate()  # the drill stops its own children on SIGTERM
-                try:
-                    drill.wait(timeout=30)
-                except subprocess.TimeoutExpired:
-                    drill.kill()
-            drill.wait()
-        err = drill.stderr.read().decode(errors="replace") if drill.stderr else ""
-        recording = _recording(Path(tmp) / "run" / "drill.mcap")
+        run = args.keep or Path(tmp) / "run"
+        env = dict(os.environ, **dict(e.split("=", 1) for e in args.env))
+        if args.trace_memory:
+            args.trace_memory.mkdir(parents=True, exist_ok=True)
+            env["FIRELINE_MEMWATCH_DIR"] = str(args.trace_memory.resolve())
+            env["FIRELINE_MEMWATCH_S"] = str(args.trace_every_s)
+            watch = str(Path(__file__).resolve().parent / "memwatch")
+            env["PYTHONPATH"] = os.pathsep.join(filter(None, [watch, env.get("PYTHONPATH")]))
+        err_path = Path(tmp) / "drill.err"
+        with err_path.open("wb") as err_file:
+            drill = subprocess.Popen(
+                [sys.executable, "-m", "gcs.cli", "drill", "--scenario", str(scenario), "--quiet",
+                 "--out", str(run), "--listen", free_tcp_endpoint()],
+                stdout=subprocess.DEVNULL, stderr=err_file, env=env,
+            )  # fmt: skip
+            began = time.monotonic()
+            samples = _watch(drill, began, args.sample_s)
+        err = err_path.read_text(errors="replace")
+        recording = _recording(run / "drill.mcap")
     wall_s = time.monotonic() - began
     if args.json:
         args.json.write_text(json.dumps(samples))
     print(f"drill of {args.hours} h at {args.speedup}x, {len(cells)} ignitions: "
           f"{wall_s:.0f} s wall, exit {drill.returncode}")  # fmt: skip
-    head = ("process", "RSS first MiB", "RSS mid MiB", "RSS last MiB", "fds first", "fds last")
-    print(f"{head[0]:<12} {head[1]:>14} {head[2]:>12} {head[3]:>13} {head[4]:>10} {head[5]:>9}")
     # Exit 2 is the drill's "not every fire is out" (a drill result, not a fault of this soak).
     bad = drill.returncode not in (0, 2)
-    mid: dict[str, float] = {}
-    for row in samples:
-        name, t = str(row["process"]), float(row["t_s"])  # type: ignore[arg-type]
-        if name in first and t <= (first[name][0] + last[name][0]) / 2:
-            mid[name] = float(row["rss_kib"])  # type: ignore[arg-type]
-    for name in sorted(first):
-        t0, rss0, fd0 = first[name]
-        t1, rss1, fd1 = last[name]
-        grew = (rss1 - rss0) / 1024 > args.max_rss_growth_mib or fd1 - fd0 > args.max_fd_growth
-        bad |= grew and t1 - t0 > args.sample_s
-        print(f"{name:<12} {rss0 / 1024:>14.1f} {mid.get(name, rss0) / 1024:>12.1f} "
-              f"{rss1 / 1024:>13.1f} {fd0:>10} {fd1:>9}"
-              f"{'  GREW' if grew else ''}")  # fmt: skip
+    table, grew = _compare(samples, warmup_s=args.warmup_s, speedup=args.speedup,
+                           max_rss_growth_mib=args.max_rss_growth_mib,
+                           max_fd_growth=args.max_fd_growth)  # fmt: skip
+    print(table)
+    bad |= grew
     if recording:
         print(recording)
     if drill.returncode not in (0, 2):
         print(err[-2000:], file=sys.stderr)
     return 1 if bad else 0
+
+
+def _watch(drill: subprocess.Popen[bytes], began: float, every_s: float) -> list[dict[str, Any]]:
+    """Sample the drill's process tree every ``every_s`` until it exits (stopping it on error)."""
+    samples: list[dict[str, Any]] = []
+    try:
+        while drill.poll() is None:
+            time.sleep(every_s)
+            t = round(time.monotonic() - began, 1)
+            tree = _tree(drill.pid)
+            for pid in tree:
+                got = _sample(pid)
+                if got is None:
+                    continue
+                try:
+                    name = _name(pid)
+                except OSError:
+                    continue
+                samples.append({"t_s": t, "process": name, "rss_kib": got[0], "fds": got[1],
+                                "tree": len(tree)})  # fmt: skip
+    finally:
+        if drill.poll() is None:
+            drill.terminate()  # the drill stops its own children on SIGTERM
+            try:
+                drill.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                drill.kill()
+        drill.wait()
+    return samples
+
+
+def _compare(
+    samples: list[dict[str, Any]],
+    *,
+    warmup_s: float,
+    speedup: float,
+    max_rss_growth_mib: float,
+    max_fd_growth: int,
+) -> tuple[str, bool]:
+    """The table of first, middle and last samples per process, and whether any grew.
+
+    Only samples while every part runs count: once the drill has stopped its parts it reads the
+    recording and writes the report, a peak of its own (the column ``after``), not growth. The
+    slope is the growth over the second half, per simulated hour: near zero on a plateau.
+    """
+    full = max((int(r["tree"]) for r in samples), default=0)
+    run_end_s = max((float(r["t_s"]) for r in samples if r["tree"] == full), default=0.0)
+    head = ("process", "RSS first", "RSS mid", "RSS last", "2nd half", "after", "fds first",
+            "fds last")  # fmt: skip
+    lines = [
+        f"{head[0]:<8} {head[1]:>10} {head[2]:>8} {head[3]:>9} {head[4]:>11} {head[5]:>7} "
+        f"{head[6]:>10} {head[7]:>9}",
+        f"{'':<8} {'MiB':>10} {'MiB':>8} {'MiB':>9} {'MiB/sim h':>11} {'MiB':>7}",
+    ]
+    grew_any = False
+    for name in sorted({str(r["process"]) for r in samples}):
+        mine = [r for r in samples if r["process"] == name]
+        run = [r for r in mine if warmup_s <= float(r["t_s"]) <= run_end_s]
+        after = [int(r["rss_kib"]) for r in mine if float(r["t_s"]) > run_end_s]
+        if not run:
+            continue
+        a, b = run[0], run[-1]
+        m = run[len(run) // 2]
+        rss0, rss_m, rss1 = (int(r["rss_kib"]) / 1024 for r in (a, m, b))
+        sim_h = (float(b["t_s"]) - float(m["t_s"])) * speedup / 3600
+        slope = f"{(rss1 - rss_m) / sim_h:+.1f}" if sim_h > 0 else "-"
+        grew = rss1 - rss0 > max_rss_growth_mib or int(b["fds"]) - int(a["fds"]) > max_fd_growth
+        grew_any |= grew and len(run) > 1
+        peak = f"{max(after) / 1024:.1f}" if after else "-"
+        lines.append(
+            f"{name:<8} {rss0:>10.1f} {rss_m:>8.1f} {rss1:>9.1f} {slope:>11} {peak:>7} "
+            f"{a['fds']:>10} {b['fds']:>9}{'  GREW' if grew else ''}"
+        )
+    lines.append(
+        f"(samples from {warmup_s:g} s to {run_end_s:g} s of wall time, while every part ran)"
+    )
+    return "\n".join(lines), grew_any
 
 
 def _recording(path: Path) -> str:

@@ -8,7 +8,7 @@ of keys and schemas.
 from logs._alert_keys import AlertSigner, alert_mac, canonical, read_alert_keys, sign_alert
 from logs._clock import SimClock
 from logs._errors import KeyFileError, LogError, PayloadError, RecordingError
-from logs._inspect import LogInfo, TimelineEvent, cat, export_tlog, info
+from logs._inspect import LogInfo, TimelineEvent, cat, export_tlog, info, message_count
 from logs._keys import KEY_BYTES, generate_key_file, read_key_file
 from logs._live import FoxgloveLive
 from logs._mavlink_decode import DecodedFrame, MavlinkStream
@@ -80,6 +80,7 @@ __all__ = [
     "info",
     "key",
     "make_config",
+    "message_count",
     "open_session",
     "options_from_args",
     "ordered_messages",

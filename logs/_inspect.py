@@ -254,6 +254,29 @@ def info(path: str | Path) -> LogInfo:
     )
 
 
+def message_count(path: str | Path) -> int:
+    """How many messages a file holds: from its summary when it has one, else counted through.
+
+    A drill's report asks this of a recording of hours; reading every message (as :func:`info`
+    does) would cost the drill process tens of MiB and seconds at the end of a long run.
+
+    Raises
+    ------
+    RecordingError
+        When the file cannot be read or is not MCAP.
+    """
+    from mcap.reader import make_reader
+
+    try:
+        with open(path, "rb") as stream:
+            summary = make_reader(stream).get_summary()
+        if summary is not None and summary.statistics is not None:
+            return int(summary.statistics.message_count)
+    except Exception:  # a damaged or missing summary: count through (which names the fault)
+        pass
+    return sum(1 for _ in read_messages(path))
+
+
 def start_time_ns(path: str | Path) -> int | None:
     """The log time of the file's first message (from the summary when there is one)."""
     from mcap.reader import make_reader

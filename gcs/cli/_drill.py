@@ -594,7 +594,7 @@ class _Drill:
     def _report(
         self, observer: Any, outcome: str, mcap_path: Path, wall_s: float
     ) -> dict[str, Any]:
-        from logs import LogError, info
+        from logs import LogError, message_count
 
         ignited = self.ignited
         incidents = []
@@ -619,7 +619,7 @@ class _Drill:
             world = dict(observer.world)
             burnt_area = len(observer.ever_burning)
         try:
-            messages = info(mcap_path).messages
+            messages = message_count(mcap_path)
         except (LogError, OSError):
             messages = None
         optimal = self._optimal_distances(incidents)
