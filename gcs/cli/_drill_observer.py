@@ -9,12 +9,17 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Generic, TypeVar, overload
 
 from logs import PayloadError, SimClock, decode, suffix_of
 
 Cell = tuple[int, int]
+T = TypeVar("T")
+# What the observer keeps of a series (a vehicle's path, the fire's growth) for the pictures:
+# enough for a plot, and bounded however long the drill runs.
+MAX_SERIES = 20_000
 KEYS = ("gcs/incidents", "gcs/vehicles/*", "sim/world", "sim/vehicles/*")
 # Incident states in the order a fire goes through them, and the report field each one fills.
 STATE_FIELDS = {
@@ -52,22 +57,73 @@ class IncidentRecord:
         return {"vehicles": list(self.fought_by), "vehicles_sent": list(self.sent)}
 
 
+class Thinned(Generic[T]):
+    """A series kept to at most ``cap`` items, evenly spaced: when it is full, every second item
+    goes (the first stays) and from then on only every second new one is kept.
+
+    A drill of hours would otherwise keep every pose and every world it saw; this keeps the
+    first, and one in ``stride`` of the rest, the stride doubling each time the series fills.
+
+    Examples
+    --------
+    >>> s = Thinned[int](cap=4)
+    >>> for i in range(10):
+    ...     s.append(i)
+    >>> list(s), s.stride
+    ([0, 4, 8], 4)
+    """
+
+    def __init__(self, *, cap: int = MAX_SERIES) -> None:
+        if cap < 2:
+            raise ValueError(f"a thinned series keeps at least 2 items, not {cap}")
+        self.cap = cap
+        self.stride = 1
+        self._items: list[T] = []
+        self._seen = 0
+
+    def append(self, item: T) -> None:
+        if self._seen % self.stride == 0:
+            self._items.append(item)
+            if len(self._items) > self.cap:
+                # The items kept are samples 0, stride, 2 stride...; the even ones stay, which
+                # are exactly those the doubled stride keeps from now on.
+                del self._items[1::2]
+                self.stride *= 2
+        self._seen += 1
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __iter__(self) -> Iterator[T]:
+        return iter(self._items)
+
+    @overload
+    def __getitem__(self, i: int) -> T: ...
+    @overload
+    def __getitem__(self, i: slice) -> list[T]: ...
+    def __getitem__(self, i: int | slice) -> T | list[T]:
+        return self._items[i]
+
+
 @dataclass
 class VehicleTrack:
     sysid: int
-    points_m: list[tuple[float, float]] = field(default_factory=list)
+    # The path, for the picture (thinned: see Thinned); the distance counts every pose.
+    points_m: Thinned[tuple[float, float]] = field(default_factory=Thinned)
     distance_m: float = 0.0
     last: dict[str, Any] = field(default_factory=dict)
     gcs: dict[str, Any] = field(default_factory=dict)
+    _at_m: tuple[float, float] | None = None
 
     def add(self, x_m: float, y_m: float) -> None:
-        if self.points_m:
-            px, py = self.points_m[-1]
+        if self._at_m is not None:
+            px, py = self._at_m
             step = math.hypot(x_m - px, y_m - py)
             # Below a centimetre is the pose jittering at rest, not driving.
             if step < 0.01:
                 return
             self.distance_m += step
+        self._at_m = (x_m, y_m)
         self.points_m.append((x_m, y_m))
 
 
@@ -80,7 +136,8 @@ class Observer:
     vehicles: dict[int, VehicleTrack] = field(default_factory=dict)
     world: dict[str, Any] = field(default_factory=dict)
     ever_burning: set[Cell] = field(default_factory=set)
-    growth: list[tuple[float, int, int]] = field(default_factory=list)  # sim s, burning, burnt
+    # sim s, burning, burnt: one a world, thinned (see Thinned)
+    growth: Thinned[tuple[float, int, int]] = field(default_factory=Thinned)
     rejected: int = 0
 
     def on_sample(self, sample: Any) -> None:
