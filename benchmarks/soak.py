@@ -5,10 +5,18 @@ Runs ``fireline drill`` (the simulator, the rovers, ground control, the recorder
 process) on a generated scenario of ``--hours`` simulated hours with an ignition every
 ``--every-min`` simulated minutes, samples ``/proc/<pid>/status`` (VmRSS) and
 ``/proc/<pid>/fd`` of the drill and all its descendants every ``--sample-s`` wall seconds, and
-compares, per process, the first sample after warm-up with the last. Exit 1 if any process grew
-by more than ``--max-rss-growth-mib`` MiB or ``--max-fd-growth`` descriptors.
+compares, per process, the first sample after warm-up, the middle one and the last while every
+part still runs (the drill's report afterwards is shown apart). Flat means a plateau: exit 1 if
+any process grew by more than ``--max-rss-growth-mib`` MiB over the second half of the run, or
+by more than ``--max-fd-growth`` descriptors from the first sample to the last.
+
+With ``--trace-memory DIR`` every part also writes what holds its memory (tracemalloc, object
+counts by type, glibc's malloc totals; see ``benchmarks/memwatch/sitecustomize.py``), and
+``--env FIRELINE_MEMWATCH_FRAMES=0`` keeps tracemalloc off (object counts and malloc only):
 
     PYTHONPATH=$PWD .venv/bin/python benchmarks/soak.py --hours 4 --speedup 120
+    PYTHONPATH=$PWD .venv/bin/python benchmarks/soak.py --hours 8 --speedup 120 \\
+        --trace-memory out/memwatch --env FIRELINE_MEMWATCH_FRAMES=0
 
 Bounded: the wall time is about hours * 3600 / speedup seconds (two minutes for the above).
 """
@@ -117,7 +125,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--every-min", type=float, default=15.0, help="an ignition every N sim minutes")
     ap.add_argument("--sample-s", type=float, default=5.0)
     ap.add_argument("--warmup-s", type=float, default=20.0, help="wall seconds before the baseline")
-    ap.add_argument("--max-rss-growth-mib", type=float, default=30.0)
+    ap.add_argument(
+        "--max-rss-growth-mib",
+        type=float,
+        default=8.0,
+        help="the most a process may grow over the second half of the run (a plateau: the first "
+        "half is warm-up and bounded state filling with the fire)",
+    )
     ap.add_argument("--max-fd-growth", type=int, default=8)
     ap.add_argument("--json", type=Path, help="write the samples here")
     ap.add_argument("--keep", type=Path, metavar="DIR", help="keep the run folder (logs) here")
@@ -253,7 +267,7 @@ def _compare(
         rss0, rss_m, rss1 = (int(r["rss_kib"]) / 1024 for r in (a, m, b))
         sim_h = (float(b["t_s"]) - float(m["t_s"])) * speedup / 3600
         slope = f"{(rss1 - rss_m) / sim_h:+.1f}" if sim_h > 0 else "-"
-        grew = rss1 - rss0 > max_rss_growth_mib or int(b["fds"]) - int(a["fds"]) > max_fd_growth
+        grew = rss1 - rss_m > max_rss_growth_mib or int(b["fds"]) - int(a["fds"]) > max_fd_growth
         grew_any |= grew and len(run) > 1
         peak = f"{max(after) / 1024:.1f}" if after else "-"
         lines.append(

@@ -8,6 +8,11 @@ and bytes free but held), what ``tracemalloc`` traces (Python's own allocations 
 largest growth by source line against the first snapshot, and the object counts by type that
 grew. RSS minus what malloc holds is mapped memory outside malloc (thread stacks, code); malloc
 in use minus what tracemalloc traces is native allocation (Zenoh's Rust side, C extensions).
+
+tracemalloc hooks every allocation, also those Zenoh's threads make through Python; in ground
+control (a busy asyncio loop fed by Zenoh callbacks) two traced runs stopped making progress
+after the first sample. There, use ``FIRELINE_MEMWATCH_FRAMES=0``: object counts and malloc
+totals only, no tracemalloc, no measurable slow-down.
 """
 
 from __future__ import annotations
