@@ -149,7 +149,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--quick", action="store_true", help="one simulated hour (about 40 s), for fireline bench"
     )
+    ap.add_argument(
+        "--from-json",
+        type=Path,
+        metavar="FILE",
+        help="print the table of the samples in FILE "
+        "(written by --json) again, with the speed-up given, instead of running a drill",
+    )
     args = ap.parse_args(argv)
+    if args.from_json:
+        table, grew = _compare(json.loads(args.from_json.read_text()), warmup_s=args.warmup_s,
+                               speedup=args.speedup, max_rss_growth_mib=args.max_rss_growth_mib,
+                               max_fd_growth=args.max_fd_growth)  # fmt: skip
+        print(table)
+        return 1 if grew else 0
     if args.quick:
         args.hours, args.warmup_s = 1.0, 10.0
     duration_s = args.hours * 3600.0
@@ -242,12 +255,17 @@ def _compare(
 ) -> tuple[str, bool]:
     """The table of first, middle and last samples per process, and whether any grew.
 
-    Only samples while every part runs count: once the drill has stopped its parts it reads the
-    recording and writes the report, a peak of its own (the column ``after``), not growth. The
-    slope is the growth over the second half, per simulated hour: near zero on a plateau.
+    Only samples while every part runs count, up to the one before the drill starts stopping
+    them: then it plans the report's shortest paths (the first ``plan()`` in the drill process
+    loads the compiled planners) and writes the report, a peak of its own (the column
+    ``after``), not growth. The slope is the growth over the second half, per simulated hour:
+    near zero on a plateau.
     """
     full = max((int(r["tree"]) for r in samples), default=0)
-    run_end_s = max((float(r["t_s"]) for r in samples if r["tree"] == full), default=0.0)
+    # The drill stops its parts one by one (ground control first) and each takes a few seconds
+    # to finish: the last sample of the whole tree may catch ground control already stopping.
+    times = sorted({float(r["t_s"]) for r in samples if r["tree"] == full})
+    run_end_s = times[-2] if len(times) > 1 else (times[-1] if times else 0.0)
     head = ("process", "RSS first", "RSS mid", "RSS last", "2nd half", "after", "fds first",
             "fds last")  # fmt: skip
     lines = [
