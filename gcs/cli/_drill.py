@@ -37,6 +37,10 @@ WORLD_TIMEOUT_S = 300.0
 SIM_QUERY_TIMEOUT_S = 30.0
 # How long the drill waits for --router to accept it before saying it cannot reach it.
 ROUTER_TIMEOUT_S = 10.0
+# How long the recorder may take to stop: it drains its backlog (at most 32 MiB, some 70,000
+# alerts) and writes the summary of every channel. The parts' 5 s is too short on a loaded
+# machine: a 1-hour soak at load 12 ended with a recording whose summary was unreadable.
+RECORD_GRACE_S = 60.0
 # Within this many cells of where it started, a vehicle counts as home.
 HOME_RADIUS_CELLS = 2.5
 
@@ -351,6 +355,7 @@ class _Drill:
                 "--cell-size",
                 f"{sc.cell_size_m:g}",
             ],
+            grace_s=RECORD_GRACE_S,
         )
         # The same file on both sides: the simulator's nodes sign, ground control verifies.
         alert_keys = ["--alert-keys", args.alert_keys] if args.alert_keys else []

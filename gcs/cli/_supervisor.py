@@ -2,7 +2,9 @@
 
 Each part of a drill is its own ``fireline`` process, as it would be on separate machines.
 The supervisor owns their PIDs: on exit (normal, error or Ctrl-C) it asks each to stop with
-SIGINT (a clean shutdown: the recorder finishes its file), then SIGTERM, then SIGKILL.
+SIGINT (a clean shutdown: the recorder finishes its file), then SIGTERM, then SIGKILL. Each
+child has its own grace before SIGTERM: the recorder, which must drain its backlog (up to
+32 MiB) and write the file's summary, gets longer than a part that only closes its links.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ class Child:
     name: str
     process: subprocess.Popen[bytes]
     log_path: Path
+    grace_s: float
 
     @property
     def alive(self) -> bool:
@@ -34,9 +37,17 @@ class Supervisor:
     """``with Supervisor(log_dir) as sup: sup.start("sim", [...])``; every child is stopped on
     exit."""
 
-    def __init__(self, log_dir: Path, *, grace_s: float = 5.0) -> None:
+    def __init__(
+        self,
+        log_dir: Path,
+        *,
+        grace_s: float = 5.0,
+        command: Sequence[str] = (sys.executable, "-m", "gcs.cli"),
+    ) -> None:
         self.log_dir = log_dir
         self.grace_s = grace_s
+        # What runs a part: ``fireline`` in this interpreter (another prefix, e.g. a wrapper).
+        self.command = tuple(command)
         self.children: list[Child] = []
         self._logs: list[IO[bytes]] = []
 
@@ -52,13 +63,16 @@ class Supervisor:
     ) -> None:
         self.stop_all()
 
-    def start(self, name: str, args: Sequence[str]) -> Child:
-        """Start ``fireline ARGS`` as a child process, its output in ``<log_dir>/<name>.log``."""
+    def start(self, name: str, args: Sequence[str], *, grace_s: float | None = None) -> Child:
+        """Start ``fireline ARGS`` as a child process, its output in ``<log_dir>/<name>.log``.
+
+        ``grace_s`` is how long it may take to stop after SIGINT (default: the supervisor's).
+        """
         log_path = self.log_dir / f"{name}.log"
         log = log_path.open("wb")
         self._logs.append(log)
         process = subprocess.Popen(
-            [sys.executable, "-m", "gcs.cli", *args],
+            [*self.command, *args],
             stdin=subprocess.DEVNULL,
             stdout=log,
             stderr=subprocess.STDOUT,
@@ -67,7 +81,12 @@ class Supervisor:
             start_new_session=True,
             env={**os.environ, "PYTHONUNBUFFERED": "1"},
         )
-        child = Child(name=name, process=process, log_path=log_path)
+        child = Child(
+            name=name,
+            process=process,
+            log_path=log_path,
+            grace_s=self.grace_s if grace_s is None else grace_s,
+        )
         self.children.append(child)
         return child
 
@@ -77,7 +96,7 @@ class Supervisor:
     def stop(self, child: Child) -> int | None:
         """Stop one child: SIGINT, then SIGTERM, then SIGKILL; returns its exit status."""
         for sig, wait_s in (
-            (signal.SIGINT, self.grace_s),
+            (signal.SIGINT, child.grace_s),
             (signal.SIGTERM, 2.0),
             (signal.SIGKILL, 2.0),
         ):
