@@ -94,6 +94,21 @@ class Workspace:
         self.tables: dict[tuple[int, bool], tuple[IntArray, IntArray, IntArray]] = {}
         self.jump_table: npt.NDArray[np.int32] | None = None
         self.auto_queries = 0
+        # The open list and buffers of kn.jps_kernel, which allocates nothing itself.
+        self.heap_f = np.empty(1024, dtype=np.float64)
+        self.heap_g = np.empty(1024, dtype=np.float64)
+        self.heap_n = np.empty(1024, dtype=np.int64)
+        self.dirs = np.empty(16, dtype=np.int64)
+        self.path_buf = np.empty(1024, dtype=np.int64)
+
+    def grow_heap(self, n: int) -> None:
+        """Twice the room in the open list, its first ``n`` entries kept."""
+        size = 2 * self.heap_f.shape[0]
+        for name in ("heap_f", "heap_g", "heap_n"):
+            old = getattr(self, name)
+            new = np.empty(size, dtype=old.dtype)
+            new[:n] = old[:n]
+            setattr(self, name, new)
 
     def next_gen(self) -> int:
         self.gen += 1
@@ -342,6 +357,12 @@ def _jps_plus(grid: Grid, start: Cell, goal: Cell, moves: Moves, name: str) -> P
     )  # fmt: skip
 
 
+def octile_cells(a: Cell, b: Cell) -> float:
+    """The octile distance in cells, computed as the kernels compute it (bit for bit)."""
+    dx, dy = abs(a[0] - b[0]), abs(a[1] - b[1])
+    return dx + (SQRT2 - 1.0) * dy if dx > dy else dy + (SQRT2 - 1.0) * dx
+
+
 def jps_refusal(grid: Grid, moves: Moves, metric: Metric) -> str | None:
     """Why JPS would not be exact here, or None when it is."""
     if not grid.uniform:
@@ -406,18 +427,29 @@ def _jps(grid: Grid, start: Cell, goal: Cell, moves: Moves, name: str) -> Path:
     ws = workspace(grid)
     s, t = ws.index(start), ws.index(goal)
     with ws.lock:
-        targets = np.array([t], dtype=np.int64)
-        ws.goalmark[t] = 1
-        try:
-            found, expanded = kn.jps_kernel(
-                ws.blocked, ws.W, s, targets, ws.goalmark, moves.corner_cutting,
-                ws.g, ws.seen, ws.closed, ws.parent, ws.next_gen(),
+        gen = ws.next_gen()
+        ws.seen[s] = gen
+        ws.g[s] = 0.0
+        ws.parent[s] = s
+        ws.heap_f[0] = octile_cells(start, goal)
+        ws.heap_g[0] = 0.0
+        ws.heap_n[0] = s
+        n, expanded = 1, 0
+        while True:
+            status, n, expanded, m = kn.jps_kernel(
+                ws.blocked, ws.W, s, t, moves.corner_cutting, ws.g, ws.seen, ws.closed,
+                ws.parent, gen, ws.heap_f, ws.heap_g, ws.heap_n, n, expanded, ws.dirs,
+                ws.path_buf,
             )  # fmt: skip
-        finally:
-            ws.goalmark[t] = 0
-        if not found:
+            if status == kn.JPS_HEAP_FULL:
+                ws.grow_heap(n)
+            elif status == kn.JPS_PATH_FULL:
+                ws.path_buf = np.empty(max(m, 2 * ws.path_buf.shape[0]), dtype=np.int64)
+            else:
+                break
+        if status != kn.JPS_FOUND:
             raise NoPathError(start=start, goal=goal, planner=name, expanded=int(expanded))
-        flat = kn.trace_jumps(ws.parent, s, t, ws.W)
+        flat = ws.path_buf[:m].copy()
     return build_path(
         ws, flat, start=start, goal=goal, moves=moves, metric="octile", planner=name,
         expanded=expanded,
@@ -532,7 +564,7 @@ def one_to_many(
         ws.goalmark[flat_targets] = 1
         try:
             if use_jps:
-                _settled, expanded = kn.jps_kernel(
+                _settled, expanded = kn.jps_many_kernel(
                     ws.blocked, ws.W, s, flat_targets, ws.goalmark, moves.corner_cutting,
                     ws.g, ws.seen, ws.closed, ws.parent, gen,
                 )  # fmt: skip

@@ -53,6 +53,13 @@ def _lgrow(hf, hg, hn):  # type: ignore[no-untyped-def]
 def _lpush(hf, hg, hn, n, f, g, v):  # type: ignore[no-untyped-def]
     if n == hf.shape[0]:
         hf, hg, hn = _lgrow(hf, hg, hn)
+    _lput(hf, hg, hn, n, f, g, v)
+    return hf, hg, hn
+
+
+@njit(cache=True, inline="always")
+def _lput(hf, hg, hn, n, f, g, v):  # type: ignore[no-untyped-def]
+    """Add an entry to a heap of ``n`` entries that has room for it."""
     i = n
     while i > 0:
         p = (i - 1) >> 1
@@ -65,7 +72,6 @@ def _lpush(hf, hg, hn, n, f, g, v):  # type: ignore[no-untyped-def]
     hf[i] = f
     hg[i] = g
     hn[i] = v
-    return hf, hg, hn
 
 
 @njit(cache=True, inline="always")
@@ -347,8 +353,9 @@ def _successor_dirs(blocked, W, x, y, dx, dy, cut, out):  # type: ignore[no-unty
     """
     n = 0
     if dx == 0 and dy == 0:
-        for ddx in (-1, 0, 1):
-            for ddy in (-1, 0, 1):
+        # Ranges, not tuples: iterating a tuple compiles an iterator of its own.
+        for ddx in range(-1, 2):
+            for ddy in range(-1, 2):
                 if ddx != 0 or ddy != 0:
                     out[2 * n] = ddx
                     out[2 * n + 1] = ddy
@@ -370,7 +377,7 @@ def _successor_dirs(blocked, W, x, y, dx, dy, cut, out):  # type: ignore[no-unty
     out[0], out[1] = dx, dy
     n = 1
     if dx != 0:
-        for side in (1, -1):
+        for side in range(1, -2, -2):
             if cut:
                 if not _free(blocked, W, x, y + side):
                     out[2 * n], out[2 * n + 1] = dx, side
@@ -380,7 +387,7 @@ def _successor_dirs(blocked, W, x, y, dx, dy, cut, out):  # type: ignore[no-unty
                 out[2 * n + 2], out[2 * n + 3] = dx, side
                 n += 2
     else:
-        for side in (1, -1):
+        for side in range(1, -2, -2):
             if cut:
                 if not _free(blocked, W, x + side, y):
                     out[2 * n], out[2 * n + 1] = side, dy
@@ -393,13 +400,14 @@ def _successor_dirs(blocked, W, x, y, dx, dy, cut, out):  # type: ignore[no-unty
 
 
 @njit(cache=True)
-def jps_kernel(  # type: ignore[no-untyped-def]
+def jps_many_kernel(  # type: ignore[no-untyped-def]
     blocked, W, s, targets, goalmark, cut, g, seen, closed, parent, gen
 ):
     """Jump point search from ``s`` on a uniform grid until every target is settled.
 
     The open list and the re-keying toward several targets are those of :func:`astar_kernel`;
-    a jump also stops on any target cell. Returns ``(settled, expanded)``.
+    a jump also stops on any target cell. Returns ``(settled, expanded)``. With one target
+    it expands what :func:`jps_kernel` expands, in the same order.
     """
     n_t = targets.shape[0]
     live, txs, tys = _target_xy(targets, W)
@@ -466,6 +474,237 @@ def jps_kernel(  # type: ignore[no-untyped-def]
     return n_t - remaining, expanded
 
 
+# -- jump point search to one goal: the default planner's first query -------------------------
+# One compiled function and nothing it calls: no numba dispatcher of its own for a helper (each
+# is compiled apart, with its own Python entry point and LLVM module), no array allocated in
+# compiled code (np.empty compiles its overload on the first call). The caller owns the open
+# list, the direction buffer and the path buffer; when one is full the kernel returns, the
+# caller grows it and calls again, and the search resumes where it stopped.
+
+JPS_DONE, JPS_FOUND, JPS_HEAP_FULL, JPS_PATH_FULL = 0, 1, 2, 3
+
+
+@njit(cache=True, error_model="numpy")
+def jps_kernel(  # type: ignore[no-untyped-def]
+    blocked, W, s, t, cut, g, seen, closed, parent, gen, hf, hg, hn, n, expanded, dirs, out
+):
+    """Jump point search from ``s`` to ``t`` on a uniform grid, and the path's cells.
+
+    The caller starts the search (``s`` seen with g 0 and the only heap entry, ``n = 1``,
+    ``expanded = 0``). Returns ``(status, n, expanded, m)``: ``JPS_FOUND`` with the path's
+    ``m`` cells in ``out[:m]``, ``JPS_DONE`` when ``t`` cannot be reached, ``JPS_HEAP_FULL``
+    when the open list may not have room for a node's successors (grow ``hf``, ``hg``, ``hn``
+    and call again with the returned ``n`` and ``expanded``), ``JPS_PATH_FULL`` when ``out``
+    is shorter than the path's ``m`` cells (give a longer one and call again).
+
+    The open list, the pruning, the jumps and the step costs are those of
+    :func:`jps_many_kernel` with one target (so the two, and :func:`jps_plus_kernel`, expand
+    the same jump points in the same order), written out in this one body: every helper
+    inlined by numba is compiled again at each call site, and one that is not is a compiled
+    function of its own. ``error_model="numpy"``: no zero-division checks (``W`` > 2) to
+    compile.
+    """
+    tx, ty = t % W, t // W
+    found = closed[t] == gen
+    while not found and n > 0:
+        if n + 8 > hf.shape[0]:
+            return JPS_HEAP_FULL, n, expanded, 0
+        # Pop the top (_lpop, _lsift_down).
+        u = hn[0]
+        gu = hg[0]
+        n -= 1
+        if n > 0:
+            lf, lg, ln = hf[n], hg[n], hn[n]
+            i = 0
+            while True:
+                c = 2 * i + 1
+                if c >= n:
+                    break
+                if c + 1 < n and (hf[c + 1] < hf[c] or (hf[c + 1] == hf[c] and hg[c + 1] > hg[c])):
+                    c += 1
+                if lf < hf[c] or (lf == hf[c] and lg >= hg[c]):
+                    break
+                hf[i] = hf[c]
+                hg[i] = hg[c]
+                hn[i] = hn[c]
+                i = c
+            hf[i] = lf
+            hg[i] = lg
+            hn[i] = ln
+        if closed[u] == gen or gu > g[u]:
+            continue
+        closed[u] = gen
+        expanded += 1
+        if u == t:
+            found = True
+            break
+        ux, uy = u % W, u // W
+        p = parent[u]
+        px, py = p % W, p // W
+        dx = 1 if ux > px else (-1 if ux < px else 0)
+        dy = 1 if uy > py else (-1 if uy < py else 0)
+        # The pruned directions (_successor_dirs).
+        nd = 0
+        if dx == 0 and dy == 0:
+            for ddx in range(-1, 2):
+                for ddy in range(-1, 2):
+                    if ddx != 0 or ddy != 0:
+                        dirs[2 * nd] = ddx
+                        dirs[2 * nd + 1] = ddy
+                        nd += 1
+        elif dx != 0 and dy != 0:
+            dirs[0], dirs[1] = dx, 0
+            dirs[2], dirs[3] = 0, dy
+            dirs[4], dirs[5] = dx, dy
+            nd = 3
+            if cut:
+                if blocked[u - dx]:
+                    dirs[2 * nd], dirs[2 * nd + 1] = -dx, dy
+                    nd += 1
+                if blocked[u - dy * W]:
+                    dirs[2 * nd], dirs[2 * nd + 1] = dx, -dy
+                    nd += 1
+        else:
+            dirs[0], dirs[1] = dx, dy
+            nd = 1
+            for side in range(1, -2, -2):
+                # The cell beside u, and the one beside its predecessor on the move.
+                beside = u + side * W if dx != 0 else u + side
+                behind = beside - dx - dy * W
+                if cut:
+                    if blocked[beside]:
+                        dirs[2 * nd] = dx if dx != 0 else side
+                        dirs[2 * nd + 1] = side if dx != 0 else dy
+                        nd += 1
+                elif not blocked[beside] and blocked[behind]:
+                    dirs[2 * nd] = 0 if dx != 0 else side
+                    dirs[2 * nd + 1] = side if dx != 0 else 0
+                    dirs[2 * nd + 2] = dx if dx != 0 else side
+                    dirs[2 * nd + 3] = side if dx != 0 else dy
+                    nd += 2
+        for k in range(nd):
+            ddx, ddy = dirs[2 * k], dirs[2 * k + 1]
+            diag = ddx != 0 and ddy != 0
+            level = -1
+            if diag:
+                gx, gy = tx - ux, ty - uy
+                if gx * ddx > 0 and gy * ddy > 0:
+                    level = abs(gx) if abs(gx) < abs(gy) else abs(gy)
+            # The jump (_jump, _scan); steps stays -1 at a wall.
+            sx = ddx
+            sy = ddy * W
+            i = u
+            kk = 0
+            steps = -1
+            while True:
+                if diag:
+                    if not cut and (blocked[i + sx] or blocked[i + sy]):
+                        break
+                    i += sx + sy
+                    kk += 1
+                    if blocked[i]:
+                        break
+                    if (
+                        i == t
+                        or kk == level
+                        or (
+                            cut
+                            and (
+                                (not blocked[i - sx + sy] and blocked[i - sx])
+                                or (not blocked[i + sx - sy] and blocked[i - sy])
+                            )
+                        )
+                    ):
+                        steps = kk
+                        break
+                # The side scans from a diagonal step (along x, then y), or the straight move.
+                for a in range(2 if diag else 1):
+                    if diag:
+                        st = sx if a == 0 else sy
+                        sd = W if a == 0 else 1
+                    else:
+                        st = sx + sy
+                        sd = W if ddy == 0 else 1
+                    j = i
+                    sc = 0
+                    while True:
+                        j += st
+                        sc += 1
+                        if blocked[j]:
+                            break
+                        if cut:
+                            forced = (not blocked[j + st + sd] and blocked[j + sd]) or (
+                                not blocked[j + st - sd] and blocked[j - sd]
+                            )
+                        else:
+                            forced = (not blocked[j + sd] and blocked[j + sd - st]) or (
+                                not blocked[j - sd] and blocked[j - sd - st]
+                            )
+                        if j == t or forced:
+                            steps = kk if diag else sc
+                            break
+                    if steps >= 0:
+                        break
+                if steps >= 0 or not diag:
+                    break
+            if steps < 0:
+                continue
+            jp = u + steps * (ddx + ddy * W)
+            if closed[jp] == gen:
+                continue
+            ng = gu + (SQRT2 * steps if diag else float(steps))
+            if seen[jp] == gen and ng >= g[jp]:
+                continue
+            seen[jp] = gen
+            g[jp] = ng
+            parent[jp] = u
+            hx = abs(ux + ddx * steps - tx)
+            hy = abs(uy + ddy * steps - ty)
+            fj = ng + (hx + (SQRT2 - 1.0) * hy if hx > hy else hy + (SQRT2 - 1.0) * hx)
+            # Push (_lput).
+            i = n
+            while i > 0:
+                q = (i - 1) >> 1
+                if hf[q] < fj or (hf[q] == fj and hg[q] >= ng):
+                    break
+                hf[i] = hf[q]
+                hg[i] = hg[q]
+                hn[i] = hn[q]
+                i = q
+            hf[i] = fj
+            hg[i] = ng
+            hn[i] = jp
+            n += 1
+    if not found:
+        return JPS_DONE, n, expanded, 0
+    # The cells: count them along the parents, then fill them in from the goal back.
+    m = 1
+    v = t
+    while v != s:
+        p = parent[v]
+        ax = abs(v % W - p % W)
+        ay = abs(v // W - p // W)
+        m += ax if ax > ay else ay
+        v = p
+    if m > out.shape[0]:
+        return JPS_PATH_FULL, n, expanded, m
+    i = m - 1
+    out[i] = t
+    v = t
+    while v != s:
+        p = parent[v]
+        ddx = p % W - v % W
+        ddy = p // W - v // W
+        step = (1 if ddx > 0 else (-1 if ddx < 0 else 0)) + W * (
+            1 if ddy > 0 else (-1 if ddy < 0 else 0)
+        )
+        while v != p:
+            v += step
+            i -= 1
+            out[i] = v
+    return JPS_FOUND, n, expanded, m
+
+
 @njit(cache=True, inline="always")
 def fill_segments(points, W):  # type: ignore[no-untyped-def]
     """Jump points -> every cell between them (each segment is straight or diagonal)."""
@@ -502,7 +741,7 @@ def trace_jumps(parent, s, t, W):  # type: ignore[no-untyped-def]
 # -- validation of a move-by-move path ------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def check_path(blocked, enter, weighted, W, cells, conn8, cut, diag_cost):  # type: ignore[no-untyped-def]
     """``(bad_step, cost)``: ``bad_step`` is -1 when every move is legal, else the first bad one."""
     if blocked[cells[0]]:
