@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import threading
 from collections import OrderedDict
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -344,17 +344,51 @@ def _jps_plus(grid: Grid, start: Cell, goal: Cell, moves: Moves, name: str) -> P
     with ws.lock:
         if ws.jump_table is None:
             ws.jump_table = kn.jps_plus_table(ws.blocked, ws.W, grid.height + 2)
-        found, expanded = kn.jps_plus_kernel(
-            ws.blocked, ws.jump_table, ws.W, s, t, ws.g, ws.seen, ws.closed, ws.parent,
-            ws.next_gen(),
-        )  # fmt: skip
-        if not found:
-            raise NoPathError(start=start, goal=goal, planner=name, expanded=int(expanded))
-        flat = kn.trace_jumps(ws.parent, s, t, ws.W)
+        table = ws.jump_table
+
+        def run(gen: int, n: int, expanded: int) -> tuple[int, int, int, int]:
+            return kn.jps_plus_kernel(  # type: ignore[no-any-return]
+                ws.blocked, table, ws.W, s, t, ws.g, ws.seen, ws.closed, ws.parent, gen,
+                ws.heap_f, ws.heap_g, ws.heap_n, n, expanded, ws.dirs, ws.path_buf,
+            )  # fmt: skip
+
+        flat, expanded = _resumed(ws, run, s, start, goal)
+    if flat is None:
+        raise NoPathError(start=start, goal=goal, planner=name, expanded=expanded)
     return build_path(
         ws, flat, start=start, goal=goal, moves=moves, metric="octile", planner=name,
         expanded=expanded,
     )  # fmt: skip
+
+
+def _resumed(
+    ws: Workspace,
+    run: Callable[[int, int, int], tuple[int, int, int, int]],
+    s: int,
+    start: Cell,
+    goal: Cell,
+) -> tuple[IntArray | None, int]:
+    """Run a JPS kernel (``run(gen, n, expanded)``) from ``s``, growing its buffers when it
+    asks and resuming it; the path's cells (None when there is none) and the count expanded.
+    The caller holds the workspace's lock."""
+    gen = ws.next_gen()
+    ws.seen[s] = gen
+    ws.g[s] = 0.0
+    ws.parent[s] = s
+    ws.heap_f[0] = octile_cells(start, goal)
+    ws.heap_g[0] = 0.0
+    ws.heap_n[0] = s
+    n, expanded = 1, 0
+    while True:
+        status, n, expanded, m = run(gen, n, expanded)
+        if status == kn.JPS_HEAP_FULL:
+            ws.grow_heap(n)
+        elif status == kn.JPS_PATH_FULL:
+            ws.path_buf = np.empty(max(m, 2 * ws.path_buf.shape[0]), dtype=np.int64)
+        elif status == kn.JPS_FOUND:
+            return ws.path_buf[:m].copy(), int(expanded)
+        else:
+            return None, int(expanded)
 
 
 def octile_cells(a: Cell, b: Cell) -> float:
@@ -426,30 +460,18 @@ def _jps(grid: Grid, start: Cell, goal: Cell, moves: Moves, name: str) -> Path:
     grid.check_endpoint("goal", goal)
     ws = workspace(grid)
     s, t = ws.index(start), ws.index(goal)
+    cut = moves.corner_cutting
     with ws.lock:
-        gen = ws.next_gen()
-        ws.seen[s] = gen
-        ws.g[s] = 0.0
-        ws.parent[s] = s
-        ws.heap_f[0] = octile_cells(start, goal)
-        ws.heap_g[0] = 0.0
-        ws.heap_n[0] = s
-        n, expanded = 1, 0
-        while True:
-            status, n, expanded, m = kn.jps_kernel(
-                ws.blocked, ws.W, s, t, moves.corner_cutting, ws.g, ws.seen, ws.closed,
-                ws.parent, gen, ws.heap_f, ws.heap_g, ws.heap_n, n, expanded, ws.dirs,
-                ws.path_buf,
+
+        def run(gen: int, n: int, expanded: int) -> tuple[int, int, int, int]:
+            return kn.jps_kernel(  # type: ignore[no-any-return]
+                ws.blocked, ws.W, s, t, cut, ws.g, ws.seen, ws.closed, ws.parent, gen,
+                ws.heap_f, ws.heap_g, ws.heap_n, n, expanded, ws.dirs, ws.path_buf,
             )  # fmt: skip
-            if status == kn.JPS_HEAP_FULL:
-                ws.grow_heap(n)
-            elif status == kn.JPS_PATH_FULL:
-                ws.path_buf = np.empty(max(m, 2 * ws.path_buf.shape[0]), dtype=np.int64)
-            else:
-                break
-        if status != kn.JPS_FOUND:
-            raise NoPathError(start=start, goal=goal, planner=name, expanded=int(expanded))
-        flat = ws.path_buf[:m].copy()
+
+        flat, expanded = _resumed(ws, run, s, start, goal)
+    if flat is None:
+        raise NoPathError(start=start, goal=goal, planner=name, expanded=expanded)
     return build_path(
         ws, flat, start=start, goal=goal, moves=moves, metric="octile", planner=name,
         expanded=expanded,

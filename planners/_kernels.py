@@ -484,6 +484,38 @@ def jps_many_kernel(  # type: ignore[no-untyped-def]
 JPS_DONE, JPS_FOUND, JPS_HEAP_FULL, JPS_PATH_FULL = 0, 1, 2, 3
 
 
+@njit(cache=True, inline="always")
+def _trace_into(parent, s, t, W, out, n, expanded):  # type: ignore[no-untyped-def]
+    """The end of :func:`jps_kernel` and :func:`jps_plus_kernel` once ``t`` is closed: the
+    path's cells into ``out`` and ``(JPS_FOUND, n, expanded, m)``, or ``JPS_PATH_FULL``."""
+    # Count the cells along the parents, then fill them in from the goal back.
+    m = 1
+    v = t
+    while v != s:
+        p = parent[v]
+        ax = abs(v % W - p % W)
+        ay = abs(v // W - p // W)
+        m += ax if ax > ay else ay
+        v = p
+    if m > out.shape[0]:
+        return JPS_PATH_FULL, n, expanded, m
+    i = m - 1
+    out[i] = t
+    v = t
+    while v != s:
+        p = parent[v]
+        ddx = p % W - v % W
+        ddy = p // W - v // W
+        step = (1 if ddx > 0 else (-1 if ddx < 0 else 0)) + W * (
+            1 if ddy > 0 else (-1 if ddy < 0 else 0)
+        )
+        while v != p:
+            v += step
+            i -= 1
+            out[i] = v
+    return JPS_FOUND, n, expanded, m
+
+
 @njit(cache=True, error_model="numpy")
 def jps_kernel(  # type: ignore[no-untyped-def]
     blocked, W, s, t, cut, g, seen, closed, parent, gen, hf, hg, hn, n, expanded, dirs, out
@@ -677,32 +709,7 @@ def jps_kernel(  # type: ignore[no-untyped-def]
             n += 1
     if not found:
         return JPS_DONE, n, expanded, 0
-    # The cells: count them along the parents, then fill them in from the goal back.
-    m = 1
-    v = t
-    while v != s:
-        p = parent[v]
-        ax = abs(v % W - p % W)
-        ay = abs(v // W - p // W)
-        m += ax if ax > ay else ay
-        v = p
-    if m > out.shape[0]:
-        return JPS_PATH_FULL, n, expanded, m
-    i = m - 1
-    out[i] = t
-    v = t
-    while v != s:
-        p = parent[v]
-        ddx = p % W - v % W
-        ddy = p // W - v // W
-        step = (1 if ddx > 0 else (-1 if ddx < 0 else 0)) + W * (
-            1 if ddy > 0 else (-1 if ddy < 0 else 0)
-        )
-        while v != p:
-            v += step
-            i -= 1
-            out[i] = v
-    return JPS_FOUND, n, expanded, m
+    return _trace_into(parent, s, t, W, out, n, expanded)
 
 
 @njit(cache=True, inline="always")
@@ -1089,9 +1096,10 @@ def _forced(blocked, v, st, sd):  # type: ignore[no-untyped-def]
 
 @njit(cache=True)
 def jps_plus_table(blocked, W, H):  # type: ignore[no-untyped-def]
-    """The jump distances of every cell in the 8 directions (``int32[8, W * H]``)."""
+    """The jump distances of every cell in the 8 directions (``int32[W * H, 8]``: a cell's
+    eight in one cache line, which is what an expansion reads)."""
     n = W * H
-    dist = np.zeros((8, n), dtype=np.int32)
+    dist = np.zeros((n, 8), dtype=np.int32)
     # Straight directions: sweep against the direction of travel, so u + st is done first.
     for d in range(4):
         dx, dy = DIRS[d]
@@ -1104,13 +1112,13 @@ def jps_plus_table(blocked, W, H):  # type: ignore[no-untyped-def]
                 u = y * W + x
                 v = u + st
                 if blocked[v]:
-                    dist[d, u] = 0
+                    dist[u, d] = 0
                 elif _forced(blocked, v, st, sd):
-                    dist[d, u] = 1
-                elif dist[d, v] > 0:
-                    dist[d, u] = dist[d, v] + 1
+                    dist[u, d] = 1
+                elif dist[v, d] > 0:
+                    dist[u, d] = dist[v, d] + 1
                 else:
-                    dist[d, u] = dist[d, v] - 1
+                    dist[u, d] = dist[v, d] - 1
     for d in range(4, 8):
         dx, dy = DIRS[d]
         sx, sy = dx, dy * W
@@ -1123,67 +1131,105 @@ def jps_plus_table(blocked, W, H):  # type: ignore[no-untyped-def]
                 u = y * W + x
                 v = u + sx + sy
                 if blocked[u + sx] or blocked[u + sy] or blocked[v]:
-                    dist[d, u] = 0
-                elif dist[cx, v] > 0 or dist[cy, v] > 0:
-                    dist[d, u] = 1
-                elif dist[d, v] > 0:
-                    dist[d, u] = dist[d, v] + 1
+                    dist[u, d] = 0
+                elif dist[v, cx] > 0 or dist[v, cy] > 0:
+                    dist[u, d] = 1
+                elif dist[v, d] > 0:
+                    dist[u, d] = dist[v, d] + 1
                 else:
-                    dist[d, u] = dist[d, v] - 1
+                    dist[u, d] = dist[v, d] - 1
     return dist
 
 
-@njit(cache=True)
-def jps_plus_kernel(blocked, dist, W, s, t, g, seen, closed, parent, gen):  # type: ignore[no-untyped-def]
-    """JPS+ from ``s`` to ``t`` (no corner cutting); ``(found, expanded)`` as jps_kernel."""
+@njit(cache=True, error_model="numpy")
+def jps_plus_kernel(  # type: ignore[no-untyped-def]
+    blocked, dist, W, s, t, g, seen, closed, parent, gen, hf, hg, hn, n, expanded, dirs, out
+):
+    """JPS+ from ``s`` to ``t`` (no corner cutting), and the path's cells.
+
+    Called, and returning, as :func:`jps_kernel` (the caller owns the open list and buffers;
+    ``JPS_HEAP_FULL`` and ``JPS_PATH_FULL`` resume), and it expands the same jump points in
+    the same order: only the jumps are read from ``dist`` instead of scanned. Written out in
+    one body for the same reason as :func:`jps_kernel`.
+    """
     tx, ty = t % W, t // W
-    dirs = np.empty(16, dtype=np.int64)
-    hf = np.empty(1024, dtype=np.float64)
-    hg = np.empty(1024, dtype=np.float64)
-    hn = np.empty(1024, dtype=np.int64)
-    seen[s] = gen
-    g[s] = 0.0
-    parent[s] = s
-    hf[0], hg[0], hn[0] = (
-        _h(H_OCTILE, s % W, s // W, tx, ty),
-        0.0,
-        s,
-    )  # the first entry: no push to compile
-    n = 1
-    expanded = 0
-    while n > 0:
-        u, gu = _lpop(hf, hg, hn, n)
+    found = closed[t] == gen
+    while not found and n > 0:
+        if n + 8 > hf.shape[0]:
+            return JPS_HEAP_FULL, n, expanded, 0
+        # Pop the top (_lpop, _lsift_down).
+        u = hn[0]
+        gu = hg[0]
         n -= 1
+        if n > 0:
+            lf, lg, ln = hf[n], hg[n], hn[n]
+            i = 0
+            while True:
+                c = 2 * i + 1
+                if c >= n:
+                    break
+                if c + 1 < n and (hf[c + 1] < hf[c] or (hf[c + 1] == hf[c] and hg[c + 1] > hg[c])):
+                    c += 1
+                if lf < hf[c] or (lf == hf[c] and lg >= hg[c]):
+                    break
+                hf[i] = hf[c]
+                hg[i] = hg[c]
+                hn[i] = hn[c]
+                i = c
+            hf[i] = lf
+            hg[i] = lg
+            hn[i] = ln
         if closed[u] == gen or gu > g[u]:
             continue
         closed[u] = gen
         expanded += 1
         if u == t:
-            return True, expanded
+            found = True
+            break
         ux, uy = u % W, u // W
         p = parent[u]
         px, py = p % W, p // W
         pdx = 1 if ux > px else (-1 if ux < px else 0)
         pdy = 1 if uy > py else (-1 if uy < py else 0)
-        nd = _successor_dirs(blocked, W, ux, uy, pdx, pdy, False, dirs)
+        # The pruned directions (_successor_dirs, no corner cutting).
+        nd = 0
+        if pdx == 0 and pdy == 0:
+            for ddx in range(-1, 2):
+                for ddy in range(-1, 2):
+                    if ddx != 0 or ddy != 0:
+                        dirs[2 * nd] = ddx
+                        dirs[2 * nd + 1] = ddy
+                        nd += 1
+        elif pdx != 0 and pdy != 0:
+            dirs[0], dirs[1] = pdx, 0
+            dirs[2], dirs[3] = 0, pdy
+            dirs[4], dirs[5] = pdx, pdy
+            nd = 3
+        else:
+            dirs[0], dirs[1] = pdx, pdy
+            nd = 1
+            for side in range(1, -2, -2):
+                beside = u + side * W if pdx != 0 else u + side
+                if not blocked[beside] and blocked[beside - pdx - pdy * W]:
+                    dirs[2 * nd] = 0 if pdx != 0 else side
+                    dirs[2 * nd + 1] = side if pdx != 0 else 0
+                    dirs[2 * nd + 2] = pdx if pdx != 0 else side
+                    dirs[2 * nd + 3] = side if pdx != 0 else pdy
+                    nd += 2
         gx, gy = tx - ux, ty - uy
         for k in range(nd):
             dx, dy = dirs[2 * k], dirs[2 * k + 1]
-            d = DIR_INDEX[(dy + 1) * 3 + dx + 1]
-            jd = dist[d, u]
+            jd = dist[u, DIR_INDEX[(dy + 1) * 3 + dx + 1]]
             reach = abs(jd)
-            j = -1
             steps = 0
             if dx == 0 or dy == 0:
                 along = gx * dx + gy * dy  # signed distance to the goal along the move
                 across = gy if dy == 0 else gx
                 if across == 0 and 0 < along <= reach:
-                    j = t
                     steps = along
                 elif jd > 0:
                     steps = jd
-                    j = u + steps * (dx + dy * W)
-                if j < 0:
+                else:
                     continue
                 step_cost = float(steps)
             else:
@@ -1194,8 +1240,8 @@ def jps_plus_kernel(blocked, dist, W, s, t, g, seen, closed, parent, gen):  # ty
                     steps = jd
                 else:
                     continue
-                j = u + steps * (dx + dy * W)
                 step_cost = SQRT2 * steps
+            j = u + steps * (dx + dy * W)
             if closed[j] == gen:
                 continue
             ng = gu + step_cost
@@ -1204,7 +1250,23 @@ def jps_plus_kernel(blocked, dist, W, s, t, g, seen, closed, parent, gen):  # ty
             seen[j] = gen
             g[j] = ng
             parent[j] = u
-            hj = _h(H_OCTILE, ux + dx * steps, uy + dy * steps, tx, ty)
-            hf, hg, hn = _lpush(hf, hg, hn, n, ng + hj, ng, j)
+            hx = abs(ux + dx * steps - tx)
+            hy = abs(uy + dy * steps - ty)
+            fj = ng + (hx + (SQRT2 - 1.0) * hy if hx > hy else hy + (SQRT2 - 1.0) * hx)
+            # Push (_lput).
+            i = n
+            while i > 0:
+                q = (i - 1) >> 1
+                if hf[q] < fj or (hf[q] == fj and hg[q] >= ng):
+                    break
+                hf[i] = hf[q]
+                hg[i] = hg[q]
+                hn[i] = hn[q]
+                i = q
+            hf[i] = fj
+            hg[i] = ng
+            hn[i] = j
             n += 1
-    return False, expanded
+    if not found:
+        return JPS_DONE, n, expanded, 0
+    return _trace_into(parent, s, t, W, out, n, expanded)
