@@ -89,6 +89,10 @@ class Workspace:
         self.closed = np.zeros(n, dtype=np.int32)
         self.parent = np.empty(n, dtype=np.int32)
         self.goalmark = np.zeros(n, dtype=np.uint8)
+        # The JPS kernels' open/closed marks (2 gen, 2 gen + 1): one array, not seen and
+        # closed, since every page of it is faulted in on a big grid's first query. The other
+        # kernels' seen and closed are zeros, never touched by JPS.
+        self.stamp = np.zeros(n, dtype=np.int32)
         self.gen = 0
         self.lock = threading.Lock()
         self.tables: dict[tuple[int, bool], tuple[IntArray, IntArray, IntArray]] = {}
@@ -112,9 +116,10 @@ class Workspace:
 
     def next_gen(self) -> int:
         self.gen += 1
-        if self.gen >= 2**31 - 1:
+        if self.gen >= 2**30 - 1:  # stamp holds 2 gen + 1
             self.seen[:] = 0
             self.closed[:] = 0
+            self.stamp[:] = 0
             self.gen = 1
         return self.gen
 
@@ -348,8 +353,8 @@ def _jps_plus(grid: Grid, start: Cell, goal: Cell, moves: Moves, name: str) -> P
 
         def run(gen: int, n: int, expanded: int) -> tuple[int, int, int, int]:
             return kn.jps_plus_kernel(  # type: ignore[no-any-return]
-                ws.blocked, table, ws.W, s, t, ws.g, ws.seen, ws.closed, ws.parent, gen,
-                ws.heap_f, ws.heap_g, ws.heap_n, n, expanded, ws.dirs, ws.path_buf,
+                ws.blocked, table, ws.W, s, t, ws.g, ws.stamp, ws.parent, gen, ws.heap_f,
+                ws.heap_g, ws.heap_n, n, expanded, ws.dirs, ws.path_buf,
             )  # fmt: skip
 
         flat, expanded = _resumed(ws, run, s, start, goal)
@@ -372,7 +377,7 @@ def _resumed(
     asks and resuming it; the path's cells (None when there is none) and the count expanded.
     The caller holds the workspace's lock."""
     gen = ws.next_gen()
-    ws.seen[s] = gen
+    ws.stamp[s] = 2 * gen
     ws.g[s] = 0.0
     ws.parent[s] = s
     ws.heap_f[0] = octile_cells(start, goal)
@@ -465,8 +470,8 @@ def _jps(grid: Grid, start: Cell, goal: Cell, moves: Moves, name: str) -> Path:
 
         def run(gen: int, n: int, expanded: int) -> tuple[int, int, int, int]:
             return kn.jps_kernel(  # type: ignore[no-any-return]
-                ws.blocked, ws.W, s, t, cut, ws.g, ws.seen, ws.closed, ws.parent, gen,
-                ws.heap_f, ws.heap_g, ws.heap_n, n, expanded, ws.dirs, ws.path_buf,
+                ws.blocked, ws.W, s, t, cut, ws.g, ws.stamp, ws.parent, gen, ws.heap_f,
+                ws.heap_g, ws.heap_n, n, expanded, ws.dirs, ws.path_buf,
             )  # fmt: skip
 
         flat, expanded = _resumed(ws, run, s, start, goal)

@@ -518,16 +518,20 @@ def _trace_into(parent, s, t, W, out, n, expanded):  # type: ignore[no-untyped-d
 
 @njit(cache=True, error_model="numpy")
 def jps_kernel(  # type: ignore[no-untyped-def]
-    blocked, W, s, t, cut, g, seen, closed, parent, gen, hf, hg, hn, n, expanded, dirs, out
+    blocked, W, s, t, cut, g, stamp, parent, gen, hf, hg, hn, n, expanded, dirs, out
 ):
     """Jump point search from ``s`` to ``t`` on a uniform grid, and the path's cells.
 
-    The caller starts the search (``s`` seen with g 0 and the only heap entry, ``n = 1``,
+    The caller starts the search (``s`` open with g 0 and the only heap entry, ``n = 1``,
     ``expanded = 0``). Returns ``(status, n, expanded, m)``: ``JPS_FOUND`` with the path's
     ``m`` cells in ``out[:m]``, ``JPS_DONE`` when ``t`` cannot be reached, ``JPS_HEAP_FULL``
     when the open list may not have room for a node's successors (grow ``hf``, ``hg``, ``hn``
     and call again with the returned ``n`` and ``expanded``), ``JPS_PATH_FULL`` when ``out``
     is shorter than the path's ``m`` cells (give a longer one and call again).
+
+    One stamp array marks a node open in this query (``stamp[v] == 2 gen``) or closed
+    (``2 gen + 1``): every page of the search arrays of a 4096 x 4096 grid is faulted in on
+    its first query, and a second array (seen and closed) cost 64 MiB of that.
 
     The open list, the pruning, the jumps and the step costs are those of
     :func:`jps_many_kernel` with one target (so the two, and :func:`jps_plus_kernel`, expand
@@ -537,7 +541,8 @@ def jps_kernel(  # type: ignore[no-untyped-def]
     compile.
     """
     tx, ty = t % W, t // W
-    found = closed[t] == gen
+    opened, shut = 2 * gen, 2 * gen + 1
+    found = stamp[t] == shut
     while not found and n > 0:
         if n + 8 > hf.shape[0]:
             return JPS_HEAP_FULL, n, expanded, 0
@@ -563,9 +568,9 @@ def jps_kernel(  # type: ignore[no-untyped-def]
             hf[i] = lf
             hg[i] = lg
             hn[i] = ln
-        if closed[u] == gen or gu > g[u]:
+        if stamp[u] == shut or gu > g[u]:
             continue
-        closed[u] = gen
+        stamp[u] = shut
         expanded += 1
         if u == t:
             found = True
@@ -682,12 +687,12 @@ def jps_kernel(  # type: ignore[no-untyped-def]
             if steps < 0:
                 continue
             jp = u + steps * (ddx + ddy * W)
-            if closed[jp] == gen:
+            if stamp[jp] == shut:
                 continue
             ng = gu + (SQRT2 * steps if diag else float(steps))
-            if seen[jp] == gen and ng >= g[jp]:
+            if stamp[jp] == opened and ng >= g[jp]:
                 continue
-            seen[jp] = gen
+            stamp[jp] = opened
             g[jp] = ng
             parent[jp] = u
             hx = abs(ux + ddx * steps - tx)
@@ -1143,7 +1148,7 @@ def jps_plus_table(blocked, W, H):  # type: ignore[no-untyped-def]
 
 @njit(cache=True, error_model="numpy")
 def jps_plus_kernel(  # type: ignore[no-untyped-def]
-    blocked, dist, W, s, t, g, seen, closed, parent, gen, hf, hg, hn, n, expanded, dirs, out
+    blocked, dist, W, s, t, g, stamp, parent, gen, hf, hg, hn, n, expanded, dirs, out
 ):
     """JPS+ from ``s`` to ``t`` (no corner cutting), and the path's cells.
 
@@ -1153,7 +1158,8 @@ def jps_plus_kernel(  # type: ignore[no-untyped-def]
     one body for the same reason as :func:`jps_kernel`.
     """
     tx, ty = t % W, t // W
-    found = closed[t] == gen
+    opened, shut = 2 * gen, 2 * gen + 1
+    found = stamp[t] == shut
     while not found and n > 0:
         if n + 8 > hf.shape[0]:
             return JPS_HEAP_FULL, n, expanded, 0
@@ -1179,9 +1185,9 @@ def jps_plus_kernel(  # type: ignore[no-untyped-def]
             hf[i] = lf
             hg[i] = lg
             hn[i] = ln
-        if closed[u] == gen or gu > g[u]:
+        if stamp[u] == shut or gu > g[u]:
             continue
-        closed[u] = gen
+        stamp[u] = shut
         expanded += 1
         if u == t:
             found = True
@@ -1242,12 +1248,12 @@ def jps_plus_kernel(  # type: ignore[no-untyped-def]
                     continue
                 step_cost = SQRT2 * steps
             j = u + steps * (dx + dy * W)
-            if closed[j] == gen:
+            if stamp[j] == shut:
                 continue
             ng = gu + step_cost
-            if seen[j] == gen and ng >= g[j]:
+            if stamp[j] == opened and ng >= g[j]:
                 continue
-            seen[j] = gen
+            stamp[j] = opened
             g[j] = ng
             parent[j] = u
             hx = abs(ux + dx * steps - tx)
