@@ -570,36 +570,51 @@ from planners import Grid, plan
 import numpy as np
 t1 = time.perf_counter()
 g = Grid.from_occupancy(np.zeros((64, 64), dtype=bool))
+c1 = time.process_time()
 plan(g, (0, 0), (63, 40))
+c2 = time.process_time()
 t2 = time.perf_counter()
 names = sys.argv[1:]
 for name in names:
     plan(g, (0, 0), (63, 40), planner=name)
 t3 = time.perf_counter()
-print((t1 - t0) * 1e3, (t2 - t1) * 1e3, (t3 - t2) * 1e3)
+print((t1 - t0) * 1e3, (t2 - t1) * 1e3, (c2 - c1) * 1e3, (t3 - t2) * 1e3)
 """
 
 
-def bench_cold(log: Callable[[str], None]) -> str:
+COLD_HEADER = (
+    "process", "load", "import ms", "first plan() ms", "first plan() CPU ms",
+    "other planners' first calls ms",
+)  # fmt: skip
+
+
+def bench_cold(log: Callable[[str], None], repeats: int = 3) -> str:
     rows = []
     others = ["jps", "astar-numba", "thetastar", "dstarlite"]
-    with tempfile.TemporaryDirectory() as cache:
-        env = {**os.environ, "NUMBA_CACHE_DIR": cache, "PYTHONPATH": str(REPO)}
-        for label in ("first process (empty cache: compiles)", "second process (cached)"):
+    # Each empty-cache process has a cache directory of its own; the cached process reuses
+    # the last one. On a shared machine one run says little, so the first is repeated.
+    with contextlib.ExitStack() as stack:
+        for i in range(repeats + 1):
+            if i < repeats:
+                cache = stack.enter_context(tempfile.TemporaryDirectory())
+                label = f"empty cache (compiles), run {i + 1}"
+            else:
+                label = "second process (cached)"
+            env = {**os.environ, "NUMBA_CACHE_DIR": cache, "PYTHONPATH": str(REPO)}
+            load = os.getloadavg()[0]
             out = subprocess.run(
                 [sys.executable, "-c", _COLD, *others], env=env, capture_output=True, text=True,
                 check=True,
             )  # fmt: skip
-            imp, first, rest = (float(v) for v in out.stdout.split())
-            rows.append((label, imp, first, rest))
+            imp, first, cpu, rest = (float(v) for v in out.stdout.split())
+            rows.append((label, f"{load:.1f}", imp, first, cpu, rest))
     log("  cold start done")
     return (
         "Cold start, each in a fresh process with its own numba cache directory: import, the "
-        "first `plan()` (the default: plain JPS on a grid's first query), then the first call "
-        "of each other compiled "
-        "planner "
-        f"({', '.join(others)}).\n\n"
-        + table(["process", "import ms", "first plan() ms", "other planners' first calls ms"], rows)
+        "first `plan()` (the default: plain JPS on a grid's first query; wall and process CPU "
+        "time), then the first call of each other compiled planner "
+        f"({', '.join(others)}). Load is the 1-minute load average as the process started.\n\n"
+        + table(COLD_HEADER, rows)
         + "\n"
     )
 
