@@ -743,13 +743,6 @@ def fill_segments(points, W):  # type: ignore[no-untyped-def]
     return out
 
 
-@njit(cache=True)
-def trace_jumps(parent, s, t, W):  # type: ignore[no-untyped-def]
-    """Every cell from ``s`` to ``t`` along the jump points' ``parent`` pointers (one kernel
-    for the two steps, so the default planner's first call compiles one function less)."""
-    return fill_segments(trace(parent, s, t), W)
-
-
 # -- validation of a move-by-move path ------------------------------------------------------
 
 
