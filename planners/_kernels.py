@@ -662,6 +662,10 @@ def jps_kernel(  # type: ignore[no-untyped-def]
                     else:
                         st = sx + sy
                         sd = W if ddy == 0 else 1
+                    # A side cell is forced where a free cell follows a blocked one, one
+                    # step apart along st: cells j + sd, j + sd + st when corners may be cut
+                    # (2011), j + sd - st, j + sd without (2012); one test for the two rules.
+                    lead = st if cut else 0
                     j = i
                     sc = 0
                     while True:
@@ -669,14 +673,11 @@ def jps_kernel(  # type: ignore[no-untyped-def]
                         sc += 1
                         if blocked[j]:
                             break
-                        if cut:
-                            forced = (not blocked[j + st + sd] and blocked[j + sd]) or (
-                                not blocked[j + st - sd] and blocked[j - sd]
-                            )
-                        else:
-                            forced = (not blocked[j + sd] and blocked[j + sd - st]) or (
-                                not blocked[j - sd] and blocked[j - sd - st]
-                            )
+                        a1 = j + lead + sd
+                        a2 = j + lead - sd
+                        forced = (not blocked[a1] and blocked[a1 - st]) or (
+                            not blocked[a2] and blocked[a2 - st]
+                        )
                         if j == t or forced:
                             steps = kk if diag else sc
                             break
