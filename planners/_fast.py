@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import threading
 from collections import OrderedDict
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -89,17 +89,37 @@ class Workspace:
         self.closed = np.zeros(n, dtype=np.int32)
         self.parent = np.empty(n, dtype=np.int32)
         self.goalmark = np.zeros(n, dtype=np.uint8)
+        # The JPS kernels' open/closed marks (2 gen, 2 gen + 1): one array, not seen and
+        # closed, since every page of it is faulted in on a big grid's first query. The other
+        # kernels' seen and closed are zeros, never touched by JPS.
+        self.stamp = np.zeros(n, dtype=np.int32)
         self.gen = 0
         self.lock = threading.Lock()
         self.tables: dict[tuple[int, bool], tuple[IntArray, IntArray, IntArray]] = {}
         self.jump_table: npt.NDArray[np.int32] | None = None
         self.auto_queries = 0
+        # The open list and buffers of kn.jps_kernel, which allocates nothing itself.
+        self.heap_f = np.empty(1024, dtype=np.float64)
+        self.heap_g = np.empty(1024, dtype=np.float64)
+        self.heap_n = np.empty(1024, dtype=np.int64)
+        self.dirs = np.empty(16, dtype=np.int64)
+        self.path_buf = np.empty(1024, dtype=np.int64)
+
+    def grow_heap(self, n: int) -> None:
+        """Twice the room in the open list, its first ``n`` entries kept."""
+        size = 2 * self.heap_f.shape[0]
+        for name in ("heap_f", "heap_g", "heap_n"):
+            old = getattr(self, name)
+            new = np.empty(size, dtype=old.dtype)
+            new[:n] = old[:n]
+            setattr(self, name, new)
 
     def next_gen(self) -> int:
         self.gen += 1
-        if self.gen >= 2**31 - 1:
+        if self.gen >= 2**30 - 1:  # stamp holds 2 gen + 1
             self.seen[:] = 0
             self.closed[:] = 0
+            self.stamp[:] = 0
             self.gen = 1
         return self.gen
 
@@ -329,17 +349,57 @@ def _jps_plus(grid: Grid, start: Cell, goal: Cell, moves: Moves, name: str) -> P
     with ws.lock:
         if ws.jump_table is None:
             ws.jump_table = kn.jps_plus_table(ws.blocked, ws.W, grid.height + 2)
-        found, expanded = kn.jps_plus_kernel(
-            ws.blocked, ws.jump_table, ws.W, s, t, ws.g, ws.seen, ws.closed, ws.parent,
-            ws.next_gen(),
-        )  # fmt: skip
-        if not found:
-            raise NoPathError(start=start, goal=goal, planner=name, expanded=int(expanded))
-        flat = kn.trace_jumps(ws.parent, s, t, ws.W)
+        table = ws.jump_table
+
+        def run(gen: int, n: int, expanded: int) -> tuple[int, int, int, int]:
+            return kn.jps_plus_kernel(  # type: ignore[no-any-return]
+                ws.blocked, table, ws.W, s, t, ws.g, ws.stamp, ws.parent, gen, ws.heap_f,
+                ws.heap_g, ws.heap_n, n, expanded, ws.dirs, ws.path_buf,
+            )  # fmt: skip
+
+        flat, expanded = _resumed(ws, run, s, start, goal)
+    if flat is None:
+        raise NoPathError(start=start, goal=goal, planner=name, expanded=expanded)
     return build_path(
         ws, flat, start=start, goal=goal, moves=moves, metric="octile", planner=name,
         expanded=expanded,
     )  # fmt: skip
+
+
+def _resumed(
+    ws: Workspace,
+    run: Callable[[int, int, int], tuple[int, int, int, int]],
+    s: int,
+    start: Cell,
+    goal: Cell,
+) -> tuple[IntArray | None, int]:
+    """Run a JPS kernel (``run(gen, n, expanded)``) from ``s``, growing its buffers when it
+    asks and resuming it; the path's cells (None when there is none) and the count expanded.
+    The caller holds the workspace's lock."""
+    gen = ws.next_gen()
+    ws.stamp[s] = 2 * gen
+    ws.g[s] = 0.0
+    ws.parent[s] = s
+    ws.heap_f[0] = octile_cells(start, goal)
+    ws.heap_g[0] = 0.0
+    ws.heap_n[0] = s
+    n, expanded = 1, 0
+    while True:
+        status, n, expanded, m = run(gen, n, expanded)
+        if status == kn.JPS_HEAP_FULL:
+            ws.grow_heap(n)
+        elif status == kn.JPS_PATH_FULL:
+            ws.path_buf = np.empty(max(m, 2 * ws.path_buf.shape[0]), dtype=np.int64)
+        elif status == kn.JPS_FOUND:
+            return ws.path_buf[:m].copy(), int(expanded)
+        else:
+            return None, int(expanded)
+
+
+def octile_cells(a: Cell, b: Cell) -> float:
+    """The octile distance in cells, computed as the kernels compute it (bit for bit)."""
+    dx, dy = abs(a[0] - b[0]), abs(a[1] - b[1])
+    return dx + (SQRT2 - 1.0) * dy if dx > dy else dy + (SQRT2 - 1.0) * dx
 
 
 def jps_refusal(grid: Grid, moves: Moves, metric: Metric) -> str | None:
@@ -405,19 +465,18 @@ def _jps(grid: Grid, start: Cell, goal: Cell, moves: Moves, name: str) -> Path:
     grid.check_endpoint("goal", goal)
     ws = workspace(grid)
     s, t = ws.index(start), ws.index(goal)
+    cut = moves.corner_cutting
     with ws.lock:
-        targets = np.array([t], dtype=np.int64)
-        ws.goalmark[t] = 1
-        try:
-            found, expanded = kn.jps_kernel(
-                ws.blocked, ws.W, s, targets, ws.goalmark, moves.corner_cutting,
-                ws.g, ws.seen, ws.closed, ws.parent, ws.next_gen(),
+
+        def run(gen: int, n: int, expanded: int) -> tuple[int, int, int, int]:
+            return kn.jps_kernel(  # type: ignore[no-any-return]
+                ws.blocked, ws.W, s, t, cut, ws.g, ws.stamp, ws.parent, gen, ws.heap_f,
+                ws.heap_g, ws.heap_n, n, expanded, ws.dirs, ws.path_buf,
             )  # fmt: skip
-        finally:
-            ws.goalmark[t] = 0
-        if not found:
-            raise NoPathError(start=start, goal=goal, planner=name, expanded=int(expanded))
-        flat = kn.trace_jumps(ws.parent, s, t, ws.W)
+
+        flat, expanded = _resumed(ws, run, s, start, goal)
+    if flat is None:
+        raise NoPathError(start=start, goal=goal, planner=name, expanded=expanded)
     return build_path(
         ws, flat, start=start, goal=goal, moves=moves, metric="octile", planner=name,
         expanded=expanded,
@@ -532,7 +591,7 @@ def one_to_many(
         ws.goalmark[flat_targets] = 1
         try:
             if use_jps:
-                _settled, expanded = kn.jps_kernel(
+                _settled, expanded = kn.jps_many_kernel(
                     ws.blocked, ws.W, s, flat_targets, ws.goalmark, moves.corner_cutting,
                     ws.g, ws.seen, ws.closed, ws.parent, gen,
                 )  # fmt: skip
