@@ -92,9 +92,19 @@ def frames(count: int) -> list[bytes]:
     return out
 
 
-def serve(count: int, burst: int, rate_hz: float) -> None:
+def serve(count: int, burst: int, rate_hz: float, endpoint: str) -> None:
     """The streamer: print the port, take one connection, send a HEARTBEAT each 0.1 s until
-    ground control speaks, then the frames, then wait for it to hang up."""
+    ground control speaks, then the frames; once it hangs up, print how many frames the
+    recorder's session (listening on ``endpoint``) got on ``gcs/mavlink/1/rx``."""
+    recorder = open_session(ZenohOptions(site=SITE, listen=(endpoint,)))
+    recorded = [0]
+    lock = threading.Lock()
+
+    def record(_sample: Any) -> None:
+        with lock:
+            recorded[0] += 1
+
+    sub = recorder.declare_subscriber(key(SITE, "gcs/mavlink/1/rx"), record)
     data = frames(count)
     writes = [b"".join(data[i : i + burst]) for i in range(0, count, burst)]
     hello = frames(1)[0]
@@ -127,9 +137,15 @@ def serve(count: int, burst: int, rate_hz: float) -> None:
                     pass
             except OSError:
                 pass
+    time.sleep(1.0)  # the last samples in flight
+    with lock:
+        print(recorded[0], flush=True)
+    sub.undeclare()
+    recorder.close()
 
 
 async def _run(count: int, burst: int, rate_hz: float, publish_state: bool) -> dict[str, float]:
+    endpoint = free_tcp_endpoint()
     proc = subprocess.Popen(
         [
             sys.executable,
@@ -141,28 +157,34 @@ async def _run(count: int, burst: int, rate_hz: float, publish_state: bool) -> d
             str(burst),
             "--rate",
             str(rate_hz),
+            "--endpoint",
+            endpoint,
         ],
         stdout=subprocess.PIPE,
     )
     try:
         assert proc.stdout is not None
         port = int(proc.stdout.readline())
-        endpoint = free_tcp_endpoint()
-        recorder = open_session(ZenohOptions(site=SITE, listen=(endpoint,)))
         session = open_session(ZenohOptions(site=SITE, connect=(endpoint,)))
-        recorded = [0]
-        lock = threading.Lock()
-
-        def record(_sample: Any) -> None:
-            with lock:
-                recorded[0] += 1
-
-        sub = recorder.declare_subscriber(key(SITE, "gcs/mavlink/1/rx"), record)
         mirror = ZenohMirror(session, site=SITE)
         got = [0]
         marks: dict[str, float] = {}
         done = asyncio.Event()
         loop = asyncio.get_running_loop()
+        # The loop's busy time is its wall time less the time it waits in select(): wrap the
+        # selector's select to add that up (the drill's profile counted loop time the same way).
+        selector: Any = loop._selector  # type: ignore[attr-defined]
+        waited = [0.0]
+        select = selector.select
+
+        def timed_select(timeout: float | None = None) -> Any:
+            began = time.perf_counter()
+            try:
+                return select(timeout)
+            finally:
+                waited[0] += time.perf_counter() - began
+
+        selector.select = timed_select
 
         def on_frame(direction: str, sysid: int, frame: bytes) -> None:
             # As fireline gcs mirrors (gcs/_app.py publish_frame).
@@ -170,9 +192,11 @@ async def _run(count: int, burst: int, rate_hz: float, publish_state: bool) -> d
             if direction == "rx":
                 got[0] += 1
                 if got[0] == 1 + extra[0]:
-                    marks["cpu0"], marks["wall0"] = time.thread_time(), loop.time()
+                    marks["cpu0"], marks["wall0"] = time.thread_time(), time.perf_counter()
+                    marks["idle0"] = waited[0]
                 elif got[0] == count + extra[0]:
-                    marks["cpu1"], marks["wall1"] = time.thread_time(), loop.time()
+                    marks["cpu1"], marks["wall1"] = time.thread_time(), time.perf_counter()
+                    marks["idle1"] = waited[0]
                     done.set()
 
         extra = [10**9]  # frames before the stream (hellos and TIMESYNC replies): set below
@@ -192,22 +216,20 @@ async def _run(count: int, burst: int, rate_hz: float, publish_state: bool) -> d
             await asyncio.sleep(0.5)  # the loop's last state publications
             task.cancel()
             state = vehicle.state
-        deadline = time.monotonic() + 5
-        while time.monotonic() < deadline:
-            with lock:
-                if recorded[0] >= got[0]:
-                    break
-            await asyncio.sleep(0.05)
-        sub.undeclare()
         mirror.close()
         session.close()
-        recorder.close()
+        recorded = int(proc.stdout.readline())
         frames_stream = count - 1
         return {
             "us_per_msg": (marks["cpu1"] - marks["cpu0"]) / frames_stream * 1e6,
+            "busy_us_per_msg": (
+                (marks["wall1"] - marks["wall0"]) - (marks["idle1"] - marks["idle0"])
+            )
+            / frames_stream
+            * 1e6,
             "wall_s": marks["wall1"] - marks["wall0"],
             "states": states,
-            "recorded": recorded[0],
+            "recorded": recorded,
             "mirrored": got[0],
             "lat_deg": state.lat_deg if state.lat_deg is not None else math.nan,
         }
@@ -224,21 +246,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--no-state", action="store_true", help="do not publish vehicle state")
     parser.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--endpoint", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.serve:
-        serve(args.messages, args.burst, args.rate)
+        serve(args.messages, args.burst, args.rate, args.endpoint)
         return 0
     runs = []
     for _ in range(args.repeat):
         r = asyncio.run(_run(args.messages, args.burst, args.rate, not args.no_state))
         runs.append(r)
         print(
-            f"{r['us_per_msg']:.1f} us/msg on the loop thread, {r['wall_s']:.2f} s, "
+            f"loop thread CPU {r['us_per_msg']:.1f} us/msg, loop busy "
+            f"{r['busy_us_per_msg']:.1f} us/msg, {r['wall_s']:.2f} s, "
             f"{r['states']} state publications, {r['mirrored']} frames mirrored, "
             f"{r['recorded']} recorded",
             flush=True,
         )
-    print(f"median {statistics.median(r['us_per_msg'] for r in runs):.1f} us per message")
+    cpu = statistics.median(r["us_per_msg"] for r in runs)
+    busy = statistics.median(r["busy_us_per_msg"] for r in runs)
+    print(f"median: loop thread CPU {cpu:.1f} us per message, loop busy {busy:.1f} us")
     return 0
 
 
