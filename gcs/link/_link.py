@@ -20,13 +20,14 @@ import asyncio
 import contextlib
 import random
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from types import TracebackType
 from typing import Any, Protocol, Self
 
 from gcs._errors import LinkError
 from gcs.link._codec import GCS_COMPONENT_ID, GCS_SYSTEM_ID, Message, new_mavlink
 from gcs.link._connection import Connection, parse_connection
+from gcs.link._frames import FrameReader
 from logs import enable_signing, refresh_signing_clock
 
 _READ_TIMEOUT_S = 0.2  # how often the serial reader thread looks at the stop flag
@@ -160,6 +161,9 @@ class MavlinkLink:
     Use as a context manager: ``async with MavlinkLink("tcp:127.0.0.1:5760") as link``.
     A TCP link reconnects by itself when the vehicle drops the connection. The link belongs to
     the loop it was opened on: send, recv and close it there.
+
+    ``decode`` names the message types to decode (``None``: every one); any other frame comes
+    as a :class:`~gcs.link.RawFrame`, its header and bytes only (see :mod:`gcs.link._frames`).
     """
 
     def __init__(
@@ -169,6 +173,7 @@ class MavlinkLink:
         signing_key: bytes | None = None,
         system: int = GCS_SYSTEM_ID,
         component: int = GCS_COMPONENT_ID,
+        decode: Collection[str] | None = None,
     ) -> None:
         self.connection: Connection = parse_connection(connection)
         self._mav = new_mavlink(system=system, component=component)
@@ -180,6 +185,7 @@ class MavlinkLink:
             # unsigned, badly signed and replayed frames are dropped and counted.
             enable_signing(self._mav, signing_key)
             enable_signing(self._parser, signing_key, on_reject=self._refused)
+        self._reader = FrameReader(self._parser, decode=decode)
         self._inbox = _Inbox(self.connection.text, defer=False)
         self._loop: asyncio.AbstractEventLoop | None = None
         self._transport: asyncio.BaseTransport | None = None  # None while TCP reconnects
@@ -300,11 +306,7 @@ class MavlinkLink:
                 self.bytes_sent -= sum(len(frame) for frame in batch)
 
     def _parse(self, data: bytes) -> list[Message]:
-        try:
-            msgs = self._parser.parse_buffer(data) or []
-        except Exception:  # pymavlink raises its bare MAVError on a frame it cannot decode
-            return []
-        return [msg for msg in msgs if msg.get_type() != "BAD_DATA"]
+        return self._reader.feed(data)
 
     # -- serial: the reader thread -------------------------------------------------------------
 
@@ -449,7 +451,7 @@ class FakeLink:
             raise ValueError(f"loss and duplicate must be in [0, 1), got {loss}, {duplicate}")
         self._name = name
         self._mav = new_mavlink(system=system, component=component)
-        self._parser = new_mavlink(system=system, component=component)
+        self._reader = FrameReader(new_mavlink(system=system, component=component))
         self._inbox = _Inbox(name, defer=True)
         self._peer: FakeLink | None = None
         self._loss, self._duplicate = loss, duplicate
@@ -507,7 +509,7 @@ class FakeLink:
             return buf
         copies = 2 if self._rng.random() < self._duplicate else 1
         for _ in range(copies):
-            for parsed in peer._parser.parse_buffer(buf) or []:
+            for parsed in peer._reader.feed(buf):
                 peer._inbox.put(parsed)
         return buf
 

@@ -61,6 +61,29 @@ from missions import (
     to_item_int,
 )
 
+# The message types ground control reads (tracking, commands, the mission protocol, the RTT
+# probe): a link opened by :func:`connect` decodes only these; every other frame is mirrored
+# from its bytes without being decoded (see gcs.link._frames).
+DECODED_MESSAGES = frozenset(
+    {
+        "HEARTBEAT",
+        "GLOBAL_POSITION_INT",
+        "SYS_STATUS",
+        "BATTERY_STATUS",
+        "TIMESYNC",
+        "STATUSTEXT",
+        "COMMAND_ACK",
+        "MISSION_CURRENT",
+        "MISSION_ITEM_REACHED",
+        "MISSION_REQUEST",
+        "MISSION_REQUEST_INT",
+        "MISSION_ACK",
+        "MISSION_COUNT",
+        "MISSION_ITEM",
+        "MISSION_ITEM_INT",
+    }
+)
+
 Direction = Literal["rx", "tx"]
 FrameCallback = Callable[[Direction, int, bytes], None]
 """Called with every frame sent or received: direction, the vehicle's system id, the bytes."""
@@ -197,6 +220,12 @@ class MavlinkVehicle:
         self._heartbeat_period_s = heartbeat_period_s
         self._state = VehicleState(sysid=sysid or 0)
         self._last_heard_s: float | None = None
+        # State changes not yet folded into _state, and whether _state holds changes no
+        # StateChanged has announced yet (see _set).
+        self._pending: dict[str, object] = {}
+        self._unannounced = False
+        self._flush_due = False
+        self._loop: asyncio.AbstractEventLoop | None = None
         self._subs: set[asyncio.Queue[Message]] = set()
         self._handlers: set[Callable[[Message], None]] = set()  # running transfers
         self._event_subs: set[asyncio.Queue[VehicleEvent]] = set()
@@ -211,6 +240,7 @@ class MavlinkVehicle:
     # -- lifetime ------------------------------------------------------------------------------
 
     async def __aenter__(self) -> Self:
+        self._loop = asyncio.get_running_loop()
         self._tasks = asyncio.TaskGroup()
         await self._tasks.__aenter__()
         self._running = [
@@ -260,6 +290,7 @@ class MavlinkVehicle:
 
     @property
     def state(self) -> VehicleState:
+        self._fold()
         if self._state.last_heard_s != self._last_heard_s:
             self._state = dataclasses.replace(self._state, last_heard_s=self._last_heard_s)
         return self._state
@@ -307,8 +338,9 @@ class MavlinkVehicle:
         if src != self._sysid:
             return
         # A running transfer first: its reply goes out before the bookkeeping is done.
-        for handler in list(self._handlers):
-            handler(msg)
+        if self._handlers:
+            for handler in list(self._handlers):
+                handler(msg)
         self._track(msg, now)
         for queue in self._subs:
             queue.put_nowait(msg)
@@ -351,31 +383,36 @@ class MavlinkVehicle:
                 and self._state.link == "ok"
                 and loop.time() - heard > self._lost_after_s
             ):
-                self._update(link="lost")
+                self._set("link", "lost")
 
     # -- tracking ------------------------------------------------------------------------------
 
     def _track(self, msg: Message, now: float) -> None:
+        # Every message passes here: the time heard is kept aside (folded in when the state is
+        # read), and a field is touched only when its message says something new.
+        self._last_heard_s = now
+        set_ = self._set
+        set_("link", "ok")
+        set_("sysid", self._sysid)
         kind = msg.get_type()
-        changes: dict[str, object] = {"last_heard_s": now, "link": "ok", "sysid": self._sysid}
         if kind == "HEARTBEAT" and msg.get_srcComponent() == self._compid:
-            changes["mode"] = mode_name(msg.custom_mode)
-            changes["armed"] = bool(msg.base_mode & _MAV_MODE_FLAG_SAFETY_ARMED)
+            set_("mode", mode_name(msg.custom_mode))
+            set_("armed", bool(msg.base_mode & _MAV_MODE_FLAG_SAFETY_ARMED))
             self._heard.set()
         elif kind == "GLOBAL_POSITION_INT":
-            changes["lat_deg"] = msg.lat / 1e7
-            changes["lon_deg"] = msg.lon / 1e7
+            set_("lat_deg", msg.lat / 1e7)
+            set_("lon_deg", msg.lon / 1e7)
             if msg.hdg != 65535:
-                changes["heading_deg"] = msg.hdg / 100.0
-            changes["speed_m_s"] = math.hypot(msg.vx, msg.vy) / 100.0
+                set_("heading_deg", msg.hdg / 100.0)
+            set_("speed_m_s", math.hypot(msg.vx, msg.vy) / 100.0)
         elif (kind == "SYS_STATUS" and msg.battery_remaining >= 0) or (
             kind == "BATTERY_STATUS" and msg.battery_remaining >= 0
         ):
-            changes["battery_pct"] = float(msg.battery_remaining)
+            set_("battery_pct", float(msg.battery_remaining))
         elif kind == "MISSION_CURRENT":
-            changes["mission_seq"] = msg.seq
+            set_("mission_seq", msg.seq)
             if msg.total not in (0, 65535):
-                changes["mission_total"] = msg.total
+                set_("mission_total", msg.total)
         elif kind == "TIMESYNC" and msg.tc1 != 0:
             sent_at = self._pings.pop(msg.ts1, None)
             if sent_at is not None:
@@ -391,20 +428,54 @@ class MavlinkVehicle:
             self.statustexts.append(text)
             del self.statustexts[:-50]
             self._emit(text)
-        self._update(**changes)
 
     def _update(self, **changes: object) -> None:
-        # Every message passes here: build a new state only when something but the time
-        # changed (the time alone is kept aside and folded in when the state is read).
-        heard = changes.pop("last_heard_s", None)
-        if heard is not None:
-            self._last_heard_s = heard  # type: ignore[assignment]
+        for name, value in changes.items():
+            self._set(name, value)
+
+    def _set(self, name: str, value: object) -> None:
+        """Change one field of the state, announced by one StateChanged per loop turn.
+
+        A telemetry burst (the frames of one socket read) moves the position, the speed and
+        the battery several times; each change used to build a new state and a StateChanged,
+        which ground control then published on ``gcs/vehicles/<sysid>``. Now the changes wait
+        in ``_pending`` and one callback, after the burst, builds the state once and announces
+        it. Reading :attr:`state` always sees every change; another event (an item reached, a
+        STATUSTEXT) first announces the changes before it, so events keep their order.
+        """
+        pending = self._pending
+        if (pending[name] if name in pending else getattr(self._state, name)) == value:
+            return
+        pending[name] = value
+        if not self._flush_due:
+            self._flush_due = True
+            if self._loop is not None and not self._loop.is_closed():
+                self._loop.call_soon(self._flush)
+            else:
+                self._flush()
+
+    def _fold(self) -> None:
+        pending = self._pending
+        if not pending:
+            return
         old = self._state
-        if any(getattr(old, name) != value for name, value in changes.items()):
-            self._state = dataclasses.replace(old, **changes)  # type: ignore[arg-type]
-            self._emit(StateChanged(state=self.state))
+        changed = {name: value for name, value in pending.items() if getattr(old, name) != value}
+        pending.clear()
+        if changed:
+            self._state = dataclasses.replace(old, **changed)  # type: ignore[arg-type]
+            self._unannounced = True
+
+    def _flush(self) -> None:
+        self._flush_due = False
+        self._fold()
+        if self._unannounced:
+            self._unannounced = False
+            event = StateChanged(state=self.state)
+            for queue in self._event_subs:
+                queue.put_nowait(event)
 
     def _emit(self, event: VehicleEvent) -> None:
+        self._flush()
         for queue in self._event_subs:
             queue.put_nowait(event)
 
@@ -746,7 +817,7 @@ async def connect(
     ``timeout_s``.
     """
     async with (
-        MavlinkLink(connection, signing_key=signing_key) as link,
+        MavlinkLink(connection, signing_key=signing_key, decode=DECODED_MESSAGES) as link,
         MavlinkVehicle(link, sysid=sysid, on_frame=on_frame, pump=pump) as vehicle,
     ):
         await vehicle.wait_heartbeat(timeout_s)

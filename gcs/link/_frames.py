@@ -1,0 +1,187 @@
+"""MAVLink frames cut out of a byte stream, decoded only for the messages someone reads.
+
+pymavlink's ``parse_buffer`` walks its buffer through a per-frame state machine and then
+decodes every frame into a message object: about 30 us a frame on this machine, most of a
+telemetry message's cost to ground control. Most of a rover's telemetry (ATTITUDE, VFR_HUD,
+GPS_RAW_INT, SYSTEM_TIME: 60 % of the simulated rover's default stream) is read by no part of
+ground control, only recorded. :class:`FrameReader` finds each frame by its header (MAVLink 1
+or 2, with or without a signature), checks its CRC (pymavlink's own CRC-16/MCRF4XX, ``fastcrc``
+when installed), and decodes with pymavlink only the message types in ``decode``; every other
+frame is handed on as a :class:`RawFrame`: its header fields and its exact bytes, which is all
+the mirror for the recorder needs.
+
+Source: the MAVLink serialization spec (https://mavlink.io/en/guide/serialization.html): the
+v2 header is magic 0xFD, payload length, incompat flags (0x01: signed, 13 more bytes), compat
+flags, sequence, system, component and a 24-bit message id; v1 is 0xFE, length, sequence,
+system, component and an 8-bit id; the CRC covers everything after the magic up to the CRC,
+then the message's ``CRC_EXTRA`` byte.
+
+When the parser has a signing key every frame is decoded, so that pymavlink checks every
+signature: a frame that fails is dropped (and counted by ``logs.enable_signing``) and never
+mirrored, whatever its type.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import struct
+from collections.abc import Collection
+from typing import Any
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+from pymavlink.generator import mavcrc
+
+Message = Any  # a pymavlink MAVLink_message, or a RawFrame
+
+_V1, _V2 = 0xFE, 0xFD
+_SIGNED = 0x01
+_SIGNATURE_LEN = 13
+_MAP: dict[int, Any] = mavlink2.mavlink_map
+
+
+_V2_HEADER = struct.Struct("<BBBBBBBHB")  # magic, len, incompat, compat, seq, sys, comp, id
+_V1_HEADER = struct.Struct("<BBBBBB")  # magic, len, seq, sys, comp, id
+# Each known message's CRC_EXTRA, as the byte the CRC ends with.
+_EXTRA: dict[int, bytes] = {i: bytes((cls.crc_extra,)) for i, cls in _MAP.items()}
+_fast_crc = mavcrc.mcrf4xx  # fastcrc's CRC-16/MCRF4XX when installed, as pymavlink uses
+
+
+def _crc(body: Any, extra: bytes) -> int:
+    """The frame's CRC: over ``body`` (a bytes-like view), then the CRC_EXTRA byte."""
+    if _fast_crc is not None:
+        return int(_fast_crc(extra, _fast_crc(body)))
+    crc = mavcrc.x25crc(bytes(body))
+    crc.accumulate(extra)
+    return int(crc.crc)
+
+
+class RawFrame:
+    """A frame that was checked but not decoded: the header's fields and the frame's bytes.
+
+    It answers the header questions a pymavlink message answers (``get_type``,
+    ``get_srcSystem`` ...), so code that only routes or records messages need not know.
+
+    >>> import pymavlink.dialects.v20.ardupilotmega as m
+    >>> frame = bytes(m.MAVLink_attitude_message(1, 0, 0, 0, 0, 0, 0).pack(m.MAVLink(None, 3, 1)))
+    >>> [msg.get_type() for msg in FrameReader(m.MAVLink(None), decode=()).feed(frame)]
+    ['ATTITUDE']
+    """
+
+    __slots__ = ("_buf", "_component", "_msgid", "_name", "_seq", "_system")
+
+    def __init__(
+        self, buf: bytes, *, msgid: int, name: str, system: int, component: int, seq: int
+    ) -> None:
+        self._buf = buf
+        self._msgid = msgid
+        self._name = name
+        self._system = system
+        self._component = component
+        self._seq = seq
+
+    def get_type(self) -> str:
+        return self._name
+
+    def get_msgId(self) -> int:  # noqa: N802 (pymavlink's spelling)
+        return self._msgid
+
+    def get_srcSystem(self) -> int:  # noqa: N802
+        return self._system
+
+    def get_srcComponent(self) -> int:  # noqa: N802
+        return self._component
+
+    def get_seq(self) -> int:
+        return self._seq
+
+    def get_msgbuf(self) -> bytes:
+        return self._buf
+
+    def __repr__(self) -> str:
+        return f"RawFrame({self._name}, system={self._system}, {len(self._buf)} bytes)"
+
+
+class FrameReader:
+    """Cut frames out of the bytes fed in, as they arrive in any pieces.
+
+    ``parser`` is the link's pymavlink ``MAVLink`` object (with signing enabled on it, if the
+    link is signed); ``decode`` names the message types to decode (``None``: all). Bytes that
+    are not a frame with a valid CRC are skipped up to the next magic byte, so a corrupted
+    length never swallows the frames after it. A frame of a message id the dialect does not
+    know cannot be checked; it is passed on by its length as ``UNKNOWN_<id>``, as pymavlink
+    does.
+    """
+
+    def __init__(self, parser: Any, *, decode: Collection[str] | None = None) -> None:
+        self._parser = parser
+        self._buf = bytearray()
+        self._decode: frozenset[int] | None = None
+        if decode is not None:
+            names = frozenset(decode)
+            self._decode = frozenset(i for i, cls in _MAP.items() if cls.msgname in names)
+
+    def feed(self, data: bytes) -> list[Message]:
+        """The messages completed by ``data``, in order; a partial frame waits for more."""
+        buf = self._buf
+        buf += data
+        out: list[Message] = []
+        end = len(buf)
+        i = 0
+        wanted = None if self._parser.signing.secret_key is not None else self._decode
+        with memoryview(buf) as view:
+            while i < end:
+                magic = buf[i]
+                if magic == _V2:
+                    if end - i < 10:
+                        break
+                    _, length, flags, _, seq, system, component, low, high = _V2_HEADER.unpack_from(
+                        buf, i
+                    )
+                    msgid = low | high << 16
+                    header = 10
+                    size = 12 + length + (_SIGNATURE_LEN if flags & _SIGNED else 0)
+                elif magic == _V1:
+                    if end - i < 6:
+                        break
+                    _, length, seq, system, component, msgid = _V1_HEADER.unpack_from(buf, i)
+                    header = 6
+                    size = 8 + length
+                else:
+                    i = _next_magic(buf, i + 1, end)
+                    continue
+                if end - i < size:
+                    break
+                extra = _EXTRA.get(msgid)
+                if extra is not None:
+                    crc_at = i + header + length
+                    if _crc(view[i + 1 : crc_at], extra) != buf[crc_at] | buf[crc_at + 1] << 8:
+                        i += 1  # not a frame after all: look for the next one
+                        continue
+                start, i = i, i + size
+                if extra is None:
+                    name = f"UNKNOWN_{msgid}"
+                elif wanted is None or msgid in wanted:
+                    # pymavlink raises its bare MAVError for a refused signature, say.
+                    with contextlib.suppress(Exception):
+                        out.append(self._parser.decode(buf[start:i]))
+                    continue
+                else:
+                    name = _MAP[msgid].msgname
+                out.append(
+                    RawFrame(
+                        bytes(view[start:i]),
+                        msgid=msgid,
+                        name=name,
+                        system=system,
+                        component=component,
+                        seq=seq,
+                    )
+                )
+        del buf[:i]
+        return out
+
+
+def _next_magic(buf: bytearray, start: int, end: int) -> int:
+    v2, v1 = buf.find(_V2, start), buf.find(_V1, start)
+    found = [at for at in (v2, v1) if at >= 0]
+    return min(found) if found else end
