@@ -7,6 +7,7 @@
 
 from gcs.link._codec import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from gcs.link._connection import Connection, parse_connection
+from gcs.link._frames import RawFrame
 from gcs.link._link import FakeLink, Link, MavlinkLink
 from gcs.link._mavsdk import MavsdkMissionRaw, mavsdk_url
 from gcs.link._messages import (
@@ -60,6 +61,7 @@ __all__ = [
     "MissionResult",
     "Outgoing",
     "Phase",
+    "RawFrame",
     "ResponseReport",
     "RttEstimator",
     "RttStats",
