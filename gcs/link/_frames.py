@@ -43,6 +43,13 @@ _V2_HEADER = struct.Struct("<BBBBBBBHB")  # magic, len, incompat, compat, seq, s
 _V1_HEADER = struct.Struct("<BBBBBB")  # magic, len, seq, sys, comp, id
 # Each known message's CRC_EXTRA, as the byte the CRC ends with.
 _EXTRA: dict[int, bytes] = {i: bytes((cls.crc_extra,)) for i, cls in _MAP.items()}
+# Messages without arrays or chars decode in one unpack (most of what ground control reads:
+# the mission protocol, HEARTBEAT, GLOBAL_POSITION_INT ...): (class, field order, unpacker).
+_PLAIN: dict[int, tuple[Any, tuple[int, ...], struct.Struct]] = {
+    i: (cls, tuple(cls.orders), cls.unpacker)
+    for i, cls in _MAP.items()
+    if sum(cls.lengths) == len(cls.lengths) and not any("char" in t for t in cls.fieldtypes)
+}
 _fast_crc = mavcrc.mcrf4xx  # fastcrc's CRC-16/MCRF4XX when installed, as pymavlink uses
 
 
@@ -127,15 +134,16 @@ class FrameReader:
         out: list[Message] = []
         end = len(buf)
         i = 0
-        wanted = None if self._parser.signing.secret_key is not None else self._decode
+        unsigned = self._parser.signing.secret_key is None
+        wanted = self._decode if unsigned else None
         with memoryview(buf) as view:
             while i < end:
                 magic = buf[i]
                 if magic == _V2:
                     if end - i < 10:
                         break
-                    _, length, flags, _, seq, system, component, low, high = _V2_HEADER.unpack_from(
-                        buf, i
+                    _, length, flags, compat, seq, system, component, low, high = (
+                        _V2_HEADER.unpack_from(buf, i)
                     )
                     msgid = low | high << 16
                     header = 10
@@ -144,6 +152,7 @@ class FrameReader:
                     if end - i < 6:
                         break
                     _, length, seq, system, component, msgid = _V1_HEADER.unpack_from(buf, i)
+                    flags = compat = 0
                     header = 6
                     size = 8 + length
                 else:
@@ -154,13 +163,27 @@ class FrameReader:
                 extra = _EXTRA.get(msgid)
                 if extra is not None:
                     crc_at = i + header + length
-                    if _crc(view[i + 1 : crc_at], extra) != buf[crc_at] | buf[crc_at + 1] << 8:
+                    crc = _crc(view[i + 1 : crc_at], extra)
+                    if crc != buf[crc_at] | buf[crc_at + 1] << 8:
                         i += 1  # not a frame after all: look for the next one
                         continue
                 start, i = i, i + size
                 if extra is None:
                     name = f"UNKNOWN_{msgid}"
                 elif wanted is None or msgid in wanted:
+                    plain = _PLAIN.get(msgid) if unsigned else None
+                    if plain is not None:
+                        out.append(
+                            _decode_plain(
+                                plain,
+                                buf[start:i],
+                                header,
+                                length,
+                                crc,
+                                (msgid, flags, compat, length, seq, system, component),
+                            )
+                        )
+                        continue
                     # pymavlink raises its bare MAVError for a refused signature, say.
                     with contextlib.suppress(Exception):
                         out.append(self._parser.decode(buf[start:i]))
@@ -179,6 +202,31 @@ class FrameReader:
                 )
         del buf[:i]
         return out
+
+
+def _decode_plain(
+    plain: tuple[Any, tuple[int, ...], struct.Struct],
+    frame: bytearray,
+    header: int,
+    length: int,
+    crc: int,
+    fields: tuple[int, int, int, int, int, int, int],
+) -> Message:
+    """What pymavlink's ``MAVLink.decode`` makes of a checked, unsigned frame, without its
+    second header parse, second CRC and signing checks."""
+    cls, orders, unpacker = plain
+    payload = bytes(frame[header : header + length])
+    if len(payload) != unpacker.size:  # MAVLink 2 drops trailing zeros; extensions may be new
+        payload = payload[: unpacker.size].ljust(unpacker.size, b"\0")
+    values = unpacker.unpack(payload)
+    msg = cls(*[values[o] for o in orders])
+    signature = len(frame) - header - length - 2
+    msg._signed = False
+    msg._msgbuf = frame
+    msg._payload = frame[6 : len(frame) - 2 - signature]  # sic: pymavlink's own slice
+    msg._crc = crc
+    msg._header = mavlink2.MAVLink_header(*fields)
+    return msg
 
 
 def _next_magic(buf: bytearray, start: int, end: int) -> int:

@@ -60,6 +60,9 @@ def test_the_frames_and_messages_are_pymavlink_s_in_any_pieces(seed: int) -> Non
     ]
     assert [bytes(msg.get_msgbuf()) for msg in got] == frames
     assert [msg.to_dict() for msg in got] == [msg.to_dict() for msg in expected]
+    assert [(msg.get_srcSystem(), msg.get_seq()) for msg in got] == [
+        (msg.get_srcSystem(), msg.get_seq()) for msg in expected
+    ]
 
 
 def test_only_the_named_types_are_decoded_and_the_rest_keep_header_and_bytes() -> None:
