@@ -14,13 +14,17 @@ from gcs.link._codec import new_mavlink
 def test_a_prepared_frame_is_sent_only_when_nothing_went_first() -> None:
     async def main() -> None:
         got = bytearray()
-        connected = asyncio.Event()
+        connected, hung_up = asyncio.Event(), asyncio.Event()
 
         async def client(reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
             connected.set()
-            while data := await reader.read(4096):
-                got.extend(data)
-            writer.close()
+            try:
+                while data := await reader.read(4096):
+                    got.extend(data)
+            finally:
+                writer.close()
+                await writer.wait_closed()
+                hung_up.set()
 
         server = await asyncio.start_server(client, "127.0.0.1", 0)
         port = server.sockets[0].getsockname()[1]
@@ -34,7 +38,7 @@ def test_a_prepared_frame_is_sent_only_when_nothing_went_first() -> None:
                 link.prepare(item)
                 sent.append(link.send(heartbeat))  # took the prepared sequence number
                 sent.append(link.send(item))  # so this one is packed afresh
-                await asyncio.sleep(0.1)
+            await asyncio.wait_for(hung_up.wait(), 5)
         finally:
             server.close()
             await server.wait_closed()

@@ -24,6 +24,7 @@ class Rover:
         self.mav = m.MAVLink(None, 1, 1)
         self.writer: asyncio.StreamWriter | None = None
         self.connected = asyncio.Event()
+        self.hung_up = asyncio.Event()
 
     def pack(self, msg: Any) -> bytes:
         frame = bytes(msg.pack(self.mav))
@@ -57,6 +58,8 @@ async def vehicle_on_tcp(
                 pass
         finally:
             writer.close()
+            await writer.wait_closed()
+            rover.hung_up.set()
 
     server = await asyncio.start_server(client, "127.0.0.1", 0)
     port = server.sockets[0].getsockname()[1]
@@ -69,6 +72,7 @@ async def vehicle_on_tcp(
             rover.write([rover.heartbeat()])
             await vehicle.wait_heartbeat(5)
             yield rover, vehicle
+        await asyncio.wait_for(rover.hung_up.wait(), 5)
     finally:
         server.close()
         await server.wait_closed()
