@@ -11,7 +11,8 @@ before the clock starts, so the streamer's own speed does not enter.
 Ground control's side runs what ``fireline gcs`` runs per vehicle: ``gcs.link.connect``
 (:class:`~gcs.link.MavlinkLink` and :class:`~gcs.link.MavlinkVehicle`), every frame mirrored on
 a real Zenoh session as ``fireline gcs`` does it (``session.put`` on
-``gcs/mavlink/<sysid>/rx``), and a task that publishes the vehicle's state on
+``gcs/mavlink/<sysid>/rx``; ``--mirror publisher``: through publishers declared once, as
+:class:`~gcs.link.ZenohMirror` does), and a task that publishes the vehicle's state on
 ``gcs/vehicles/<sysid>`` (schema-checked JSON) for every ``StateChanged`` event. A second Zenoh
 session, as a recorder would, counts the mirrored frames: every frame must arrive.
 
@@ -144,7 +145,9 @@ def serve(count: int, burst: int, rate_hz: float, endpoint: str) -> None:
     recorder.close()
 
 
-async def _run(count: int, burst: int, rate_hz: float, publish_state: bool) -> dict[str, float]:
+async def _run(
+    count: int, burst: int, rate_hz: float, publish_state: bool, mode: str
+) -> dict[str, float]:
     endpoint = free_tcp_endpoint()
     proc = subprocess.Popen(
         [
@@ -187,8 +190,12 @@ async def _run(count: int, burst: int, rate_hz: float, publish_state: bool) -> d
         selector.select = timed_select
 
         def on_frame(direction: str, sysid: int, frame: bytes) -> None:
-            # As fireline gcs mirrors (gcs/_app.py publish_frame).
-            session.put(key(SITE, f"gcs/mavlink/{sysid}/{direction}"), frame)
+            if mode == "none":
+                pass
+            elif mode == "publisher":
+                mirror(direction, sysid, frame)  # declared publishers (gcs.link.ZenohMirror)
+            else:  # as fireline gcs mirrors today (gcs/_app.py publish_frame)
+                session.put(key(SITE, f"gcs/mavlink/{sysid}/{direction}"), frame)
             if direction == "rx":
                 got[0] += 1
                 if got[0] == 1 + extra[0]:
@@ -245,6 +252,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rate", type=float, default=4000.0, help="frames per second")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--no-state", action="store_true", help="do not publish vehicle state")
+    parser.add_argument(
+        "--mirror",
+        choices=("session", "publisher", "none"),
+        default="session",
+        help="mirror each frame with session.put on its key, as fireline gcs does (session), "
+        "or with a publisher declared once per key, as gcs.link.ZenohMirror does (publisher), "
+        "or not at all (none)",
+    )
     parser.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--endpoint", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -253,7 +268,11 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     runs = []
     for _ in range(args.repeat):
-        r = asyncio.run(_run(args.messages, args.burst, args.rate, not args.no_state))
+        r = asyncio.run(
+            _run(
+                args.messages, args.burst, args.rate, not args.no_state, args.mirror == "publisher"
+            )
+        )
         runs.append(r)
         print(
             f"loop thread CPU {r['us_per_msg']:.1f} us/msg, loop busy "

@@ -25,6 +25,7 @@ class ZenohMirror:
         self._session = session
         self._site = site
         self._publishers: dict[str, Any] = {}
+        self._frame_publishers: dict[tuple[str, int], Any] = {}  # (direction, sysid)
         self.frames = 0
 
     def _publisher(self, suffix: str) -> Any:
@@ -35,7 +36,14 @@ class ZenohMirror:
         return pub
 
     def __call__(self, direction: Direction, sysid: int, data: bytes) -> None:
-        self._publisher(f"gcs/mavlink/{sysid}/{direction}").put(data)
+        # Called for every frame: a publisher declared once per key is about a quarter of the
+        # wall time of ``session.put`` on the key's string (benchmarks/link_receive.py).
+        pub = self._frame_publishers.get((direction, sysid))
+        if pub is None:
+            pub = self._frame_publishers[direction, sysid] = self._publisher(
+                f"gcs/mavlink/{sysid}/{direction}"
+            )
+        pub.put(data)
         self.frames += 1
 
     def publish_state(self, state: VehicleState, *, stamp_ns: int) -> None:
@@ -48,6 +56,7 @@ class ZenohMirror:
         for pub in self._publishers.values():
             pub.undeclare()
         self._publishers.clear()
+        self._frame_publishers.clear()
 
 
 def vehicle_payload(state: VehicleState, *, stamp_ns: int) -> dict[str, Any]:
