@@ -268,11 +268,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     runs = []
     for _ in range(args.repeat):
-        r = asyncio.run(
-            _run(
-                args.messages, args.burst, args.rate, not args.no_state, args.mirror == "publisher"
-            )
-        )
+        r = asyncio.run(_run(args.messages, args.burst, args.rate, not args.no_state, args.mirror))
         runs.append(r)
         print(
             f"loop thread CPU {r['us_per_msg']:.1f} us/msg, loop busy "
