@@ -36,8 +36,9 @@ class ZenohMirror:
         return pub
 
     def __call__(self, direction: Direction, sysid: int, data: bytes) -> None:
-        # Called for every frame: a publisher declared once per key is about a quarter of the
-        # wall time of ``session.put`` on the key's string (benchmarks/link_receive.py).
+        # Called for every frame: ``put`` on a publisher declared once took 15 us of wall time
+        # against 56 us for ``session.put`` on the key's string (cProfile of
+        # benchmarks/link_receive.py, see BENCHMARKS.md "Receiving telemetry").
         pub = self._frame_publishers.get((direction, sysid))
         if pub is None:
             pub = self._frame_publishers[direction, sysid] = self._publisher(
