@@ -34,7 +34,7 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 _HERE = Path(__file__).resolve().parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
@@ -42,11 +42,12 @@ sys.path.insert(0, str(_HERE.parent))
 
 from pymavlink.dialects.v20 import ardupilotmega as mav  # noqa: E402
 
+from gcs import StateChanged  # noqa: E402
 from gcs.link import ZenohMirror, connect  # noqa: E402
-from gcs.link._vehicle_link import StateChanged  # noqa: E402
 from logs import ZenohOptions, free_tcp_endpoint, key, open_session  # noqa: E402
 
 SITE = "bench"
+Direction = Literal["rx", "tx"]  # gcs.link.FrameCallback's first argument
 HOME = (-35.363261, 149.165230)
 # One 2 s cycle of the simulated rover's default telemetry (DEFAULT_RATES_HZ), 35 frames.
 CYCLE = (
@@ -189,7 +190,7 @@ async def _run(
 
         selector.select = timed_select
 
-        def on_frame(direction: str, sysid: int, frame: bytes) -> None:
+        def on_frame(direction: Direction, sysid: int, frame: bytes) -> None:
             if mode == "none":
                 pass
             elif mode == "publisher":
