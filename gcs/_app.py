@@ -42,11 +42,11 @@ from gcs._alerts import (
 from gcs._dispatch import (
     NEAR_FIRE_COST,
     AssignmentRule,
+    FireMap,
     NoApproach,
     approach_or_reason,
     dispatch,
     nearest_by_path_cost,
-    planning_grid,
     spacing_cells,
     vehicles_wanted,
 )
@@ -262,7 +262,7 @@ class GroundControl:
         # Held by a decision round and by the operator commands that change assignments, so
         # the two never plan for the same vehicle at once.
         self.decision_lock = asyncio.Lock()
-        self._grid_cache: tuple[tuple[frozenset[Cell], frozenset[Cell]], Grid] | None = None
+        self.fire_map = FireMap(self.grid, near_fire_cost=config.near_fire_cost)
 
     # -- the process -----------------------------------------------------------------------
 
@@ -486,17 +486,14 @@ class GroundControl:
 
     def _escape_grid(self) -> Grid:
         """The map without the fire: where a vehicle caught by the fire may still drive out."""
-        return planning_grid(self.grid, set(), frozenset(self.obstacles), near_fire_cost=1.0)
+        self.fire_map.update(self.book.burning(), self.obstacles)
+        return self.fire_map.escape()
 
     def _planning_grid(self, also_burning: frozenset[Cell] = frozenset()) -> Grid:
-        # Built once per state of the world: on a large map it costs tens of milliseconds.
-        world = (frozenset(self.book.burning()) | also_burning, frozenset(self.obstacles))
-        if self._grid_cache is None or self._grid_cache[0] != world:
-            grid = planning_grid(
-                self.grid, set(world[0]), world[1], near_fire_cost=self.config.near_fire_cost
-            )
-            self._grid_cache = (world, grid)
-        return self._grid_cache[1]
+        # Kept cell by cell (gcs._dispatch.FireMap): rebuilt from every burning cell it cost
+        # 0.1-0.4 s a decision on a million-cell map.
+        self.fire_map.update(self.book.burning(), self.obstacles)
+        return self.fire_map.grid(also_burning)
 
     def vehicle_cell(self, sysid: int) -> Cell | None:
         s = self.vehicles[sysid].state
@@ -1302,7 +1299,8 @@ def warm_up(planner: str) -> float:
     uniform = Grid.from_ascii("\n".join(["." * 8] * 8))
     # Dispatch plans on costs (near a fire), which takes the weighted kernels.
     weighted = uniform.with_cost([[1.0 + (x + y) % 2 for x in range(8)] for y in range(8)])
-    for grid in (uniform, weighted):
+    # ``auto`` answers a uniform grid's second query by JPS+, which compiles a kernel of its own.
+    for grid in (uniform, uniform, weighted):
         # A planner that cannot serve this grid (a thesis planner's own limits) says so when
         # it is used for real; warming it is best effort.
         with contextlib.suppress(PlanningError):

@@ -38,12 +38,15 @@ from __future__ import annotations
 
 import heapq
 import math
+import threading
 import time
 from collections import deque
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
+from scipy import ndimage
 
 from planners import (
     Grid,
@@ -52,7 +55,6 @@ from planners import (
     PlanningError,
     UnknownPlannerError,
     UnsupportedGridError,
-    octile,
     plan,
 )
 
@@ -62,6 +64,9 @@ Cell = tuple[int, int]
 # that a path skirts a fire by a cell where it can, low enough that the approach cell (always
 # next to the fire) stays reachable.
 NEAR_FIRE_COST = 10.0
+
+_NEIGHBOURS = tuple((dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy)
+_SQRT2 = math.sqrt(2.0)
 
 
 def _ring(cells: Sequence[Cell]) -> set[Cell]:
@@ -73,6 +78,65 @@ def _ring(cells: Sequence[Cell]) -> set[Cell]:
         for dy in (-1, 0, 1)
         if (dx or dy) and (x + dx, y + dy) not in own
     }
+
+
+# Cells as one int64 each: x and y, offset to be positive (a ring reaches off the map), in
+# 32 bits apiece.
+_SHIFT = np.int64(1 << 32)
+_OFFSET = np.int64(1 << 30)
+
+
+def ring_array(cells: Sequence[Cell]) -> npt.NDArray[np.int64]:
+    """The cells next to ``cells`` and not among them, as an ``(n, 2)`` array of x, y sorted
+    by x then y (the same cells as the set :func:`planning_grid` raises the cost of, off-grid
+    ones included).
+
+    A fire of 20,000 cells has a ring of thousands; built cell by cell in Python it took tens
+    of milliseconds for every vehicle a decision bounded, here a millisecond or two.
+
+    >>> ring_array([(0, 0)]).tolist()
+    [[-1, -1], [-1, 0], [-1, 1], [0, -1], [0, 1], [1, -1], [1, 0], [1, 1]]
+    """
+    fire = np.array(cells, dtype=np.int64).reshape(-1, 2) + _OFFSET
+    own = fire[:, 0] * _SHIFT + fire[:, 1]
+    around = np.concatenate([own + (dx * _SHIFT + dy) for dx, dy in _NEIGHBOURS])
+    keys = np.setdiff1d(around, own)  # sorted and unique
+    return np.stack([keys // _SHIFT - _OFFSET, keys % _SHIFT - _OFFSET], axis=1)
+
+
+def _octiles(start: Cell, xy: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
+    # The same operations as planners.octile, so ties break the same way.
+    dx, dy = np.abs(xy[:, 0] - start[0]), np.abs(xy[:, 1] - start[1])
+    return np.maximum(dx, dy) + (_SQRT2 - 1.0) * np.minimum(dx, dy)
+
+
+def _free_ring(grid: Grid, fire: Sequence[Cell], start: Cell) -> list[Cell]:
+    """The fire's free neighbours, nearest to ``start`` (octile) first, ties by x then y."""
+    xy = ring_array(fire)
+    x, y = xy[:, 0], xy[:, 1]
+    inside = (x >= 0) & (x < grid.width) & (y >= 0) & (y < grid.height)
+    xy = xy[inside]
+    xy = xy[~grid.blocked[xy[:, 1], xy[:, 0]]]
+    order = np.lexsort((xy[:, 1], xy[:, 0], _octiles(start, xy)))
+    return [(int(a), int(b)) for a, b in xy[order].tolist()]
+
+
+def _labels(grid: Grid) -> npt.NDArray[np.int32]:
+    """The 4-connected regions of ``grid``'s free cells (0 where blocked), kept for its last
+    few grids: one pass in C over a million cells (about 20 ms) where flooding the vehicle's
+    region in Python took seconds."""
+    with _LABELS_LOCK:
+        for kept, labels in _LABELS:
+            if kept is grid:
+                return labels
+    labels, _count = ndimage.label(~grid.blocked)  # scipy's default structure: 4-connected
+    with _LABELS_LOCK:
+        _LABELS.appendleft((grid, labels))
+    return labels
+
+
+_LABELS: deque[tuple[Grid, npt.NDArray[np.int32]]] = deque(maxlen=4)
+_LABELS_LOCK = threading.Lock()
 
 
 def planning_grid(
@@ -102,6 +166,129 @@ def planning_grid(
         if base.in_bounds((x, y)):
             blocked[y, x] = True
     return Grid(occupied=blocked, cost=cost, georef=base.georef)
+
+
+class FireMap:
+    """:func:`planning_grid` and the escape grid, kept up to date cell by cell.
+
+    At forest scale (a million cells, tens of thousands burning) building the planning grid
+    from every burning cell took 0.1-0.4 s a decision, and every decision changes the fire.
+    The map keeps the burning cells, the obstacles and, for every cell, how many of its eight
+    neighbours burn; :meth:`update` applies only what changed since the last call (a set
+    difference and a scatter of the changed cells), and :meth:`grid` builds the frozen
+    :class:`Grid` from those arrays with whole-array operations, once per change. The grid is
+    the same as :func:`planning_grid` of the same cells (a test holds them equal).
+
+    Not thread-safe: ground control updates and reads it on its event loop, and hands the
+    frozen grids it returns to its planning thread.
+
+    Examples
+    --------
+    >>> base = Grid.from_ascii("....\\n....")
+    >>> fm = FireMap(base)
+    >>> fm.update({(0, 0)}, set())
+    True
+    >>> fm.grid().is_free((0, 0)), fm.grid().cell_cost((1, 1)), fm.update({(0, 0)}, set())
+    (False, 10.0, False)
+    """
+
+    def __init__(self, base: Grid, *, near_fire_cost: float = NEAR_FIRE_COST) -> None:
+        self.base = base
+        self.near_fire_cost = near_fire_cost
+        shape = base.occupied.shape
+        self._cost = np.ones(shape) if base.cost is None else np.array(base.cost)
+        self._obstacle = np.zeros(shape, dtype=np.bool_)
+        # One cell wider on every side: a cell just off the map (a sensor's report is
+        # checked against the map, a test's need not be) still raises its neighbours' cost.
+        padded = (shape[0] + 2, shape[1] + 2)
+        self._burning = np.zeros(padded, dtype=np.bool_)
+        self._near = np.zeros(padded, dtype=np.int8)  # burning neighbours, 0-8
+        self._burning_set: set[Cell] = set()
+        self._obstacle_set: set[Cell] = set()
+        self._grid: Grid | None = None
+        self._escape: Grid | None = None
+
+    def update(self, burning: set[Cell] | frozenset[Cell], obstacles: Iterable[Cell]) -> bool:
+        """Make the map hold exactly these burning cells and obstacles; True when it changed."""
+        obstacles = {c for c in obstacles if self.base.in_bounds(c)}
+        burning_now = {c for c in burning if self._near_map(c)}
+        changed = False
+        if obstacles != self._obstacle_set:
+            self._scatter(self._obstacle, obstacles - self._obstacle_set, True)
+            self._scatter(self._obstacle, self._obstacle_set - obstacles, False)
+            self._obstacle_set = obstacles
+            self._escape = None
+            changed = True
+        added = burning_now - self._burning_set
+        removed = self._burning_set - burning_now
+        if added or removed:
+            self._burn(added, +1)
+            self._burn(removed, -1)
+            self._burning_set = burning_now
+            changed = True
+        if changed:
+            self._grid = None
+        return changed
+
+    def grid(self, also_burning: Iterable[Cell] = ()) -> Grid:
+        """The planning grid of the cells last given to :meth:`update` (and ``also_burning``,
+        not kept: a grid built for the one call)."""
+        extra = {c for c in also_burning if self._near_map(c)} - self._burning_set
+        if not extra:
+            if self._grid is None:
+                self._grid = self._build(self._burning, self._near)
+            return self._grid
+        burning, near = self._burning.copy(), self._near.copy()
+        xs, ys = _columns(extra)
+        burning[ys + 1, xs + 1] = True
+        _count_neighbours(near, xs + 1, ys + 1, +1)
+        return self._build(burning, near)
+
+    def _near_map(self, cell: Cell) -> bool:
+        return -1 <= cell[0] <= self.base.width and -1 <= cell[1] <= self.base.height
+
+    def escape(self) -> Grid:
+        """The map without the fire (obstacles blocked, no fire costs): where a vehicle caught
+        by the fire may still drive out."""
+        if self._escape is None:
+            self._escape = Grid(occupied=self.base.blocked | self._obstacle, cost=self._cost,
+                                georef=self.base.georef)  # fmt: skip
+        return self._escape
+
+    def _build(self, burning: npt.NDArray[np.bool_], near: npt.NDArray[np.int8]) -> Grid:
+        burning, near = burning[1:-1, 1:-1], near[1:-1, 1:-1]
+        ring = (near > 0) & ~burning
+        cost = np.where(ring, self._cost * self.near_fire_cost, self._cost)
+        blocked = self.base.blocked | burning | self._obstacle
+        return Grid(occupied=blocked, cost=cost, georef=self.base.georef)
+
+    def _burn(self, cells: set[Cell], delta: int) -> None:
+        if not cells:
+            return
+        xs, ys = _columns(cells)
+        self._burning[ys + 1, xs + 1] = delta > 0
+        _count_neighbours(self._near, xs + 1, ys + 1, delta)
+
+    @staticmethod
+    def _scatter(array: npt.NDArray[np.bool_], cells: set[Cell], value: bool) -> None:
+        if cells:
+            xs, ys = _columns(cells)
+            array[ys, xs] = value
+
+
+def _columns(cells: Iterable[Cell]) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+    flat = np.array(list(cells), dtype=np.int64).reshape(-1, 2)
+    return flat[:, 0], flat[:, 1]
+
+
+def _count_neighbours(
+    near: npt.NDArray[np.int8], xs: npt.NDArray[np.int64], ys: npt.NDArray[np.int64], delta: int
+) -> None:
+    h, w = near.shape
+    for dx, dy in _NEIGHBOURS:
+        nx, ny = xs + dx, ys + dy
+        inside = (nx >= 0) & (nx < w) & (ny >= 0) & (ny < h)
+        np.add.at(near, (ny[inside], nx[inside]), delta)  # repeats add up
 
 
 # A burning cell a vehicle drives through to get out of the fire costs this many cells: only
@@ -260,7 +447,7 @@ def approach(
     ((0, 1), (1, 1), (2, 1), (3, 1))
     """
     grid = free_start(grid, start, escape=escape)
-    ring = sorted((c for c in _ring(fire) if grid.is_free(c)), key=lambda c: (octile(start, c), c))
+    ring = _free_ring(grid, fire, start)
     if not ring:
         return NoApproach(reason="every cell around the fire is blocked or burning")
     if apart_from:
@@ -288,9 +475,9 @@ def approach(
             return plan(grid, start, cell, planner=planner)
         except NoPathError:
             break  # a second large region: settle it by flooding the vehicle's
-    reachable = region(grid, start)
-    assert reachable is not None
-    inside = [c for c in ring if c in reachable]
+    labels = _labels(grid)
+    home_label = labels[start[1], start[0]]
+    inside = [c for c in ring if labels[c[1], c[0]] == home_label]
     return _plan_or_fail(grid, start, inside[0], planner) if inside else walled
 
 
@@ -578,10 +765,13 @@ def dispatch(
         found = approach_to(sysid, incident, tuple(held.get(incident, ())))
         return None if found is None else found[0]
 
+    rings: dict[str, npt.NDArray[np.int64]] = {}
+
     def lower_bound(sysid: int, incident: str) -> float:
-        start = vehicles[sysid]
-        ring = _ring(incidents[incident])
-        return min((octile(start, c) for c in ring), default=math.inf)
+        if incident not in rings:
+            rings[incident] = ring_array(incidents[incident])
+        ring = rings[incident]
+        return float(_octiles(vehicles[sysid], ring).min()) if len(ring) else math.inf
 
     problem = DispatchProblem(
         vehicles=tuple(vehicles),

@@ -1,0 +1,92 @@
+"""The planning grid kept cell by cell (``FireMap``) is the grid built from scratch, and the
+vehicle's region is settled without flooding it cell by cell, at forest scale too."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gcs._dispatch import (
+    FireMap,
+    NoApproach,
+    _ring,
+    approach,
+    dispatch,
+    planning_grid,
+    ring_array,
+)
+from planners import Cell, Grid
+
+BASE = Grid.from_ascii("\n".join(["..#......", ".........", "....#....", ".........", "#........"]))
+CELLS = st.tuples(st.integers(-1, 9), st.integers(-1, 5))
+
+
+def same(a: Grid, b: Grid) -> bool:
+    assert a.cost is not None and b.cost is not None
+    return bool(np.array_equal(a.blocked, b.blocked) and np.array_equal(a.cost, b.cost))
+
+
+@settings(max_examples=60, deadline=None)
+@given(steps=st.lists(st.tuples(st.sets(CELLS, max_size=12), st.sets(CELLS, max_size=3)),
+                      min_size=1, max_size=6))  # fmt: skip
+def test_the_kept_grid_equals_the_grid_built_from_every_cell(
+    steps: list[tuple[set[Cell], set[Cell]]],
+) -> None:
+    fm = FireMap(BASE, near_fire_cost=7.0)
+    for burning, obstacles in steps:  # fires grow, go out, obstacles come and go
+        fm.update(burning, obstacles)
+        assert same(fm.grid(), planning_grid(BASE, burning, obstacles, near_fire_cost=7.0))
+        assert same(fm.escape(), planning_grid(BASE, set(), obstacles, near_fire_cost=1.0))
+        extra = {(1, 1), (8, 4)}
+        assert same(
+            fm.grid(also_burning=extra),
+            planning_grid(BASE, burning | extra, obstacles, near_fire_cost=7.0),
+        )
+    # The extra cells were for that one grid only.
+    assert same(fm.grid(), planning_grid(BASE, burning, obstacles, near_fire_cost=7.0))
+
+
+def test_an_unchanged_world_keeps_its_grid_and_a_change_makes_a_new_one() -> None:
+    fm = FireMap(BASE)
+    assert fm.update({(5, 1)}, set())
+    first = fm.grid()
+    assert not fm.update({(5, 1)}, set()) and fm.grid() is first
+    assert fm.update({(5, 1), (6, 1)}, set()) and fm.grid() is not first
+    assert not first.is_free((5, 1)) and first.is_free((6, 1))  # a handed-out grid never changes
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sets(CELLS, min_size=1, max_size=30))
+def test_the_ring_array_is_the_ring(cells: set[Cell]) -> None:
+    fire = sorted(cells)
+    assert [tuple(c) for c in ring_array(fire).tolist()] == sorted(_ring(fire))
+
+
+def test_a_fire_beyond_a_wall_across_a_large_map_is_walled_off_at_once() -> None:
+    # A wall across a 1000 x 1000 map: both sides are far larger than a pocket, so the search
+    # to the far side fails after searching the vehicle's whole side; then the vehicle's region
+    # decides, which flooded cell by cell in Python took seconds.
+    occupied = np.zeros((1000, 1000), dtype=bool)
+    occupied[500, :] = True
+    fire = (500, 700)
+    grid = planning_grid(Grid.from_occupancy(occupied), {fire})
+    began = time.perf_counter()
+    found = approach(grid, (500, 300), [fire], planner="auto")
+    took_s = time.perf_counter() - began
+    assert isinstance(found, NoApproach) and "walled off" in found.reason
+    assert took_s < 5.0, took_s  # generous: the 2-core machine is shared
+    # From the fire's side it plans as before.
+    path = approach(grid, (500, 900), [fire], planner="auto")
+    assert not isinstance(path, NoApproach) and path.goal == (500, 701)
+
+
+def test_a_large_fire_is_bounded_and_approached_from_its_nearest_free_side() -> None:
+    # A 60 x 60 fire: its ring is hundreds of cells, the vehicle east of it.
+    fire = tuple((x, y) for x in range(20, 80) for y in range(20, 80))
+    grid = planning_grid(Grid.from_ascii("\n".join(["." * 120] * 100)), set(fire))
+    decision = dispatch(grid, {1: (90, 50), 2: (2, 98)}, {"F1": fire}, planner="auto")
+    ((assignment, path),) = decision.assignments
+    assert assignment.sysid == 1 and path.goal == (80, 50)
