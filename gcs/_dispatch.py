@@ -129,7 +129,8 @@ def _labels(grid: Grid) -> npt.NDArray[np.int32]:
         for kept, labels in _LABELS:
             if kept is grid:
                 return labels
-    labels, _count = ndimage.label(~grid.blocked)  # scipy's default structure: 4-connected
+    found, _count = ndimage.label(~grid.blocked)  # scipy's default structure: 4-connected
+    labels: npt.NDArray[np.int32] = np.asarray(found, dtype=np.int32)
     with _LABELS_LOCK:
         _LABELS.appendleft((grid, labels))
     return labels
