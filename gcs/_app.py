@@ -82,6 +82,10 @@ The CLI passes ``gcs.link``'s; tests pass an in-process vehicle."""
 S = IncidentState
 # Alerts checked between two turns of the loop (a few milliseconds of work).
 INTAKE_SLICE = 500
+# How long the intake waits, after filing a new fire, for the decision round that answers it
+# (seconds): the round runs first; a round that cannot (an operator command holds the lock)
+# does not hold the alerts up for longer.
+URGENT_WAIT_S = 1.0
 # A large incident list goes out at most this often (seconds): a fire front changes it with
 # every alert, and at forest scale each copy is hundreds of kilobytes for every receiver to
 # check. A list under INCIDENTS_BIG_BYTES goes out on every change, so a watcher sees every state.
@@ -90,6 +94,9 @@ INCIDENTS_BIG_BYTES = 64 * 1024
 # And a large one no faster than this many bytes a second: at 50,000 burning cells the list is a
 # megabyte, and each copy costs every receiver (simulator, drill, recorder) ~0.1 s to check.
 INCIDENTS_BYTES_PER_S = 1024 * 1024
+# A vehicle's state whose link, mode, mission progress and assignment are unchanged goes out at
+# most this often (seconds): its position alone changes with every telemetry message.
+VEHICLE_PUBLISH_S = 0.2
 VERBS = ("status", "incidents", "vehicles", "dispatch", "recall", "hold", "resume", "replan",
          "planner")  # fmt: skip
 
@@ -186,6 +193,13 @@ class _Tracked:
     # the approach waypoint, or any item reached.
     seq_fresh: bool = False
     texts: deque[str] = field(default_factory=lambda: deque(maxlen=10))
+    # The last position converted to a cell, and the cell (see GroundControl.vehicle_cell).
+    cell_memo: tuple[tuple[float, float], Cell | None] | None = None
+    # When its state last went out, what it said that matters at once, and whether a later
+    # state waits for its turn (see GroundControl._publish_vehicle).
+    published_s: float = -math.inf
+    published_key: tuple[Any, ...] = ()
+    publish_due: bool = False
 
     @property
     def state(self) -> VehicleState:
@@ -263,6 +277,11 @@ class GroundControl:
         # the two never plan for the same vehicle at once.
         self.decision_lock = asyncio.Lock()
         self.fire_map = FireMap(self.grid, near_fire_cost=config.near_fire_cost)
+        self._stopped = True
+        # A new fire was filed: the intake waits for the decision round that answers it
+        # (_intake_loop); set by each round once its assignments are made.
+        self._urgent = False
+        self._assigned = asyncio.Event()
 
     # -- the process -----------------------------------------------------------------------
 
@@ -290,6 +309,8 @@ class GroundControl:
                 loop.call_soon_threadsafe(self._queries.put_nowait, query)
 
         async with AsyncExitStack() as stack:
+            self._stopped = False
+            stack.callback(setattr, self, "_stopped", True)  # no late timer puts after this
             sub = self.session.declare_subscriber(key(self.site, "wsan/alerts/**"), on_sample)
             stack.callback(sub.undeclare)
             queryable = self.session.declare_queryable(key(self.site, "gcs/cmd/*"), on_query)
@@ -376,14 +397,15 @@ class GroundControl:
             self.intake.missed(coalesced=taken.coalesced, shed=taken.shed)
             if taken.coalesced:
                 self._reacknowledge()
+            payloads = taken.payloads
+            if len(payloads) > INTAKE_SLICE:
+                payloads = self._fresh_first(payloads)
             # A burst (a fire front) is filed in slices, so the decision loop runs once a slice
             # rather than once per alert, and the loop serves the vehicle links in between (a
             # vehicle cancels a mission upload whose next item is late).
-            for start in range(0, len(taken.payloads), INTAKE_SLICE):
+            for start in range(0, len(payloads), INTAKE_SLICE):
                 now_ns = self.clock_ns()
-                for full_key, payload, received_perf in taken.payloads[
-                    start : start + INTAKE_SLICE
-                ]:
+                for full_key, payload, received_perf in payloads[start : start + INTAKE_SLICE]:
                     suffix = suffix_of(self.site, full_key)
                     result = self.intake.accept(suffix, payload, now_ns=now_ns)
                     if isinstance(result, Refused):
@@ -391,7 +413,32 @@ class GroundControl:
                             self._reacknowledge()
                         continue
                     self._file(result, received_perf)
-                await asyncio.sleep(0)
+                if self._urgent:
+                    # A fire that waits for a vehicle: its decision goes before the rest of
+                    # the burst (at forest scale a take held 100,000 alerts of known fires).
+                    self._urgent = False
+                    self._assigned.clear()
+                    with contextlib.suppress(TimeoutError):
+                        async with asyncio.timeout(URGENT_WAIT_S):
+                            await self._assigned.wait()
+                else:
+                    await asyncio.sleep(0)
+
+    def _fresh_first(self, payloads: list[tuple[str, bytes, int]]) -> list[tuple[str, bytes, int]]:
+        """The payloads, those that may be a new fire first (a cell not burning and not next to
+        a burning one, as the planning map last saw them), each part in its order."""
+        fresh: list[tuple[str, bytes, int]] = []
+        known: list[tuple[str, bytes, int]] = []
+        near = self.fire_map.near_fire
+        for item in payloads:
+            head, _, y = item[0].rpartition("/")  # .../wsan/alerts/<x>/<y>
+            try:
+                cell = (int(head.rpartition("/")[2]), int(y))
+            except ValueError:
+                fresh.append(item)  # not an alert key: the intake says why
+                continue
+            (known if near(cell) else fresh).append(item)
+        return fresh + known
 
     def _file(self, alert: Alert, received_perf: int) -> Incident:
         added = self.book.add(alert)
@@ -399,6 +446,7 @@ class GroundControl:
         for other in added.absorbed:
             self._release_absorbed(other, incident)
         if added.created:
+            self._urgent = True
             self._received_perf[incident.id] = received_perf
             log.info("incident %s: fire at %d,%d", incident.id, *alert.cell)
         elif incident.state is S.UNREACHABLE:
@@ -495,14 +543,32 @@ class GroundControl:
         self.fire_map.update(self.book.burning(), self.obstacles)
         return self.fire_map.grid(also_burning)
 
+    def _next_to(self, cell: Cell, incident_id: str) -> bool:
+        """Is ``cell`` next to a burning cell of ``incident_id``?"""
+        x, y = cell
+        burning = self.fire_map.burning
+        for n in ((x + dx, y + dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy):
+            if n in burning:
+                at = self.book.at(n)
+                if at is not None and at.id == incident_id:
+                    return True
+        return False
+
     def vehicle_cell(self, sysid: int) -> Cell | None:
-        s = self.vehicles[sysid].state
+        t = self.vehicles[sysid]
+        s = t.state
         if s.lat_deg is None or s.lon_deg is None:
             return None
+        # Asked many times a round for the same position, and each conversion goes through
+        # ECEF (pymap3d): 1.2 ms a call, 6.6 s of a 40 s drill's loop under cProfile.
+        if t.cell_memo is not None and t.cell_memo[0] == (s.lat_deg, s.lon_deg):
+            return t.cell_memo[1]
         try:
-            return latlon_to_cell(self.grid.georef, s.lat_deg, s.lon_deg)
+            cell: Cell | None = latlon_to_cell(self.grid.georef, s.lat_deg, s.lon_deg)
         except MissionError:  # a position that is not one (NaN, off the Earth): unknown
-            return None
+            cell = None
+        t.cell_memo = ((s.lat_deg, s.lon_deg), cell)
+        return cell
 
     def _available(self, sysid: int) -> bool:
         t = self.vehicles[sysid]
@@ -527,6 +593,7 @@ class GroundControl:
         if self._dispatch_dirty and not self.auto_held:
             self._dispatch_dirty = False
             await self._assign()
+        self._assigned.set()
         if self._world_dirty:
             self._world_dirty = False
             await self._check_paths()
@@ -877,7 +944,7 @@ class GroundControl:
     async def _check_paths(self, force: Sequence[int] = ()) -> list[int]:
         """Replan every vehicle whose remaining path is cut (and those in ``force``)."""
         grid = self._planning_grid()
-        burning = self.book.burning()
+        burning = self.fire_map.burning
         replanned = []
         for sysid, t in self.vehicles.items():
             if t.mission is None or t.incident is None:
@@ -890,10 +957,9 @@ class GroundControl:
             at = progress_index(t.mission.cells, t.mission.waypoint_index,
                                 t.state.mission_seq, cell)  # fmt: skip
             cut = path_cut(grid, t.mission.cells, at, burning=burning)
-            moved_goal = not any(
-                max(abs(t.mission.cells[-1][0] - c[0]), abs(t.mission.cells[-1][1] - c[1])) == 1
-                for c in incident.cells
-            )
+            # Its approach cell no longer next to the fire (looked up around the cell, not
+            # over the fire's cells: a large fire has tens of thousands).
+            moved_goal = not self._next_to(t.mission.cells[-1], incident.id)
             if cut is None and not moved_goal and sysid not in force:
                 continue
             why = cut.reason if cut else ("operator asked" if sysid in force else "fire moved")
@@ -1198,6 +1264,22 @@ class GroundControl:
         self.session.put(key(self.site, f"gcs/mavlink/{sysid}/{direction}"), frame)
 
     def _publish_vehicle(self, sysid: int, state: VehicleState | None = None) -> None:
+        # A rover's telemetry changes its state tens of times a second; each copy cost 0.7 ms
+        # to put and 1 ms to build (a third of the loop for 4 rovers at 10x). A change that
+        # matters goes out at once; position and speed alone at most every VEHICLE_PUBLISH_S,
+        # the latest state last.
+        t = self.vehicles[sysid]
+        s = state or t.state
+        now = asyncio.get_running_loop().time()
+        matters = (s.link, s.mode, s.armed, s.mission_seq, s.mission_total, t.incident,
+                   t.held, t.recalled, tuple(t.texts), t.mission is None)  # fmt: skip
+        wait_s = t.published_s + VEHICLE_PUBLISH_S - now
+        if matters == t.published_key and wait_s > 0:
+            if not t.publish_due:
+                t.publish_due = True
+                asyncio.get_running_loop().call_later(wait_s, self._publish_vehicle_due, sysid)
+            return
+        t.published_s, t.published_key = now, matters
         suffix = f"gcs/vehicles/{sysid}"
         try:
             payload = encode(suffix, self.vehicle_json(sysid, state))
@@ -1205,6 +1287,13 @@ class GroundControl:
             log.warning("vehicle %d state not published: %s", sysid, exc)
             return
         self.session.put(key(self.site, suffix), payload)
+
+    def _publish_vehicle_due(self, sysid: int) -> None:
+        t = self.vehicles.get(sysid)
+        if t is not None and t.publish_due and not self._stopped:
+            t.publish_due = False
+            t.published_key = ()  # the latest state goes out now, whatever it says
+            self._publish_vehicle(sysid)
 
     def _save(self) -> None:
         if self.config.state_file is None:

@@ -130,10 +130,10 @@ def _labels(grid: Grid) -> npt.NDArray[np.int32]:
             if kept is grid:
                 return labels
     found, _count = ndimage.label(~grid.blocked)  # scipy's default structure: 4-connected
-    labels: npt.NDArray[np.int32] = np.asarray(found, dtype=np.int32)
+    made: npt.NDArray[np.int32] = np.asarray(found, dtype=np.int32)
     with _LABELS_LOCK:
-        _LABELS.appendleft((grid, labels))
-    return labels
+        _LABELS.appendleft((grid, made))
+    return made
 
 
 _LABELS: deque[tuple[Grid, npt.NDArray[np.int32]]] = deque(maxlen=4)
@@ -211,30 +211,45 @@ class FireMap:
 
     def update(self, burning: set[Cell] | frozenset[Cell], obstacles: Iterable[Cell]) -> bool:
         """Make the map hold exactly these burning cells and obstacles; True when it changed."""
-        obstacles = {c for c in obstacles if self.base.in_bounds(c)}
-        burning_now = {c for c in burning if self._near_map(c)}
+        # Only the difference is looked at cell by cell: the sets are tens of thousands.
+        obstacles = set(obstacles)
         changed = False
         if obstacles != self._obstacle_set:
-            self._scatter(self._obstacle, obstacles - self._obstacle_set, True)
-            self._scatter(self._obstacle, self._obstacle_set - obstacles, False)
+            inside = self.base.in_bounds
+            self._scatter(self._obstacle, {c for c in obstacles - self._obstacle_set if inside(c)},
+                          True)  # fmt: skip
+            self._scatter(self._obstacle, {c for c in self._obstacle_set - obstacles if inside(c)},
+                          False)  # fmt: skip
             self._obstacle_set = obstacles
             self._escape = None
             changed = True
-        added = burning_now - self._burning_set
-        removed = self._burning_set - burning_now
+        added = burning - self._burning_set
+        removed = self._burning_set - burning
         if added or removed:
-            self._burn(added, +1)
-            self._burn(removed, -1)
-            self._burning_set = burning_now
+            self._burn({c for c in added if self._near_map(c)}, +1)
+            self._burn({c for c in removed if self._near_map(c)}, -1)
+            self._burning_set = set(burning)
             changed = True
         if changed:
             self._grid = None
         return changed
 
+    @property
+    def burning(self) -> set[Cell]:
+        """The burning cells last given to :meth:`update` (the map's own set: do not change it)."""
+        return self._burning_set
+
+    def near_fire(self, cell: Cell) -> bool:
+        """Does ``cell`` burn, or a neighbour of it? False off the map."""
+        x, y = cell
+        if not self.base.in_bounds(cell):
+            return False
+        return bool(self._burning[y + 1, x + 1] or self._near[y + 1, x + 1])
+
     def grid(self, also_burning: Iterable[Cell] = ()) -> Grid:
         """The planning grid of the cells last given to :meth:`update` (and ``also_burning``,
         not kept: a grid built for the one call)."""
-        extra = {c for c in also_burning if self._near_map(c)} - self._burning_set
+        extra = {c for c in set(also_burning) - self._burning_set if self._near_map(c)}
         if not extra:
             if self._grid is None:
                 self._grid = self._build(self._burning, self._near)

@@ -76,7 +76,8 @@ def save_state(path: str, state: SavedState) -> None:
         "planner": state.planner,
         "auto_held": state.auto_held,
         "next_number": state.next_number,
-        "incidents": [i.to_json() for i in state.incidents],
+        # Shallow: json writes the cells' tuples as arrays, the same bytes without a list per cell.
+        "incidents": [i.to_json_shallow() for i in state.incidents],
         "obstacles": [list(c) for c in state.obstacles],
         "missions": {
             str(sysid): {"incident": incident, "mission": _mission_json(mission)}
