@@ -116,6 +116,10 @@ class LabResult:
     world_gap_max_s: float = 0.0
     # Sim seconds from ready to the sample that first showed every fire out (None: never).
     out_at_s: float | None = None
+    # Ground control's timings (gcs._app.DecisionTiming), wall ms: each incident's first
+    # dispatch from its first alert, and every dispatch from when it could first be taken.
+    first_ms: list[float] = field(default_factory=list)
+    decide_ms: list[float] = field(default_factory=list)
 
 
 def straight_line(problem: DispatchProblem) -> tuple[Assignment, ...]:
@@ -284,6 +288,8 @@ async def _run(
     rss_peak = 0.0
     rss_parts: dict[str, float] = {}
     decision_ms: list[float] = []
+    first_ms: list[float] = []  # each incident's first dispatch, from its first alert
+    decide_ms: list[float] = []  # every dispatch, from when it could be taken (decision_s)
     accepted: list[dict[str, Any]] = []
     outcome = "horizon"
     ignited: list[tuple[Cell, float]] = []
@@ -390,6 +396,9 @@ async def _run(
                         continue  # an incident restored from a state file: no alert timed
                     mission = gcs.vehicles[t.sysid].mission
                     decision_ms.append(t.latency_s * 1e3)
+                    if t.first:
+                        first_ms.append(t.latency_s * 1e3)
+                    decide_ms.append(t.decision_s * 1e3)
                     accepted.append(
                         {
                             "incident": t.incident,
@@ -474,6 +483,8 @@ async def _run(
         burning_at_end=int(world.get("burning_count", len(world.get("burning", [])))),
         incidents=incidents,
         decision_ms=decision_ms,
+        first_ms=first_ms,
+        decide_ms=decide_ms,
         accepted=accepted,
         peak_rss_mib=rss_peak,
         rss_by_part_mib=rss_parts,

@@ -242,7 +242,8 @@ def lab_run(args: argparse.Namespace) -> dict[str, Any]:
     return {
         "outcome": r.outcome, "drill_s": r.drill_s, "wall_s": r.wall_s,
         "alert_counts": r.alert_counts, "inbox_peak": r.alert_backlog_max,
-        "alerts_sent": r.alerts_sent, "decision_ms": r.decision_ms,
+        "alerts_sent": r.alerts_sent, "decision_ms": r.decision_ms, "first_ms": r.first_ms,
+        "decide_ms": r.decide_ms, "accepted": r.accepted,
         "plan_s": [a.get("plan_s") for a in r.accepted], "peak_rss_mib": r.peak_rss_mib,
     }  # fmt: skip
 

@@ -151,17 +151,34 @@ class GcsConfig:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class DecisionTiming:
-    """One dispatch, timed: from the alert's arrival to the start of the mission upload."""
+    """One dispatch, timed: from the alert's arrival to the start of the mission upload.
+
+    ``received_perf_ns`` is the incident's first alert, so a later dispatch to it (a second
+    vehicle for a grown fire, a fire sent out again after pumping) counts the whole fight;
+    ``ready_perf_ns`` is when this decision could first be taken: the later of the moment the
+    fire last came to need a(nother) vehicle (its first alert, the alert that grew it past its
+    vehicles or found it still burning, a vehicle leaving it) and the moment the vehicle sent
+    last became free. ``first`` marks an incident's first dispatch.
+    """
 
     incident: str
     sysid: int
     received_perf_ns: int
     upload_started_perf_ns: int
     plan_s: float
+    ready_perf_ns: int = 0
+    first: bool = True
 
     @property
     def latency_s(self) -> float:
+        """From the incident's first alert."""
         return (self.upload_started_perf_ns - self.received_perf_ns) / 1e9
+
+    @property
+    def decision_s(self) -> float:
+        """Ground control's own time: from when the decision could be taken."""
+        began = max(self.ready_perf_ns, self.received_perf_ns)
+        return (self.upload_started_perf_ns - began) / 1e9
 
 
 @dataclass(slots=True)
@@ -198,6 +215,8 @@ class _Tracked:
     # When its state last went out, what it said that matters at once, and whether a later
     # state waits for its turn (see GroundControl._publish_vehicle).
     published_s: float = -math.inf
+    # When it last became free of a fire (perf ns; 0: free from the start).
+    idle_perf_ns: int = 0
     published_key: tuple[Any, ...] = ()
     publish_due: bool = False
 
@@ -250,6 +269,10 @@ class GroundControl:
         self.auto_held = False
         self.started_s = 0.0
         self._received_perf: dict[str, int] = {}
+        # incident -> when it last came to need a(nother) vehicle (perf ns; DecisionTiming)
+        self._need_perf: dict[str, int] = {}
+        self._open: set[str] = set()  # incidents fought that take another vehicle
+        self._dispatched: set[str] = set()  # incidents dispatched at least once
         self._refused: dict[str, set[int]] = {}  # incident -> vehicles it cannot be built for
         # incident -> vehicle -> loop time it failed that incident's mission (retried later)
         self._failed: dict[str, dict[int, float]] = {}
@@ -448,10 +471,12 @@ class GroundControl:
         if added.created:
             self._urgent = True
             self._received_perf[incident.id] = received_perf
+            self._need_perf[incident.id] = received_perf
             log.info("incident %s: fire at %d,%d", incident.id, *alert.cell)
         elif incident.state is S.UNREACHABLE:
             # The fire grew: a new edge cell may be reachable where the old ones were not.
             incident = self.book.move(incident.id, S.NEW, reason=None)
+            self._need_perf[incident.id] = received_perf
         elif (
             incident.state is S.EXTINGUISHING
             and incident.checking_since_ns is not None
@@ -462,12 +487,17 @@ class GroundControl:
             # (most often the one that has just pumped) straight to what still burns.
             log.info("incident %s still burns at %d,%d after pumping", incident.id, *alert.cell)
             incident = self.book.move(incident.id, S.NEW, reason="still burning after pumping")
+            self._need_perf[incident.id] = received_perf
+        elif incident.vehicles and incident.id not in self._open and self._takes_another(incident):
+            self._open.add(incident.id)  # it grew past its vehicles with this alert
+            self._need_perf[incident.id] = received_perf
         self._world_dirty = self._dispatch_dirty = self._book_dirty = True
         self._wake.set()
         return incident
 
     def _release_absorbed(self, other: Incident, into: Incident) -> None:
         self._received_perf.setdefault(into.id, self._received_perf.pop(other.id, 0))
+        self._need_perf.setdefault(into.id, self._need_perf.pop(other.id, 0))
         if other.vehicle is not None and other.vehicle != into.vehicle:
             t = self.vehicles.get(other.vehicle)
             if t is not None and t.incident == other.id:
@@ -525,8 +555,10 @@ class GroundControl:
                 checking_since_ns=None,
             )
             for table in (self._refused, self._failed, self._unreachable_gen, self._received_perf,
-                          self._pumped):  # fmt: skip
+                          self._pumped, self._need_perf):  # fmt: skip
                 table.pop(incident.id, None)
+            self._open.discard(incident.id)
+            self._dispatched.discard(incident.id)
             for pair in [p for p in self._fail_counts if p[0] == incident.id]:
                 del self._fail_counts[pair]
             log.info("incident %s out: no report from its cells for %.0f s", incident.id,
@@ -754,8 +786,10 @@ class GroundControl:
         t.arrived = t.seq_fresh = False
         if not incident.vehicles:
             self._pumped.pop(incident.id, None)  # a new fight
-        self.book.join(incident.id, sysid, now_ns=self.clock_ns())
+        joined = self.book.join(incident.id, sysid, now_ns=self.clock_ns())
         self._book_dirty = True
+        if not self._takes_another(joined):
+            self._open.discard(incident.id)
         self.timings.append(
             DecisionTiming(
                 incident=incident.id,
@@ -763,8 +797,11 @@ class GroundControl:
                 received_perf_ns=self._received_perf.get(incident.id, 0),
                 upload_started_perf_ns=time.perf_counter_ns(),
                 plan_s=plan_s,
+                ready_perf_ns=max(self._need_perf.get(incident.id, 0), t.idle_perf_ns),
+                first=incident.id not in self._dispatched,
             )
         )
+        self._dispatched.add(incident.id)
         log.info("incident %s -> vehicle %d (%d cells, cost %.1f; %d vehicle(s) on it)",
                  incident.id, sysid, len(path.cells), path.cost,
                  len(incident.vehicles) + 1)  # fmt: skip
@@ -902,6 +939,9 @@ class GroundControl:
         if sysid in incident.vehicles:
             incident = self.book.leave(incident.id, sysid)
         self._book_dirty = self._dispatch_dirty = True
+        if incident.vehicles and self._takes_another(incident) and incident.id not in self._open:
+            self._open.add(incident.id)  # its place is open from now
+            self._need_perf[incident.id] = time.perf_counter_ns()
         if incident.vehicles or incident.state not in WITH_VEHICLE:
             return
         if incident.state is S.EXTINGUISHING and self._pumped.get(incident.id):
@@ -909,6 +949,7 @@ class GroundControl:
                 self._start_check(incident)
         else:
             self.book.move(incident.id, S.NEW, reason=reason)
+            self._need_perf[incident.id] = time.perf_counter_ns()
 
     def _start_check(self, incident: Incident) -> None:
         now_ns = self.clock_ns()
@@ -922,6 +963,7 @@ class GroundControl:
         t = self.vehicles[sysid]
         t.incident, t.mission, t.arrived = None, None, False
         t.needs_home = needs_home
+        t.idle_perf_ns = time.perf_counter_ns()
         self._generation += 1  # a vehicle somewhere new: unreachable fires get another look
         self._dispatch_dirty = True
         self._wake.set()
@@ -1013,6 +1055,7 @@ class GroundControl:
                 if link != previous_link:
                     log.info("vehicle %d link %s", sysid, link)
                     if link == "ok":
+                        t.idle_perf_ns = time.perf_counter_ns()  # free from now, if free
                         self._generation += 1
                         self._dispatch_dirty = True
                         await self._resync(sysid)
@@ -1292,8 +1335,7 @@ class GroundControl:
         t = self.vehicles.get(sysid)
         if t is not None and t.publish_due and not self._stopped:
             t.publish_due = False
-            t.published_key = ()  # the latest state goes out now, whatever it says
-            self._publish_vehicle(sysid)
+            self._publish_vehicle(sysid)  # the latest state, or later if one went out since
 
     def _save(self) -> None:
         if self.config.state_file is None:
