@@ -300,6 +300,7 @@ class GroundControl:
         # the two never plan for the same vehicle at once.
         self.decision_lock = asyncio.Lock()
         self.fire_map = FireMap(self.grid, near_fire_cost=config.near_fire_cost)
+        self._fire_map_seen: tuple[int, int] = (-1, -1)
         self._stopped = True
         # A new fire was filed: the intake waits for the decision round that answers it
         # (_intake_loop); set by each round once its assignments are made.
@@ -564,15 +565,23 @@ class GroundControl:
             log.info("incident %s out: no report from its cells for %.0f s", incident.id,
                      self.config.check_s)  # fmt: skip
 
+    def _sync_fire_map(self) -> None:
+        # Obstacles are only ever added (a report, an operator's `replan`) or restored at start:
+        # their count says whether they changed.
+        seen = (self.book.revision, len(self.obstacles))
+        if seen != self._fire_map_seen:
+            self.fire_map.update(self.book.burning(), self.obstacles)
+            self._fire_map_seen = seen
+
     def _escape_grid(self) -> Grid:
         """The map without the fire: where a vehicle caught by the fire may still drive out."""
-        self.fire_map.update(self.book.burning(), self.obstacles)
+        self._sync_fire_map()
         return self.fire_map.escape()
 
     def _planning_grid(self, also_burning: frozenset[Cell] = frozenset()) -> Grid:
         # Kept cell by cell (gcs._dispatch.FireMap): rebuilt from every burning cell it cost
         # 0.1-0.4 s a decision on a million-cell map.
-        self.fire_map.update(self.book.burning(), self.obstacles)
+        self._sync_fire_map()
         return self.fire_map.grid(also_burning)
 
     def _next_to(self, cell: Cell, incident_id: str) -> bool:
@@ -985,6 +994,10 @@ class GroundControl:
 
     async def _check_paths(self, force: Sequence[int] = ()) -> list[int]:
         """Replan every vehicle whose remaining path is cut (and those in ``force``)."""
+        if not any(
+            t.mission is not None and t.incident is not None for t in self.vehicles.values()
+        ):
+            return []  # nobody on the way: no grid to build (30 ms at a million cells)
         grid = self._planning_grid()
         burning = self.fire_map.burning
         replanned = []

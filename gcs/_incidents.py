@@ -180,6 +180,9 @@ class IncidentBook:
         # incident -> (its reported_by tuple, the same as a set), kept while the tuple is that one
         self._reporters: dict[str, tuple[tuple[Cell, ...], set[Cell]]] = {}
         self._next = 1
+        self.revision = 0
+        """Counts every change to the book: a reader that keeps something derived from it
+        (ground control's planning map) rebuilds it only when this moved."""
 
     def __len__(self) -> int:
         return len(self._incidents)
@@ -300,6 +303,7 @@ class IncidentBook:
         # suspects) are the same plus this one, and it is live.
         self._incidents[grown.id] = grown
         self._by_cell[cell] = grown.id
+        self.revision += 1
         self._reporters[grown.id] = (reporters, seen)
         return Added(incident=grown, created=False)
 
@@ -393,6 +397,7 @@ class IncidentBook:
     def _store(self, incident: Incident) -> None:
         old = self._incidents.get(incident.id)
         self._incidents[incident.id] = incident
+        self.revision += 1
         cached = self._reporters.get(incident.id)
         if cached is not None and cached[0] is not incident.reported_by:
             del self._reporters[incident.id]
