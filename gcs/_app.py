@@ -718,7 +718,10 @@ class GroundControl:
         idle = {s: self.vehicle_cell(s) for s in sorted(self.vehicles) if self._available(s)}
         if not (waiting or joinable) or not idle:
             return
-        grid = self._planning_grid()
+        self._sync_fire_map()
+        # The costs are built on the planning thread, and only if a pair needs them: most are
+        # planned on the uniform grid (gcs._dispatch.dispatch, ``uniform``).
+        grid = self.fire_map.grid_later()
         fires = sorted(waiting + joinable, key=lambda i: (i.first_seen_ns, int(i.id[1:])))
         cells = {i.id: i.cells for i in fires}
         slots = {i.id: self.wanted(i) - len(i.vehicles) for i in fires}
@@ -743,6 +746,8 @@ class GroundControl:
             slots=slots,
             held=held,
             spacing=self.spacing(),
+            uniform=self.fire_map.uniform(),
+            passable=self.fire_map.passable(),
         )
         for a, path in decision.assignments:
             incident = self.book.get(a.incident)
@@ -998,7 +1003,8 @@ class GroundControl:
             t.mission is not None and t.incident is not None for t in self.vehicles.values()
         ):
             return []  # nobody on the way: no grid to build (30 ms at a million cells)
-        grid = self._planning_grid()
+        self._sync_fire_map()
+        passable = self.fire_map.passable()  # what is blocked: all a cut looks at
         burning = self.fire_map.burning
         replanned = []
         for sysid, t in self.vehicles.items():
@@ -1011,7 +1017,7 @@ class GroundControl:
             cell = self.vehicle_cell(sysid)
             at = progress_index(t.mission.cells, t.mission.waypoint_index,
                                 t.state.mission_seq, cell)  # fmt: skip
-            cut = path_cut(grid, t.mission.cells, at, burning=burning)
+            cut = path_cut(passable, t.mission.cells, at, burning=burning)
             # Its approach cell no longer next to the fire (looked up around the cell, not
             # over the fire's cells: a large fire has tens of thousands).
             moved_goal = not self._next_to(t.mission.cells[-1], incident.id)
@@ -1021,7 +1027,7 @@ class GroundControl:
             start = cell if cell is not None else t.mission.cells[at]
             found = await asyncio.to_thread(
                 approach_or_reason,
-                grid,
+                self._planning_grid(),
                 start,
                 incident.cells,
                 planner=self.planner,

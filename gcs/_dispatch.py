@@ -139,6 +139,37 @@ def _labels(grid: Grid) -> npt.NDArray[np.int32]:
 _LABELS: deque[tuple[Grid, npt.NDArray[np.int32]]] = deque(maxlen=4)
 _LABELS_LOCK = threading.Lock()
 
+# The planners a uniform grid with the fire's edge blocked is offered to (dispatch's first
+# try), and the one that plans on it: JPS, not JPS+ (``auto`` takes JPS+ from a grid's second
+# query and builds its jump table over the whole map, for a grid that lives one decision).
+UNIFORM_FIRST = frozenset({"auto", "jps", "jps+"})
+UNIFORM_PLANNER = "jps"
+
+
+def open_edge(uniform: Grid, grid: Grid, fire: Sequence[Cell]) -> Grid:
+    """``uniform`` (:meth:`FireMap.uniform`) with the edge of ``fire`` passable again where
+    ``grid`` (the planning grid) has it free: the approach cells of the fire a vehicle is sent
+    to, while the edges of every other fire stay blocked.
+
+    >>> base = Grid.from_ascii(".....\\n.....\\n.....")
+    >>> fm = FireMap(base)
+    >>> _ = fm.update({(0, 1), (4, 1)}, set())
+    >>> u = fm.uniform()
+    >>> u.is_free((1, 1)), u.is_free((3, 1))
+    (False, False)
+    >>> g = open_edge(u, fm.grid(), [(4, 1)])
+    >>> g.is_free((1, 1)), g.is_free((3, 1)), g.is_free((4, 1)), g.uniform
+    (False, True, False, True)
+    """
+    xy = ring_array(fire)
+    x, y = xy[:, 0], xy[:, 1]
+    inside = (x >= 0) & (x < grid.width) & (y >= 0) & (y < grid.height)
+    x, y = x[inside], y[inside]
+    free = ~grid.blocked[y, x]
+    occupied = uniform.occupied.copy()
+    occupied[y[free], x[free]] = False
+    return Grid(occupied=occupied, georef=uniform.georef)
+
 
 def planning_grid(
     base: Grid,
@@ -207,6 +238,8 @@ class FireMap:
         self._burning_set: set[Cell] = set()
         self._obstacle_set: set[Cell] = set()
         self._grid: Grid | None = None
+        self._uniform: Grid | None = None
+        self._passable: Grid | None = None
         self._escape: Grid | None = None
 
     def update(self, burning: set[Cell] | frozenset[Cell], obstacles: Iterable[Cell]) -> bool:
@@ -231,7 +264,7 @@ class FireMap:
             self._burning_set = set(burning)
             changed = True
         if changed:
-            self._grid = None
+            self._grid = self._uniform = self._passable = None
         return changed
 
     @property
@@ -252,16 +285,47 @@ class FireMap:
         extra = {c for c in set(also_burning) - self._burning_set if self._near_map(c)}
         if not extra:
             if self._grid is None:
-                self._grid = self._build(self._burning, self._near)
+                self._grid = self._build(self._burning, self._near, self._obstacle)
             return self._grid
         burning, near = self._burning.copy(), self._near.copy()
         xs, ys = _columns(extra)
         burning[ys + 1, xs + 1] = True
         _count_neighbours(near, xs + 1, ys + 1, +1)
-        return self._build(burning, near)
+        return self._build(burning, near, self._obstacle)
+
+    def grid_later(self) -> Callable[[], Grid]:
+        """A function that builds :meth:`grid` as it is now, from copies of the map's arrays
+        (a millisecond): safe to call on a planning thread while the map changes, and only if
+        that thread needs the costs (see :func:`dispatch`)."""
+        if self._grid is not None:
+            ready = self._grid
+            return lambda: ready
+        burning, near, obstacle = self._burning.copy(), self._near.copy(), self._obstacle.copy()
+        return lambda: self._build(burning, near, obstacle)
 
     def _near_map(self, cell: Cell) -> bool:
         return -1 <= cell[0] <= self.base.width and -1 <= cell[1] <= self.base.height
+
+    def uniform(self) -> Grid | None:
+        """The planning grid with the fire's edge **blocked** instead of costly (every free cell
+        costs 1), so that JPS runs on it; None when the map has terrain costs of its own (a
+        uniform grid would lose them). See :func:`open_edge` and :func:`dispatch`."""
+        if not self.base.uniform:
+            return None
+        if self._uniform is None:
+            burning, near = self._burning[1:-1, 1:-1], self._near[1:-1, 1:-1]
+            blocked = self.base.blocked | burning | self._obstacle | (near > 0)
+            self._uniform = Grid(occupied=blocked, georef=self.base.georef)
+        return self._uniform
+
+    def passable(self) -> Grid:
+        """The planning grid's blocked cells without its costs (cheap to build): for
+        :func:`open_edge` and :func:`gcs._replan.path_cut`, which look only at what is blocked."""
+        if self._passable is None:
+            burning = self._burning[1:-1, 1:-1]
+            blocked = self.base.blocked | burning | self._obstacle
+            self._passable = Grid(occupied=blocked, georef=self.base.georef)
+        return self._passable
 
     def escape(self) -> Grid:
         """The map without the fire (obstacles blocked, no fire costs): where a vehicle caught
@@ -271,11 +335,16 @@ class FireMap:
                                 georef=self.base.georef)  # fmt: skip
         return self._escape
 
-    def _build(self, burning: npt.NDArray[np.bool_], near: npt.NDArray[np.int8]) -> Grid:
+    def _build(
+        self,
+        burning: npt.NDArray[np.bool_],
+        near: npt.NDArray[np.int8],
+        obstacle: npt.NDArray[np.bool_],
+    ) -> Grid:
         burning, near = burning[1:-1, 1:-1], near[1:-1, 1:-1]
         ring = (near > 0) & ~burning
         cost = np.where(ring, self._cost * self.near_fire_cost, self._cost)
-        blocked = self.base.blocked | burning | self._obstacle
+        blocked = self.base.blocked | burning | obstacle
         return Grid(occupied=blocked, cost=cost, georef=self.base.georef)
 
     def _burn(self, cells: set[Cell], delta: int) -> None:
@@ -719,7 +788,7 @@ class Decision:
 
 
 def dispatch(
-    grid: Grid,
+    grid: Grid | Callable[[], Grid],
     vehicles: Mapping[int, Cell],
     incidents: Mapping[str, tuple[Cell, ...]],
     *,
@@ -731,6 +800,8 @@ def dispatch(
     slots: Mapping[str, int] | None = None,
     held: Mapping[str, tuple[Cell, ...]] | None = None,
     spacing: int = 1,
+    uniform: Grid | None = None,
+    passable: Grid | None = None,
 ) -> Decision:
     """Plan (vehicle, fire) pairs on ``grid`` as ``rule`` asks, and apply it.
 
@@ -744,12 +815,31 @@ def dispatch(
     unreachable here), ``spacing`` how far apart vehicles on one fire stand
     (:func:`spacing_cells`).
 
+    ``uniform`` (:meth:`FireMap.uniform`: the same map with the edge of every fire blocked
+    instead of costly) is tried first for each pair when ``planner`` is one of
+    :data:`UNIFORM_FIRST`: on it the fire's own edge is opened (:func:`open_edge`) and JPS
+    plans, several times faster than A* over costs on a large map. A pair it finds no path
+    for (the way passes next to another fire, or the vehicle stands by one) is planned on
+    ``grid`` as before, and its cost there (the fire's edge counted ``near_fire_cost`` times)
+    is what the rule compares. ``grid`` may then be a function that builds it, called only
+    when a pair needs it (at a million cells the costs take tens of milliseconds to build), and
+    ``passable`` any grid with the same blocked cells (the costs not needed) for
+    :func:`open_edge`.
+
     Raises
     ------
     PlanningError
         When the planner itself is wrong (an unknown name), not for a missing path.
     """
     began = time.perf_counter()
+    built: list[Grid] = [grid] if isinstance(grid, Grid) else []
+
+    def weighted() -> Grid:
+        if not built:
+            assert not isinstance(grid, Grid)
+            built.append(grid())
+        return built[0]
+
     slots = {} if slots is None else slots
     held = {} if held is None else held
     paths: dict[tuple[int, str, tuple[Cell, ...]], Path] = {}
@@ -769,8 +859,17 @@ def dispatch(
         if (sysid, incident) in later:
             reasons[entry] = "failed it a moment ago"
             return None
-        found = approach_or_reason(grid, vehicles[sysid], incidents[incident], planner=planner,
-                                   escape=escape, apart_from=apart, spacing=spacing)  # fmt: skip
+        found: Path | NoApproach | None = None
+        if uniform is not None and planner in UNIFORM_FIRST:
+            if incident not in opened:
+                opened[incident] = open_edge(uniform, passable or weighted(), incidents[incident])
+            found = approach_or_reason(opened[incident], vehicles[sysid], incidents[incident],
+                                       planner=UNIFORM_PLANNER, apart_from=apart,
+                                       spacing=spacing)  # fmt: skip
+        if found is None or isinstance(found, NoApproach):
+            found = approach_or_reason(weighted(), vehicles[sysid], incidents[incident],
+                                       planner=planner, escape=escape, apart_from=apart,
+                                       spacing=spacing)  # fmt: skip
         if isinstance(found, NoApproach):
             reasons[entry] = found.reason
             return None
@@ -782,6 +881,7 @@ def dispatch(
         return None if found is None else found[0]
 
     rings: dict[str, npt.NDArray[np.int64]] = {}
+    opened: dict[str, Grid] = {}  # incident -> ``uniform`` with its edge open
 
     def lower_bound(sysid: int, incident: str) -> float:
         if incident not in rings:

@@ -36,9 +36,15 @@ def test_the_kept_grid_equals_the_grid_built_from_every_cell(
     steps: list[tuple[set[Cell], set[Cell]]],
 ) -> None:
     fm = FireMap(BASE, near_fire_cost=7.0)
+    later = None
     for burning, obstacles in steps:  # fires grow, go out, obstacles come and go
+        if later is not None:  # built from the map as it was when asked for, not as it is now
+            assert same(later[0](), later[1])
         fm.update(burning, obstacles)
-        assert same(fm.grid(), planning_grid(BASE, burning, obstacles, near_fire_cost=7.0))
+        expected = planning_grid(BASE, burning, obstacles, near_fire_cost=7.0)
+        later = (fm.grid_later(), expected)
+        assert np.array_equal(fm.passable().blocked, expected.blocked)
+        assert same(fm.grid(), expected)
         assert same(fm.escape(), planning_grid(BASE, set(), obstacles, near_fire_cost=1.0))
         extra = {(1, 1), (8, 4)}
         assert same(
@@ -90,3 +96,58 @@ def test_a_large_fire_is_bounded_and_approached_from_its_nearest_free_side() -> 
     decision = dispatch(grid, {1: (90, 50), 2: (2, 98)}, {"F1": fire}, planner="auto")
     ((assignment, path),) = decision.assignments
     assert assignment.sysid == 1 and path.goal == (80, 50)
+
+
+def test_the_uniform_grid_blocks_the_fire_and_its_edge_and_costs_nothing_else() -> None:
+    fm = FireMap(BASE)
+    burning, obstacles = {(5, 1), (6, 1)}, {(1, 3)}
+    fm.update(burning, obstacles)
+    uniform, grid = fm.uniform(), fm.grid()
+    assert uniform is not None and uniform.uniform
+    edge = {c for c in _ring(sorted(burning)) if BASE.in_bounds(c)}
+    for y in range(BASE.height):
+        for x in range(BASE.width):
+            assert uniform.is_free((x, y)) == (grid.is_free((x, y)) and (x, y) not in edge)
+    # A map with terrain costs of its own is never made uniform.
+    costly = BASE.with_cost(np.where(BASE.blocked, np.inf, 2.0))
+    assert FireMap(costly).uniform() is None
+
+
+def _two_fires() -> tuple[FireMap, Grid]:
+    # Fire B (x = 10..12, y = 3..5) stands between the vehicle (x = 2) and fire A (x = 20); the
+    # way round it (rows 0 and 8) keeps a cell from its edge.
+    base = Grid.from_ascii("\n".join(["." * 24] * 9))
+    fire_b = {(x, y) for x in range(10, 13) for y in range(3, 6)}
+    fm = FireMap(base)
+    fm.update(fire_b | {(20, 4)}, set())
+    return fm, base
+
+
+def test_on_the_uniform_grid_jps_plans_and_keeps_off_the_edge_of_other_fires() -> None:
+    fm, _ = _two_fires()
+    decision = dispatch(fm.grid(), {1: (2, 4)}, {"A": ((20, 4),)}, planner="auto",
+                        uniform=fm.uniform())  # fmt: skip
+    ((_, path),) = decision.assignments
+    assert path.planner == "jps" and path.goal == (19, 4)
+    edge_b = _ring([(x, y) for x in range(10, 13) for y in range(3, 6)])
+    assert not set(path.cells) & edge_b
+    # Costly, not blocked, on the planning grid alone: A* there cuts along B's edge or round
+    # it, and the uniform path costs no more cells than that one drives.
+    alone = dispatch(fm.grid(), {1: (2, 4)}, {"A": ((20, 4),)}, planner="auto")
+    ((_, weighted),) = alone.assignments
+    assert weighted.planner == "auto:astar" and path.hops <= weighted.hops + 4
+
+
+def test_a_way_only_past_another_fire_falls_back_to_the_costly_edge() -> None:
+    # A one-row corridor (y = 1) between two walls; fire B burns in the northern wall at x = 11,
+    # so the corridor's cells 10-12 are its edge: the only way to fire A passes them.
+    base = Grid.from_ascii("\n".join(["#" * 24, "." * 24, "#" * 24]))
+    fm = FireMap(base)
+    fm.update({(11, 2), (20, 1)}, set())
+    uniform = fm.uniform()
+    assert uniform is not None and not uniform.is_free((11, 1))
+    decision = dispatch(fm.grid(), {1: (2, 1)}, {"A": ((20, 1),)}, planner="auto",
+                        uniform=uniform)  # fmt: skip
+    ((_, path),) = decision.assignments
+    assert path.planner == "auto:astar" and (11, 1) in path.cells and path.goal == (19, 1)
+    assert decision.unreachable == {}
