@@ -136,7 +136,7 @@ def _labels(grid: Grid) -> npt.NDArray[np.int32]:
     return made
 
 
-_LABELS: deque[tuple[Grid, npt.NDArray[np.int32]]] = deque(maxlen=4)
+_LABELS: deque[tuple[Grid, npt.NDArray[np.int32]]] = deque(maxlen=8)
 _LABELS_LOCK = threading.Lock()
 
 # The planners a uniform grid with the fire's edge blocked is offered to (dispatch's first
@@ -144,6 +144,34 @@ _LABELS_LOCK = threading.Lock()
 # query and builds its jump table over the whole map, for a grid that lives one decision).
 UNIFORM_FIRST = frozenset({"auto", "jps", "jps+"})
 UNIFORM_PLANNER = "jps"
+
+
+def open_around(uniform: Grid, grid: Grid, cells: Sequence[Cell]) -> Grid:
+    """``uniform`` with every cell within ``ESCAPE_RADIUS`` of each of ``cells`` that ``grid``
+    has free made passable (the cells themselves too); ``uniform`` itself when none was blocked.
+
+    >>> fm = FireMap(Grid.from_ascii("......\\n......"))
+    >>> _ = fm.update({(5, 0)}, set())
+    >>> open_around(fm.uniform(), fm.grid(), [(2, 0)]).is_free((4, 0))
+    True
+    >>> open_around(fm.uniform(), fm.grid(), [(0, 0)]) is fm.uniform()
+    True
+    """
+    r = ESCAPE_RADIUS
+    occupied = None
+    for cx, cy in cells:
+        y0, y1 = max(0, cy - r), min(grid.height, cy + r + 1)
+        x0, x1 = max(0, cx - r), min(grid.width, cx + r + 1)
+        if y0 >= y1 or x0 >= x1:
+            continue
+        opening = uniform.blocked[y0:y1, x0:x1] & ~grid.blocked[y0:y1, x0:x1]
+        if 0 <= cx < grid.width and 0 <= cy < grid.height:
+            opening[cy - y0, cx - x0] = bool(uniform.blocked[cy, cx])
+        if opening.any():
+            if occupied is None:
+                occupied = uniform.occupied.copy()
+            occupied[y0:y1, x0:x1] &= ~opening
+    return uniform if occupied is None else Grid(occupied=occupied, georef=uniform.georef)
 
 
 def open_edge(uniform: Grid, grid: Grid, fire: Sequence[Cell]) -> Grid:
@@ -860,16 +888,27 @@ def dispatch(
             reasons[entry] = "failed it a moment ago"
             return None
         found: Path | NoApproach | None = None
+        start = vehicles[sysid]
         if uniform is not None and planner in UNIFORM_FIRST:
             if incident not in opened:
-                opened[incident] = open_edge(uniform, passable or weighted(), incidents[incident])
-            found = approach_or_reason(opened[incident], vehicles[sysid], incidents[incident],
+                opened[incident] = open_edge(around(), passable or weighted(), incidents[incident])
+            found = approach_or_reason(opened[incident], start, incidents[incident],
                                        planner=UNIFORM_PLANNER, apart_from=apart,
                                        spacing=spacing)  # fmt: skip
         if found is None or isinstance(found, NoApproach):
-            found = approach_or_reason(weighted(), vehicles[sysid], incidents[incident],
-                                       planner=planner, escape=escape, apart_from=apart,
-                                       spacing=spacing)  # fmt: skip
+            if planner in ("jps", "jps+"):  # uniform only: approach_or_reason drops the escape
+                found = approach_or_reason(weighted(), start, incidents[incident],
+                                           planner=planner, escape=escape, apart_from=apart,
+                                           spacing=spacing)  # fmt: skip
+            else:
+                # The way out of a fire, opened once per vehicle, not once per pair: each
+                # opening copies the map (a million cells: 8 MB of costs and a new search
+                # workspace).
+                if start not in freed:
+                    freed[start] = free_start(weighted(), start, escape=escape)
+                found = approach_or_reason(freed[start], start, incidents[incident],
+                                           planner=planner, apart_from=apart,
+                                           spacing=spacing)  # fmt: skip
         if isinstance(found, NoApproach):
             reasons[entry] = found.reason
             return None
@@ -882,6 +921,18 @@ def dispatch(
 
     rings: dict[str, npt.NDArray[np.int64]] = {}
     opened: dict[str, Grid] = {}  # incident -> ``uniform`` with its edge open
+    freed: dict[Cell, Grid] = {}  # a vehicle's cell -> the costly grid it can leave
+    shared: list[Grid] = []
+
+    def around() -> Grid:
+        # ``uniform`` with the fire's edge open around every vehicle (ESCAPE_RADIUS): a vehicle
+        # that has just pumped a fire stands on its edge, boxed in on the uniform grid. One
+        # copy for all vehicles; burning cells stay blocked (the costly grid lets a vehicle
+        # out through those).
+        if not shared:
+            assert uniform is not None
+            shared.append(open_around(uniform, passable or weighted(), list(vehicles.values())))
+        return shared[0]
 
     def lower_bound(sysid: int, incident: str) -> float:
         if incident not in rings:

@@ -151,3 +151,23 @@ def test_a_way_only_past_another_fire_falls_back_to_the_costly_edge() -> None:
     ((_, path),) = decision.assignments
     assert path.planner == "auto:astar" and (11, 1) in path.cells and path.goal == (19, 1)
     assert decision.unreachable == {}
+
+
+def test_a_vehicle_on_the_edge_of_a_fire_it_pumped_is_sent_on_from_there() -> None:
+    # It stands next to fire B (the edge is blocked on the uniform grid); fire A is free to
+    # reach once it is out of B's edge. And one standing in a burning patch gets out through
+    # it on the costly grid, as without the uniform grid.
+    base = Grid.from_ascii("\n".join(["." * 14] * 14))
+    patch = {(x, y) for x in range(0, 5) for y in range(0, 5) if (x, y) != (2, 2)}
+    fm = FireMap(base)
+    fm.update({(6, 12), (7, 12)} | patch | {(11, 11)}, set())
+    vehicles = {1: (6, 11), 2: (2, 2)}
+    fires = {"A": ((11, 11),)}
+    decision = dispatch(fm.grid(), vehicles, fires, planner="auto", escape=fm.escape(),
+                        uniform=fm.uniform())  # fmt: skip
+    ((a, path),) = decision.assignments
+    assert a.sysid == 1 and path.planner == "jps" and path.cells[0] == (6, 11)
+    alone = dispatch(fm.grid(), {2: (2, 2)}, fires, planner="auto", escape=fm.escape(),
+                     uniform=fm.uniform())  # fmt: skip
+    ((b, out),) = alone.assignments
+    assert b.sysid == 2 and out.planner == "auto:astar" and out.cells[0] == (2, 2)
