@@ -362,9 +362,13 @@ def main(args: argparse.Namespace) -> int:
             "decision time, alert received to upload start: median "
             f"{pct(inside['decision_ms'], 50):.0f} ms, p99 {pct(inside['decision_ms'], 99):.0f} "
             f"ms over {len(inside['decision_ms'])} dispatches (re-dispatches of an old fire "
-            "included, timed from its first alert), of which planning (`dispatch`, on a worker "
-            f"thread) median {pct(plans, 50) * 1e3:.0f} ms, max "
-            f"{max(plans, default=float('nan')) * 1e3:.0f} ms.",
+            "included, timed from its first alert); each incident's first dispatch: median "
+            f"{pct(inside['first_ms'], 50):.0f} ms, p99 {pct(inside['first_ms'], 99):.0f} ms "
+            f"over {len(inside['first_ms'])}; every dispatch from when it could first be taken "
+            "(`DecisionTiming.decision_s`: the fire's need, the vehicle free): median "
+            f"{pct(inside['decide_ms'], 50):.0f} ms, p99 {pct(inside['decide_ms'], 99):.0f} ms; "
+            "of which planning (`dispatch`, on a worker thread) median "
+            f"{pct(plans, 50) * 1e3:.0f} ms, max {max(plans, default=float('nan')) * 1e3:.0f} ms.",
         ]
     body = "\n".join(
         [

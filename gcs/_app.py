@@ -94,6 +94,11 @@ INCIDENTS_BIG_BYTES = 64 * 1024
 # And a large one no faster than this many bytes a second: at 50,000 burning cells the list is a
 # megabyte, and each copy costs every receiver (simulator, drill, recorder) ~0.1 s to check.
 INCIDENTS_BYTES_PER_S = 1024 * 1024
+# A path cut more than this many cells ahead of the vehicle is replanned only once the vehicle
+# is that close: the fire that cut it is still spreading (at forest scale it cut the last cells
+# of every path to a growing fire with each alert burst, and each replan is a new mission
+# upload: the drill lab's links filled with cancelled uploads).
+REPLAN_AHEAD_CELLS = 25
 # A vehicle's state whose link, mode, mission progress and assignment are unchanged goes out at
 # most this often (seconds): its position alone changes with every telemetry message.
 VEHICLE_PUBLISH_S = 0.2
@@ -1023,6 +1028,8 @@ class GroundControl:
             moved_goal = not self._next_to(t.mission.cells[-1], incident.id)
             if cut is None and not moved_goal and sysid not in force:
                 continue
+            if cut is not None and cut.index - at > REPLAN_AHEAD_CELLS and sysid not in force:
+                continue  # far ahead: replanned once the vehicle is that close
             why = cut.reason if cut else ("operator asked" if sysid in force else "fire moved")
             start = cell if cell is not None else t.mission.cells[at]
             found = await asyncio.to_thread(

@@ -151,3 +151,26 @@ def test_a_cut_with_no_way_round_makes_the_fire_unreachable() -> None:
             assert "rtl" not in rover.commands
 
     asyncio.run(scenario())
+
+
+def test_a_cut_far_ahead_waits_until_the_vehicle_is_near_it() -> None:
+    from gcs._app import REPLAN_AHEAD_CELLS
+
+    # A long corridor: the fire that cuts the path burns well over REPLAN_AHEAD_CELLS ahead.
+    long_grid = Grid.from_ascii("\n".join(["." * 90] * 5), georef=GEO)
+
+    async def scenario() -> None:
+        rover = FakeRover(sysid=1, grid=long_grid, cell=(0, 2), speedup=4.0)
+        async with running_gcs({"fake:1": rover}, long_grid, extinguish_s=1.0) as h:
+            h.alert(85, 2)
+            await _en_route(h, rover, 1)
+            h.alert(60, 2)  # on the way, far ahead
+            await h.until(lambda: h.incident("F2") is not None)
+            await asyncio.sleep(0.5)
+            assert rover.cell()[0] < 60 - REPLAN_AHEAD_CELLS and len(rover.uploads) == 1
+            # Closer, it is replanned round the fire.
+            await h.until(lambda: len(rover.uploads) == 2, 30)
+            assert rover.cell()[0] >= 60 - REPLAN_AHEAD_CELLS - 3
+            assert (60, 2) not in h.gcs.vehicles[1].mission.cells
+
+    asyncio.run(scenario())
