@@ -419,43 +419,62 @@ class GroundControl:
     # -- alerts ----------------------------------------------------------------------------
 
     async def _intake_loop(self) -> None:
+        fresh: deque[tuple[str, bytes, int]] = deque()
+        known: deque[tuple[str, bytes, int]] = deque()
         while True:
-            await self._inbox_ready.wait()
+            if not (fresh or known):
+                await self._inbox_ready.wait()
             self._inbox_ready.clear()  # before the take: a payload left after it wakes us again
-            taken = self.inbox.take()
-            self.intake.missed(coalesced=taken.coalesced, shed=taken.shed)
-            if taken.coalesced:
-                self._reacknowledge()
-            payloads = taken.payloads
-            if len(payloads) > INTAKE_SLICE:
-                payloads = self._fresh_first(payloads)
+            if len(self.inbox):
+                # Taken again between slices, not once a burst is done: a new fire's alert that
+                # comes while 100,000 alerts of known fires wait (forest scale) goes first.
+                self._take(fresh, known)
             # A burst (a fire front) is filed in slices, so the decision loop runs once a slice
             # rather than once per alert, and the loop serves the vehicle links in between (a
             # vehicle cancels a mission upload whose next item is late).
-            for start in range(0, len(payloads), INTAKE_SLICE):
-                now_ns = self.clock_ns()
-                for full_key, payload, received_perf in payloads[start : start + INTAKE_SLICE]:
-                    suffix = suffix_of(self.site, full_key)
-                    result = self.intake.accept(suffix, payload, now_ns=now_ns)
-                    if isinstance(result, Refused):
-                        if result.reason is Rejection.DUPLICATE:
-                            self._reacknowledge()
-                        continue
-                    self._file(result, received_perf)
-                if self._urgent:
-                    # A fire that waits for a vehicle: its decision goes before the rest of
-                    # the burst (at forest scale a take held 100,000 alerts of known fires).
-                    self._urgent = False
-                    self._assigned.clear()
-                    with contextlib.suppress(TimeoutError):
-                        async with asyncio.timeout(URGENT_WAIT_S):
-                            await self._assigned.wait()
-                else:
-                    await asyncio.sleep(0)
+            now_ns = self.clock_ns()
+            for _ in range(INTAKE_SLICE):
+                if not (fresh or known):
+                    break
+                full_key, payload, received_perf = (fresh or known).popleft()
+                suffix = suffix_of(self.site, full_key)
+                result = self.intake.accept(suffix, payload, now_ns=now_ns)
+                if isinstance(result, Refused):
+                    if result.reason is Rejection.DUPLICATE:
+                        self._reacknowledge()
+                    continue
+                self._file(result, received_perf)
+            if self._urgent:
+                # A fire that waits for a vehicle: its decision goes before the rest of the
+                # burst.
+                self._urgent = False
+                self._assigned.clear()
+                with contextlib.suppress(TimeoutError):
+                    async with asyncio.timeout(URGENT_WAIT_S):
+                        await self._assigned.wait()
+            else:
+                await asyncio.sleep(0)
+
+    def _take(
+        self, fresh: deque[tuple[str, bytes, int]], known: deque[tuple[str, bytes, int]]
+    ) -> None:
+        taken = self.inbox.take()
+        self.intake.missed(coalesced=taken.coalesced, shed=taken.shed)
+        if taken.coalesced:
+            self._reacknowledge()
+        new, old = self._split(taken.payloads)
+        fresh.extend(new)
+        known.extend(old)
 
     def _fresh_first(self, payloads: list[tuple[str, bytes, int]]) -> list[tuple[str, bytes, int]]:
         """The payloads, those that may be a new fire first (a cell not burning and not next to
         a burning one, as the planning map last saw them), each part in its order."""
+        fresh, known = self._split(payloads)
+        return fresh + known
+
+    def _split(
+        self, payloads: list[tuple[str, bytes, int]]
+    ) -> tuple[list[tuple[str, bytes, int]], list[tuple[str, bytes, int]]]:
         fresh: list[tuple[str, bytes, int]] = []
         known: list[tuple[str, bytes, int]] = []
         near = self.fire_map.near_fire
@@ -467,7 +486,7 @@ class GroundControl:
                 fresh.append(item)  # not an alert key: the intake says why
                 continue
             (known if near(cell) else fresh).append(item)
-        return fresh + known
+        return fresh, known
 
     def _file(self, alert: Alert, received_perf: int) -> Incident:
         added = self.book.add(alert)

@@ -67,3 +67,31 @@ def test_a_moving_vehicle_is_published_at_most_every_0_2_s_and_its_last_state_la
             assert same and min(same) >= VEHICLE_PUBLISH_S * 0.9, same
 
     asyncio.run(scenario())
+
+
+def test_a_new_fire_alert_arriving_during_a_long_burst_is_filed_before_the_rest() -> None:
+    from tests.gcs._gcscore_harness import alert_payload
+
+    big = Grid.from_ascii("\n".join(["." * 120] * 120), georef=GEO)
+
+    async def scenario() -> None:
+        gcs = GroundControl(GcsConfig(grid=big, connections=("fake:1",)), session=None)
+        front = [(x, y) for x in range(10, 110) for y in range(10, 40)]  # 3,000 cells
+        gcs.fire_map.update(set(front), set())  # known to the map: a fire front
+        for x, y in front:
+            gcs.inbox.offer(key(gcs.site, f"wsan/alerts/{x}/{y}"), alert_payload(x, y), 0)
+        task = asyncio.create_task(gcs._intake_loop())
+        try:
+            gcs._inbox_ready.set()
+            await asyncio.sleep(0)  # the first take and slice
+            gcs.inbox.offer(key(gcs.site, "wsan/alerts/60/100"), alert_payload(60, 100), 1)
+            gcs._inbox_ready.set()
+            async with asyncio.timeout(20):
+                while gcs.book.at((60, 100)) is None:
+                    await asyncio.sleep(0)
+            filed = gcs.intake.counts["accepted"]
+            assert filed < len(front) / 2, filed  # long before the burst was through
+        finally:
+            task.cancel()
+
+    asyncio.run(scenario())
