@@ -143,6 +143,10 @@ _LABELS_LOCK = threading.Lock()
 # try), and the one that plans on it: JPS, not JPS+ (``auto`` takes JPS+ from a grid's second
 # query and builds its jump table over the whole map, for a grid that lives one decision).
 UNIFORM_FIRST = frozenset({"auto", "jps", "jps+"})
+# The planners that find a path whenever one exists (an 8-connected path without corner cutting
+# exists exactly when the cells are 4-connected): for them a fire in a vehicle's region is not
+# unreachable, no plan needed.
+COMPLETE = frozenset({"astar", "dijkstra", "astar-numba", "auto", "jps", "jps+"})
 UNIFORM_PLANNER = "jps"
 
 
@@ -958,11 +962,31 @@ def dispatch(
         if (a.sysid, a.incident, a.apart_from) in paths and all(c.sysid != a.sysid for c in chosen):
             chosen.append(a)
     served = {a.incident for a in chosen}
+
+    def in_reach(incident: str) -> bool:
+        free = passable or weighted()  # the same blocked cells
+        labels = _labels(free)
+        if incident not in rings:
+            rings[incident] = ring_array(incidents[incident])
+        x, y = rings[incident][:, 0], rings[incident][:, 1]
+        inside = (x >= 0) & (x < free.width) & (y >= 0) & (y < free.height)
+        around = set(labels[y[inside], x[inside]].tolist()) - {0}
+        return any(
+            labels[c[1], c[0]] in around
+            for s, c in vehicles.items()
+            if (s, incident) not in exclude and free.in_bounds(c)
+        )
+
     unreachable = {}
     for incident in incidents:
         if incident in served or held.get(incident) or not vehicles:
             continue
-        # Waiting for a vehicle, or out of reach of all? One path settles it.
+        # Waiting for a vehicle, or out of reach of all? One path settles it -- or, with a
+        # complete planner, a vehicle in the region of one of the fire's free neighbours: at
+        # forest scale a front is hundreds of incidents, and planning one pair for each took
+        # a round 22 s in the drill lab.
+        if planner in COMPLETE and in_reach(incident):
+            continue
         order = sorted(vehicles, key=lambda s: (lower_bound(s, incident), s))
         if all(cost(sysid, incident) is None for sysid in order) and not any(
             (sysid, incident) in later for sysid in order

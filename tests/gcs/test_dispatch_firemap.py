@@ -6,6 +6,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -171,3 +172,35 @@ def test_a_vehicle_on_the_edge_of_a_fire_it_pumped_is_sent_on_from_there() -> No
                      uniform=fm.uniform())  # fmt: skip
     ((b, out),) = alone.assignments
     assert b.sysid == 2 and out.planner == "auto:astar" and out.cells[0] == (2, 2)
+
+
+def test_fires_waiting_for_a_vehicle_are_not_each_planned_to_say_they_are_reachable(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import gcs._dispatch as d
+
+    base = Grid.from_ascii("\n".join(["." * 60] * 60))
+    fires = {f"F{i}": ((5 + 5 * (i % 10), 10 + 20 * (i // 10)),) for i in range(30)}
+    fm = FireMap(base)
+    fm.update({c for cells in fires.values() for c in cells}, set())
+    planned = []
+    real = d.approach_or_reason
+
+    def counting(*args: object, **kw: object) -> object:
+        planned.append(args[1])
+        return real(*args, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(d, "approach_or_reason", counting)
+    decision = dispatch(fm.grid(), {1: (32, 20)}, fires, planner="auto", escape=fm.escape(),
+                        uniform=fm.uniform(), passable=fm.passable())  # fmt: skip
+    assert len(decision.assignments) == 1 and decision.unreachable == {}
+    assert len(planned) <= 3, len(planned)  # the nearest fire's pairs, not one per fire
+    # A fire walled off from the vehicle is still found out, with its reason.
+    walled = base.with_blocked(
+        [(x, y) for x in range(0, 7) for y in range(0, 7) if x == 6 or y == 6]
+    )
+    fm2 = FireMap(walled)
+    fm2.update({(2, 2)}, set())
+    lone = dispatch(fm2.grid(), {1: (30, 30)}, {"W": ((2, 2),)}, planner="auto",
+                    uniform=fm2.uniform(), passable=fm2.passable())  # fmt: skip
+    assert "walled off" in lone.unreachable["W"]
