@@ -242,7 +242,8 @@ def lab_run(args: argparse.Namespace) -> dict[str, Any]:
     return {
         "outcome": r.outcome, "drill_s": r.drill_s, "wall_s": r.wall_s,
         "alert_counts": r.alert_counts, "inbox_peak": r.alert_backlog_max,
-        "alerts_sent": r.alerts_sent, "decision_ms": r.decision_ms,
+        "alerts_sent": r.alerts_sent, "decision_ms": r.decision_ms, "first_ms": r.first_ms,
+        "decide_ms": r.decide_ms, "accepted": r.accepted,
         "plan_s": [a.get("plan_s") for a in r.accepted], "peak_rss_mib": r.peak_rss_mib,
     }  # fmt: skip
 
@@ -361,9 +362,13 @@ def main(args: argparse.Namespace) -> int:
             "decision time, alert received to upload start: median "
             f"{pct(inside['decision_ms'], 50):.0f} ms, p99 {pct(inside['decision_ms'], 99):.0f} "
             f"ms over {len(inside['decision_ms'])} dispatches (re-dispatches of an old fire "
-            "included, timed from its first alert), of which planning (`dispatch`, on a worker "
-            f"thread) median {pct(plans, 50) * 1e3:.0f} ms, max "
-            f"{max(plans, default=float('nan')) * 1e3:.0f} ms.",
+            "included, timed from its first alert); each incident's first dispatch: median "
+            f"{pct(inside['first_ms'], 50):.0f} ms, p99 {pct(inside['first_ms'], 99):.0f} ms "
+            f"over {len(inside['first_ms'])}; every dispatch from when it could first be taken "
+            "(`DecisionTiming.decision_s`: the fire's need, the vehicle free): median "
+            f"{pct(inside['decide_ms'], 50):.0f} ms, p99 {pct(inside['decide_ms'], 99):.0f} ms; "
+            "of which planning (`dispatch`, on a worker thread) median "
+            f"{pct(plans, 50) * 1e3:.0f} ms, max {max(plans, default=float('nan')) * 1e3:.0f} ms.",
         ]
     body = "\n".join(
         [

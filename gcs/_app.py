@@ -42,11 +42,11 @@ from gcs._alerts import (
 from gcs._dispatch import (
     NEAR_FIRE_COST,
     AssignmentRule,
+    FireMap,
     NoApproach,
     approach_or_reason,
     dispatch,
     nearest_by_path_cost,
-    planning_grid,
     spacing_cells,
     vehicles_wanted,
 )
@@ -82,6 +82,10 @@ The CLI passes ``gcs.link``'s; tests pass an in-process vehicle."""
 S = IncidentState
 # Alerts checked between two turns of the loop (a few milliseconds of work).
 INTAKE_SLICE = 500
+# How long the intake waits, after filing a new fire, for the decision round that answers it
+# (seconds): the round runs first; a round that cannot (an operator command holds the lock)
+# does not hold the alerts up for longer.
+URGENT_WAIT_S = 1.0
 # A large incident list goes out at most this often (seconds): a fire front changes it with
 # every alert, and at forest scale each copy is hundreds of kilobytes for every receiver to
 # check. A list under INCIDENTS_BIG_BYTES goes out on every change, so a watcher sees every state.
@@ -90,6 +94,14 @@ INCIDENTS_BIG_BYTES = 64 * 1024
 # And a large one no faster than this many bytes a second: at 50,000 burning cells the list is a
 # megabyte, and each copy costs every receiver (simulator, drill, recorder) ~0.1 s to check.
 INCIDENTS_BYTES_PER_S = 1024 * 1024
+# A path cut more than this many cells ahead of the vehicle is replanned only once the vehicle
+# is that close: the fire that cut it is still spreading (at forest scale it cut the last cells
+# of every path to a growing fire with each alert burst, and each replan is a new mission
+# upload: the drill lab's links filled with cancelled uploads).
+REPLAN_AHEAD_CELLS = 25
+# A vehicle's state whose link, mode, mission progress and assignment are unchanged goes out at
+# most this often (seconds): its position alone changes with every telemetry message.
+VEHICLE_PUBLISH_S = 0.2
 VERBS = ("status", "incidents", "vehicles", "dispatch", "recall", "hold", "resume", "replan",
          "planner")  # fmt: skip
 
@@ -144,17 +156,34 @@ class GcsConfig:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class DecisionTiming:
-    """One dispatch, timed: from the alert's arrival to the start of the mission upload."""
+    """One dispatch, timed: from the alert's arrival to the start of the mission upload.
+
+    ``received_perf_ns`` is the incident's first alert, so a later dispatch to it (a second
+    vehicle for a grown fire, a fire sent out again after pumping) counts the whole fight;
+    ``ready_perf_ns`` is when this decision could first be taken: the later of the moment the
+    fire last came to need a(nother) vehicle (its first alert, the alert that grew it past its
+    vehicles or found it still burning, a vehicle leaving it) and the moment the vehicle sent
+    last became free. ``first`` marks an incident's first dispatch.
+    """
 
     incident: str
     sysid: int
     received_perf_ns: int
     upload_started_perf_ns: int
     plan_s: float
+    ready_perf_ns: int = 0
+    first: bool = True
 
     @property
     def latency_s(self) -> float:
+        """From the incident's first alert."""
         return (self.upload_started_perf_ns - self.received_perf_ns) / 1e9
+
+    @property
+    def decision_s(self) -> float:
+        """Ground control's own time: from when the decision could be taken."""
+        began = max(self.ready_perf_ns, self.received_perf_ns)
+        return (self.upload_started_perf_ns - began) / 1e9
 
 
 @dataclass(slots=True)
@@ -186,6 +215,15 @@ class _Tracked:
     # the approach waypoint, or any item reached.
     seq_fresh: bool = False
     texts: deque[str] = field(default_factory=lambda: deque(maxlen=10))
+    # The last position converted to a cell, and the cell (see GroundControl.vehicle_cell).
+    cell_memo: tuple[tuple[float, float], Cell | None] | None = None
+    # When its state last went out, what it said that matters at once, and whether a later
+    # state waits for its turn (see GroundControl._publish_vehicle).
+    published_s: float = -math.inf
+    # When it last became free of a fire (perf ns; 0: free from the start).
+    idle_perf_ns: int = 0
+    published_key: tuple[Any, ...] = ()
+    publish_due: bool = False
 
     @property
     def state(self) -> VehicleState:
@@ -236,6 +274,10 @@ class GroundControl:
         self.auto_held = False
         self.started_s = 0.0
         self._received_perf: dict[str, int] = {}
+        # incident -> when it last came to need a(nother) vehicle (perf ns; DecisionTiming)
+        self._need_perf: dict[str, int] = {}
+        self._open: set[str] = set()  # incidents fought that take another vehicle
+        self._dispatched: set[str] = set()  # incidents dispatched at least once
         self._refused: dict[str, set[int]] = {}  # incident -> vehicles it cannot be built for
         # incident -> vehicle -> loop time it failed that incident's mission (retried later)
         self._failed: dict[str, dict[int, float]] = {}
@@ -262,7 +304,13 @@ class GroundControl:
         # Held by a decision round and by the operator commands that change assignments, so
         # the two never plan for the same vehicle at once.
         self.decision_lock = asyncio.Lock()
-        self._grid_cache: tuple[tuple[frozenset[Cell], frozenset[Cell]], Grid] | None = None
+        self.fire_map = FireMap(self.grid, near_fire_cost=config.near_fire_cost)
+        self._fire_map_seen: tuple[int, int] = (-1, -1)
+        self._stopped = True
+        # A new fire was filed: the intake waits for the decision round that answers it
+        # (_intake_loop); set by each round once its assignments are made.
+        self._urgent = False
+        self._assigned = asyncio.Event()
 
     # -- the process -----------------------------------------------------------------------
 
@@ -290,6 +338,8 @@ class GroundControl:
                 loop.call_soon_threadsafe(self._queries.put_nowait, query)
 
         async with AsyncExitStack() as stack:
+            self._stopped = False
+            stack.callback(setattr, self, "_stopped", True)  # no late timer puts after this
             sub = self.session.declare_subscriber(key(self.site, "wsan/alerts/**"), on_sample)
             stack.callback(sub.undeclare)
             queryable = self.session.declare_queryable(key(self.site, "gcs/cmd/*"), on_query)
@@ -369,29 +419,74 @@ class GroundControl:
     # -- alerts ----------------------------------------------------------------------------
 
     async def _intake_loop(self) -> None:
+        fresh: deque[tuple[str, bytes, int]] = deque()
+        known: deque[tuple[str, bytes, int]] = deque()
         while True:
-            await self._inbox_ready.wait()
+            if not (fresh or known):
+                await self._inbox_ready.wait()
             self._inbox_ready.clear()  # before the take: a payload left after it wakes us again
-            taken = self.inbox.take()
-            self.intake.missed(coalesced=taken.coalesced, shed=taken.shed)
-            if taken.coalesced:
-                self._reacknowledge()
+            if len(self.inbox):
+                # Taken again between slices, not once a burst is done: a new fire's alert that
+                # comes while 100,000 alerts of known fires wait (forest scale) goes first.
+                self._take(fresh, known)
             # A burst (a fire front) is filed in slices, so the decision loop runs once a slice
             # rather than once per alert, and the loop serves the vehicle links in between (a
             # vehicle cancels a mission upload whose next item is late).
-            for start in range(0, len(taken.payloads), INTAKE_SLICE):
-                now_ns = self.clock_ns()
-                for full_key, payload, received_perf in taken.payloads[
-                    start : start + INTAKE_SLICE
-                ]:
-                    suffix = suffix_of(self.site, full_key)
-                    result = self.intake.accept(suffix, payload, now_ns=now_ns)
-                    if isinstance(result, Refused):
-                        if result.reason is Rejection.DUPLICATE:
-                            self._reacknowledge()
-                        continue
-                    self._file(result, received_perf)
+            now_ns = self.clock_ns()
+            for _ in range(INTAKE_SLICE):
+                if not (fresh or known):
+                    break
+                full_key, payload, received_perf = (fresh or known).popleft()
+                suffix = suffix_of(self.site, full_key)
+                result = self.intake.accept(suffix, payload, now_ns=now_ns)
+                if isinstance(result, Refused):
+                    if result.reason is Rejection.DUPLICATE:
+                        self._reacknowledge()
+                    continue
+                self._file(result, received_perf)
+            if self._urgent:
+                # A fire that waits for a vehicle: its decision goes before the rest of the
+                # burst.
+                self._urgent = False
+                self._assigned.clear()
+                with contextlib.suppress(TimeoutError):
+                    async with asyncio.timeout(URGENT_WAIT_S):
+                        await self._assigned.wait()
+            else:
                 await asyncio.sleep(0)
+
+    def _take(
+        self, fresh: deque[tuple[str, bytes, int]], known: deque[tuple[str, bytes, int]]
+    ) -> None:
+        taken = self.inbox.take()
+        self.intake.missed(coalesced=taken.coalesced, shed=taken.shed)
+        if taken.coalesced:
+            self._reacknowledge()
+        new, old = self._split(taken.payloads)
+        fresh.extend(new)
+        known.extend(old)
+
+    def _fresh_first(self, payloads: list[tuple[str, bytes, int]]) -> list[tuple[str, bytes, int]]:
+        """The payloads, those that may be a new fire first (a cell not burning and not next to
+        a burning one, as the planning map last saw them), each part in its order."""
+        fresh, known = self._split(payloads)
+        return fresh + known
+
+    def _split(
+        self, payloads: list[tuple[str, bytes, int]]
+    ) -> tuple[list[tuple[str, bytes, int]], list[tuple[str, bytes, int]]]:
+        fresh: list[tuple[str, bytes, int]] = []
+        known: list[tuple[str, bytes, int]] = []
+        near = self.fire_map.near_fire
+        for item in payloads:
+            head, _, y = item[0].rpartition("/")  # .../wsan/alerts/<x>/<y>
+            try:
+                cell = (int(head.rpartition("/")[2]), int(y))
+            except ValueError:
+                fresh.append(item)  # not an alert key: the intake says why
+                continue
+            (known if near(cell) else fresh).append(item)
+        return fresh, known
 
     def _file(self, alert: Alert, received_perf: int) -> Incident:
         added = self.book.add(alert)
@@ -399,11 +494,14 @@ class GroundControl:
         for other in added.absorbed:
             self._release_absorbed(other, incident)
         if added.created:
+            self._urgent = True
             self._received_perf[incident.id] = received_perf
+            self._need_perf[incident.id] = received_perf
             log.info("incident %s: fire at %d,%d", incident.id, *alert.cell)
         elif incident.state is S.UNREACHABLE:
             # The fire grew: a new edge cell may be reachable where the old ones were not.
             incident = self.book.move(incident.id, S.NEW, reason=None)
+            self._need_perf[incident.id] = received_perf
         elif (
             incident.state is S.EXTINGUISHING
             and incident.checking_since_ns is not None
@@ -414,12 +512,17 @@ class GroundControl:
             # (most often the one that has just pumped) straight to what still burns.
             log.info("incident %s still burns at %d,%d after pumping", incident.id, *alert.cell)
             incident = self.book.move(incident.id, S.NEW, reason="still burning after pumping")
+            self._need_perf[incident.id] = received_perf
+        elif incident.vehicles and incident.id not in self._open and self._takes_another(incident):
+            self._open.add(incident.id)  # it grew past its vehicles with this alert
+            self._need_perf[incident.id] = received_perf
         self._world_dirty = self._dispatch_dirty = self._book_dirty = True
         self._wake.set()
         return incident
 
     def _release_absorbed(self, other: Incident, into: Incident) -> None:
         self._received_perf.setdefault(into.id, self._received_perf.pop(other.id, 0))
+        self._need_perf.setdefault(into.id, self._need_perf.pop(other.id, 0))
         if other.vehicle is not None and other.vehicle != into.vehicle:
             t = self.vehicles.get(other.vehicle)
             if t is not None and t.incident == other.id:
@@ -477,35 +580,60 @@ class GroundControl:
                 checking_since_ns=None,
             )
             for table in (self._refused, self._failed, self._unreachable_gen, self._received_perf,
-                          self._pumped):  # fmt: skip
+                          self._pumped, self._need_perf):  # fmt: skip
                 table.pop(incident.id, None)
+            self._open.discard(incident.id)
+            self._dispatched.discard(incident.id)
             for pair in [p for p in self._fail_counts if p[0] == incident.id]:
                 del self._fail_counts[pair]
             log.info("incident %s out: no report from its cells for %.0f s", incident.id,
                      self.config.check_s)  # fmt: skip
 
+    def _sync_fire_map(self) -> None:
+        # Obstacles are only ever added (a report, an operator's `replan`) or restored at start:
+        # their count says whether they changed.
+        seen = (self.book.revision, len(self.obstacles))
+        if seen != self._fire_map_seen:
+            self.fire_map.update(self.book.burning(), self.obstacles)
+            self._fire_map_seen = seen
+
     def _escape_grid(self) -> Grid:
         """The map without the fire: where a vehicle caught by the fire may still drive out."""
-        return planning_grid(self.grid, set(), frozenset(self.obstacles), near_fire_cost=1.0)
+        self._sync_fire_map()
+        return self.fire_map.escape()
 
     def _planning_grid(self, also_burning: frozenset[Cell] = frozenset()) -> Grid:
-        # Built once per state of the world: on a large map it costs tens of milliseconds.
-        world = (frozenset(self.book.burning()) | also_burning, frozenset(self.obstacles))
-        if self._grid_cache is None or self._grid_cache[0] != world:
-            grid = planning_grid(
-                self.grid, set(world[0]), world[1], near_fire_cost=self.config.near_fire_cost
-            )
-            self._grid_cache = (world, grid)
-        return self._grid_cache[1]
+        # Kept cell by cell (gcs._dispatch.FireMap): rebuilt from every burning cell it cost
+        # 0.1-0.4 s a decision on a million-cell map.
+        self._sync_fire_map()
+        return self.fire_map.grid(also_burning)
+
+    def _next_to(self, cell: Cell, incident_id: str) -> bool:
+        """Is ``cell`` next to a burning cell of ``incident_id``?"""
+        x, y = cell
+        burning = self.fire_map.burning
+        for n in ((x + dx, y + dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy):
+            if n in burning:
+                at = self.book.at(n)
+                if at is not None and at.id == incident_id:
+                    return True
+        return False
 
     def vehicle_cell(self, sysid: int) -> Cell | None:
-        s = self.vehicles[sysid].state
+        t = self.vehicles[sysid]
+        s = t.state
         if s.lat_deg is None or s.lon_deg is None:
             return None
+        # Asked many times a round for the same position, and each conversion goes through
+        # ECEF (pymap3d): 1.2 ms a call, 6.6 s of a 40 s drill's loop under cProfile.
+        if t.cell_memo is not None and t.cell_memo[0] == (s.lat_deg, s.lon_deg):
+            return t.cell_memo[1]
         try:
-            return latlon_to_cell(self.grid.georef, s.lat_deg, s.lon_deg)
+            cell: Cell | None = latlon_to_cell(self.grid.georef, s.lat_deg, s.lon_deg)
         except MissionError:  # a position that is not one (NaN, off the Earth): unknown
-            return None
+            cell = None
+        t.cell_memo = ((s.lat_deg, s.lon_deg), cell)
+        return cell
 
     def _available(self, sysid: int) -> bool:
         t = self.vehicles[sysid]
@@ -530,6 +658,7 @@ class GroundControl:
         if self._dispatch_dirty and not self.auto_held:
             self._dispatch_dirty = False
             await self._assign()
+        self._assigned.set()
         if self._world_dirty:
             self._world_dirty = False
             await self._check_paths()
@@ -613,7 +742,10 @@ class GroundControl:
         idle = {s: self.vehicle_cell(s) for s in sorted(self.vehicles) if self._available(s)}
         if not (waiting or joinable) or not idle:
             return
-        grid = self._planning_grid()
+        self._sync_fire_map()
+        # The costs are built on the planning thread, and only if a pair needs them: most are
+        # planned on the uniform grid (gcs._dispatch.dispatch, ``uniform``).
+        grid = self.fire_map.grid_later()
         fires = sorted(waiting + joinable, key=lambda i: (i.first_seen_ns, int(i.id[1:])))
         cells = {i.id: i.cells for i in fires}
         slots = {i.id: self.wanted(i) - len(i.vehicles) for i in fires}
@@ -638,6 +770,8 @@ class GroundControl:
             slots=slots,
             held=held,
             spacing=self.spacing(),
+            uniform=self.fire_map.uniform(),
+            passable=self.fire_map.passable(),
         )
         for a, path in decision.assignments:
             incident = self.book.get(a.incident)
@@ -690,8 +824,10 @@ class GroundControl:
         t.arrived = t.seq_fresh = False
         if not incident.vehicles:
             self._pumped.pop(incident.id, None)  # a new fight
-        self.book.join(incident.id, sysid, now_ns=self.clock_ns())
+        joined = self.book.join(incident.id, sysid, now_ns=self.clock_ns())
         self._book_dirty = True
+        if not self._takes_another(joined):
+            self._open.discard(incident.id)
         self.timings.append(
             DecisionTiming(
                 incident=incident.id,
@@ -699,8 +835,11 @@ class GroundControl:
                 received_perf_ns=self._received_perf.get(incident.id, 0),
                 upload_started_perf_ns=time.perf_counter_ns(),
                 plan_s=plan_s,
+                ready_perf_ns=max(self._need_perf.get(incident.id, 0), t.idle_perf_ns),
+                first=incident.id not in self._dispatched,
             )
         )
+        self._dispatched.add(incident.id)
         log.info("incident %s -> vehicle %d (%d cells, cost %.1f; %d vehicle(s) on it)",
                  incident.id, sysid, len(path.cells), path.cost,
                  len(incident.vehicles) + 1)  # fmt: skip
@@ -838,6 +977,9 @@ class GroundControl:
         if sysid in incident.vehicles:
             incident = self.book.leave(incident.id, sysid)
         self._book_dirty = self._dispatch_dirty = True
+        if incident.vehicles and self._takes_another(incident) and incident.id not in self._open:
+            self._open.add(incident.id)  # its place is open from now
+            self._need_perf[incident.id] = time.perf_counter_ns()
         if incident.vehicles or incident.state not in WITH_VEHICLE:
             return
         if incident.state is S.EXTINGUISHING and self._pumped.get(incident.id):
@@ -845,6 +987,7 @@ class GroundControl:
                 self._start_check(incident)
         else:
             self.book.move(incident.id, S.NEW, reason=reason)
+            self._need_perf[incident.id] = time.perf_counter_ns()
 
     def _start_check(self, incident: Incident) -> None:
         now_ns = self.clock_ns()
@@ -858,6 +1001,7 @@ class GroundControl:
         t = self.vehicles[sysid]
         t.incident, t.mission, t.arrived = None, None, False
         t.needs_home = needs_home
+        t.idle_perf_ns = time.perf_counter_ns()
         self._generation += 1  # a vehicle somewhere new: unreachable fires get another look
         self._dispatch_dirty = True
         self._wake.set()
@@ -879,8 +1023,13 @@ class GroundControl:
 
     async def _check_paths(self, force: Sequence[int] = ()) -> list[int]:
         """Replan every vehicle whose remaining path is cut (and those in ``force``)."""
-        grid = self._planning_grid()
-        burning = self.book.burning()
+        if not any(
+            t.mission is not None and t.incident is not None for t in self.vehicles.values()
+        ):
+            return []  # nobody on the way: no grid to build (30 ms at a million cells)
+        self._sync_fire_map()
+        passable = self.fire_map.passable()  # what is blocked: all a cut looks at
+        burning = self.fire_map.burning
         replanned = []
         for sysid, t in self.vehicles.items():
             if t.mission is None or t.incident is None:
@@ -892,18 +1041,19 @@ class GroundControl:
             cell = self.vehicle_cell(sysid)
             at = progress_index(t.mission.cells, t.mission.waypoint_index,
                                 t.state.mission_seq, cell)  # fmt: skip
-            cut = path_cut(grid, t.mission.cells, at, burning=burning)
-            moved_goal = not any(
-                max(abs(t.mission.cells[-1][0] - c[0]), abs(t.mission.cells[-1][1] - c[1])) == 1
-                for c in incident.cells
-            )
+            cut = path_cut(passable, t.mission.cells, at, burning=burning)
+            # Its approach cell no longer next to the fire (looked up around the cell, not
+            # over the fire's cells: a large fire has tens of thousands).
+            moved_goal = not self._next_to(t.mission.cells[-1], incident.id)
             if cut is None and not moved_goal and sysid not in force:
                 continue
+            if cut is not None and cut.index - at > REPLAN_AHEAD_CELLS and sysid not in force:
+                continue  # far ahead: replanned once the vehicle is that close
             why = cut.reason if cut else ("operator asked" if sysid in force else "fire moved")
             start = cell if cell is not None else t.mission.cells[at]
             found = await asyncio.to_thread(
                 approach_or_reason,
-                grid,
+                self._planning_grid(),
                 start,
                 incident.cells,
                 planner=self.planner,
@@ -950,6 +1100,7 @@ class GroundControl:
                 if link != previous_link:
                     log.info("vehicle %d link %s", sysid, link)
                     if link == "ok":
+                        t.idle_perf_ns = time.perf_counter_ns()  # free from now, if free
                         self._generation += 1
                         self._dispatch_dirty = True
                         await self._resync(sysid)
@@ -1201,6 +1352,22 @@ class GroundControl:
         self.session.put(key(self.site, f"gcs/mavlink/{sysid}/{direction}"), frame)
 
     def _publish_vehicle(self, sysid: int, state: VehicleState | None = None) -> None:
+        # A rover's telemetry changes its state tens of times a second; each copy cost 0.7 ms
+        # to put and 1 ms to build (a third of the loop for 4 rovers at 10x). A change that
+        # matters goes out at once; position and speed alone at most every VEHICLE_PUBLISH_S,
+        # the latest state last.
+        t = self.vehicles[sysid]
+        s = state or t.state
+        now = asyncio.get_running_loop().time()
+        matters = (s.link, s.mode, s.armed, s.mission_seq, s.mission_total, t.incident,
+                   t.held, t.recalled, tuple(t.texts), t.mission is None)  # fmt: skip
+        wait_s = t.published_s + VEHICLE_PUBLISH_S - now
+        if matters == t.published_key and wait_s > 0:
+            if not t.publish_due:
+                t.publish_due = True
+                asyncio.get_running_loop().call_later(wait_s, self._publish_vehicle_due, sysid)
+            return
+        t.published_s, t.published_key = now, matters
         suffix = f"gcs/vehicles/{sysid}"
         try:
             payload = encode(suffix, self.vehicle_json(sysid, state))
@@ -1208,6 +1375,12 @@ class GroundControl:
             log.warning("vehicle %d state not published: %s", sysid, exc)
             return
         self.session.put(key(self.site, suffix), payload)
+
+    def _publish_vehicle_due(self, sysid: int) -> None:
+        t = self.vehicles.get(sysid)
+        if t is not None and t.publish_due and not self._stopped:
+            t.publish_due = False
+            self._publish_vehicle(sysid)  # the latest state, or later if one went out since
 
     def _save(self) -> None:
         if self.config.state_file is None:
@@ -1302,7 +1475,8 @@ def warm_up(planner: str) -> float:
     uniform = Grid.from_ascii("\n".join(["." * 8] * 8))
     # Dispatch plans on costs (near a fire), which takes the weighted kernels.
     weighted = uniform.with_cost([[1.0 + (x + y) % 2 for x in range(8)] for y in range(8)])
-    for grid in (uniform, weighted):
+    # ``auto`` answers a uniform grid's second query by JPS+, which compiles a kernel of its own.
+    for grid in (uniform, uniform, weighted):
         # A planner that cannot serve this grid (a thesis planner's own limits) says so when
         # it is used for real; warming it is best effort.
         with contextlib.suppress(PlanningError):

@@ -38,12 +38,15 @@ from __future__ import annotations
 
 import heapq
 import math
+import threading
 import time
 from collections import deque
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
+from scipy import ndimage
 
 from planners import (
     Grid,
@@ -52,7 +55,6 @@ from planners import (
     PlanningError,
     UnknownPlannerError,
     UnsupportedGridError,
-    octile,
     plan,
 )
 
@@ -62,6 +64,9 @@ Cell = tuple[int, int]
 # that a path skirts a fire by a cell where it can, low enough that the approach cell (always
 # next to the fire) stays reachable.
 NEAR_FIRE_COST = 10.0
+
+_NEIGHBOURS = tuple((dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy)
+_SQRT2 = math.sqrt(2.0)
 
 
 def _ring(cells: Sequence[Cell]) -> set[Cell]:
@@ -73,6 +78,129 @@ def _ring(cells: Sequence[Cell]) -> set[Cell]:
         for dy in (-1, 0, 1)
         if (dx or dy) and (x + dx, y + dy) not in own
     }
+
+
+# Cells as one int64 each: x and y, offset to be positive (a ring reaches off the map), in
+# 32 bits apiece.
+_SHIFT = np.int64(1 << 32)
+_OFFSET = np.int64(1 << 30)
+
+
+def ring_array(cells: Sequence[Cell]) -> npt.NDArray[np.int64]:
+    """The cells next to ``cells`` and not among them, as an ``(n, 2)`` array of x, y sorted
+    by x then y (the same cells as the set :func:`planning_grid` raises the cost of, off-grid
+    ones included).
+
+    A fire of 20,000 cells has a ring of thousands; built cell by cell in Python it took tens
+    of milliseconds for every vehicle a decision bounded, here a millisecond or two.
+
+    >>> ring_array([(0, 0)]).tolist()
+    [[-1, -1], [-1, 0], [-1, 1], [0, -1], [0, 1], [1, -1], [1, 0], [1, 1]]
+    """
+    fire = np.array(cells, dtype=np.int64).reshape(-1, 2) + _OFFSET
+    own = fire[:, 0] * _SHIFT + fire[:, 1]
+    around = np.concatenate([own + (dx * _SHIFT + dy) for dx, dy in _NEIGHBOURS])
+    keys = np.setdiff1d(around, own)  # sorted and unique
+    return np.stack([keys // _SHIFT - _OFFSET, keys % _SHIFT - _OFFSET], axis=1)
+
+
+def _octiles(start: Cell, xy: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
+    # The same operations as planners.octile, so ties break the same way.
+    dx, dy = np.abs(xy[:, 0] - start[0]), np.abs(xy[:, 1] - start[1])
+    return np.maximum(dx, dy) + (_SQRT2 - 1.0) * np.minimum(dx, dy)
+
+
+def _free_ring(grid: Grid, fire: Sequence[Cell], start: Cell) -> list[Cell]:
+    """The fire's free neighbours, nearest to ``start`` (octile) first, ties by x then y."""
+    xy = ring_array(fire)
+    x, y = xy[:, 0], xy[:, 1]
+    inside = (x >= 0) & (x < grid.width) & (y >= 0) & (y < grid.height)
+    xy = xy[inside]
+    xy = xy[~grid.blocked[xy[:, 1], xy[:, 0]]]
+    order = np.lexsort((xy[:, 1], xy[:, 0], _octiles(start, xy)))
+    return [(int(a), int(b)) for a, b in xy[order].tolist()]
+
+
+def _labels(grid: Grid) -> npt.NDArray[np.int32]:
+    """The 4-connected regions of ``grid``'s free cells (0 where blocked), kept for its last
+    few grids: one pass in C over a million cells (about 20 ms) where flooding the vehicle's
+    region in Python took seconds."""
+    with _LABELS_LOCK:
+        for kept, labels in _LABELS:
+            if kept is grid:
+                return labels
+    found, _count = ndimage.label(~grid.blocked)  # scipy's default structure: 4-connected
+    made: npt.NDArray[np.int32] = np.asarray(found, dtype=np.int32)
+    with _LABELS_LOCK:
+        _LABELS.appendleft((grid, made))
+    return made
+
+
+_LABELS: deque[tuple[Grid, npt.NDArray[np.int32]]] = deque(maxlen=8)
+_LABELS_LOCK = threading.Lock()
+
+# The planners a uniform grid with the fire's edge blocked is offered to (dispatch's first
+# try), and the one that plans on it: JPS, not JPS+ (``auto`` takes JPS+ from a grid's second
+# query and builds its jump table over the whole map, for a grid that lives one decision).
+UNIFORM_FIRST = frozenset({"auto", "jps", "jps+"})
+# The planners that find a path whenever one exists (an 8-connected path without corner cutting
+# exists exactly when the cells are 4-connected): for them a fire in a vehicle's region is not
+# unreachable, no plan needed.
+COMPLETE = frozenset({"astar", "dijkstra", "astar-numba", "auto", "jps", "jps+"})
+UNIFORM_PLANNER = "jps"
+
+
+def open_around(uniform: Grid, grid: Grid, cells: Sequence[Cell]) -> Grid:
+    """``uniform`` with every cell within ``ESCAPE_RADIUS`` of each of ``cells`` that ``grid``
+    has free made passable (the cells themselves too); ``uniform`` itself when none was blocked.
+
+    >>> fm = FireMap(Grid.from_ascii("......\\n......"))
+    >>> _ = fm.update({(5, 0)}, set())
+    >>> open_around(fm.uniform(), fm.grid(), [(2, 0)]).is_free((4, 0))
+    True
+    >>> open_around(fm.uniform(), fm.grid(), [(0, 0)]) is fm.uniform()
+    True
+    """
+    r = ESCAPE_RADIUS
+    occupied = None
+    for cx, cy in cells:
+        y0, y1 = max(0, cy - r), min(grid.height, cy + r + 1)
+        x0, x1 = max(0, cx - r), min(grid.width, cx + r + 1)
+        if y0 >= y1 or x0 >= x1:
+            continue
+        opening = uniform.blocked[y0:y1, x0:x1] & ~grid.blocked[y0:y1, x0:x1]
+        if 0 <= cx < grid.width and 0 <= cy < grid.height:
+            opening[cy - y0, cx - x0] = bool(uniform.blocked[cy, cx])
+        if opening.any():
+            if occupied is None:
+                occupied = uniform.occupied.copy()
+            occupied[y0:y1, x0:x1] &= ~opening
+    return uniform if occupied is None else Grid(occupied=occupied, georef=uniform.georef)
+
+
+def open_edge(uniform: Grid, grid: Grid, fire: Sequence[Cell]) -> Grid:
+    """``uniform`` (:meth:`FireMap.uniform`) with the edge of ``fire`` passable again where
+    ``grid`` (the planning grid) has it free: the approach cells of the fire a vehicle is sent
+    to, while the edges of every other fire stay blocked.
+
+    >>> base = Grid.from_ascii(".....\\n.....\\n.....")
+    >>> fm = FireMap(base)
+    >>> _ = fm.update({(0, 1), (4, 1)}, set())
+    >>> u = fm.uniform()
+    >>> u.is_free((1, 1)), u.is_free((3, 1))
+    (False, False)
+    >>> g = open_edge(u, fm.grid(), [(4, 1)])
+    >>> g.is_free((1, 1)), g.is_free((3, 1)), g.is_free((4, 1)), g.uniform
+    (False, True, False, True)
+    """
+    xy = ring_array(fire)
+    x, y = xy[:, 0], xy[:, 1]
+    inside = (x >= 0) & (x < grid.width) & (y >= 0) & (y < grid.height)
+    x, y = x[inside], y[inside]
+    free = ~grid.blocked[y, x]
+    occupied = uniform.occupied.copy()
+    occupied[y[free], x[free]] = False
+    return Grid(occupied=occupied, georef=uniform.georef)
 
 
 def planning_grid(
@@ -102,6 +230,182 @@ def planning_grid(
         if base.in_bounds((x, y)):
             blocked[y, x] = True
     return Grid(occupied=blocked, cost=cost, georef=base.georef)
+
+
+class FireMap:
+    """:func:`planning_grid` and the escape grid, kept up to date cell by cell.
+
+    At forest scale (a million cells, tens of thousands burning) building the planning grid
+    from every burning cell took 0.1-0.4 s a decision, and every decision changes the fire.
+    The map keeps the burning cells, the obstacles and, for every cell, how many of its eight
+    neighbours burn; :meth:`update` applies only what changed since the last call (a set
+    difference and a scatter of the changed cells), and :meth:`grid` builds the frozen
+    :class:`Grid` from those arrays with whole-array operations, once per change. The grid is
+    the same as :func:`planning_grid` of the same cells (a test holds them equal).
+
+    Not thread-safe: ground control updates and reads it on its event loop, and hands the
+    frozen grids it returns to its planning thread.
+
+    Examples
+    --------
+    >>> base = Grid.from_ascii("....\\n....")
+    >>> fm = FireMap(base)
+    >>> fm.update({(0, 0)}, set())
+    True
+    >>> fm.grid().is_free((0, 0)), fm.grid().cell_cost((1, 1)), fm.update({(0, 0)}, set())
+    (False, 10.0, False)
+    """
+
+    def __init__(self, base: Grid, *, near_fire_cost: float = NEAR_FIRE_COST) -> None:
+        self.base = base
+        self.near_fire_cost = near_fire_cost
+        shape = base.occupied.shape
+        self._cost = np.ones(shape) if base.cost is None else np.array(base.cost)
+        self._obstacle = np.zeros(shape, dtype=np.bool_)
+        # One cell wider on every side: a cell just off the map (a sensor's report is
+        # checked against the map, a test's need not be) still raises its neighbours' cost.
+        padded = (shape[0] + 2, shape[1] + 2)
+        self._burning = np.zeros(padded, dtype=np.bool_)
+        self._near = np.zeros(padded, dtype=np.int8)  # burning neighbours, 0-8
+        self._burning_set: set[Cell] = set()
+        self._obstacle_set: set[Cell] = set()
+        self._grid: Grid | None = None
+        self._uniform: Grid | None = None
+        self._passable: Grid | None = None
+        self._escape: Grid | None = None
+
+    def update(self, burning: set[Cell] | frozenset[Cell], obstacles: Iterable[Cell]) -> bool:
+        """Make the map hold exactly these burning cells and obstacles; True when it changed."""
+        # Only the difference is looked at cell by cell: the sets are tens of thousands.
+        obstacles = set(obstacles)
+        changed = False
+        if obstacles != self._obstacle_set:
+            inside = self.base.in_bounds
+            self._scatter(self._obstacle, {c for c in obstacles - self._obstacle_set if inside(c)},
+                          True)  # fmt: skip
+            self._scatter(self._obstacle, {c for c in self._obstacle_set - obstacles if inside(c)},
+                          False)  # fmt: skip
+            self._obstacle_set = obstacles
+            self._escape = None
+            changed = True
+        added = burning - self._burning_set
+        removed = self._burning_set - burning
+        if added or removed:
+            self._burn({c for c in added if self._near_map(c)}, +1)
+            self._burn({c for c in removed if self._near_map(c)}, -1)
+            self._burning_set = set(burning)
+            changed = True
+        if changed:
+            self._grid = self._uniform = self._passable = None
+        return changed
+
+    @property
+    def burning(self) -> set[Cell]:
+        """The burning cells last given to :meth:`update` (the map's own set: do not change it)."""
+        return self._burning_set
+
+    def near_fire(self, cell: Cell) -> bool:
+        """Does ``cell`` burn, or a neighbour of it? False off the map."""
+        x, y = cell
+        if not self.base.in_bounds(cell):
+            return False
+        return bool(self._burning[y + 1, x + 1] or self._near[y + 1, x + 1])
+
+    def grid(self, also_burning: Iterable[Cell] = ()) -> Grid:
+        """The planning grid of the cells last given to :meth:`update` (and ``also_burning``,
+        not kept: a grid built for the one call)."""
+        extra = {c for c in set(also_burning) - self._burning_set if self._near_map(c)}
+        if not extra:
+            if self._grid is None:
+                self._grid = self._build(self._burning, self._near, self._obstacle)
+            return self._grid
+        burning, near = self._burning.copy(), self._near.copy()
+        xs, ys = _columns(extra)
+        burning[ys + 1, xs + 1] = True
+        _count_neighbours(near, xs + 1, ys + 1, +1)
+        return self._build(burning, near, self._obstacle)
+
+    def grid_later(self) -> Callable[[], Grid]:
+        """A function that builds :meth:`grid` as it is now, from copies of the map's arrays
+        (a millisecond): safe to call on a planning thread while the map changes, and only if
+        that thread needs the costs (see :func:`dispatch`)."""
+        if self._grid is not None:
+            ready = self._grid
+            return lambda: ready
+        burning, near, obstacle = self._burning.copy(), self._near.copy(), self._obstacle.copy()
+        return lambda: self._build(burning, near, obstacle)
+
+    def _near_map(self, cell: Cell) -> bool:
+        return -1 <= cell[0] <= self.base.width and -1 <= cell[1] <= self.base.height
+
+    def uniform(self) -> Grid | None:
+        """The planning grid with the fire's edge **blocked** instead of costly (every free cell
+        costs 1), so that JPS runs on it; None when the map has terrain costs of its own (a
+        uniform grid would lose them). See :func:`open_edge` and :func:`dispatch`."""
+        if not self.base.uniform:
+            return None
+        if self._uniform is None:
+            burning, near = self._burning[1:-1, 1:-1], self._near[1:-1, 1:-1]
+            blocked = self.base.blocked | burning | self._obstacle | (near > 0)
+            self._uniform = Grid(occupied=blocked, georef=self.base.georef)
+        return self._uniform
+
+    def passable(self) -> Grid:
+        """The planning grid's blocked cells without its costs (cheap to build): for
+        :func:`open_edge` and :func:`gcs._replan.path_cut`, which look only at what is blocked."""
+        if self._passable is None:
+            burning = self._burning[1:-1, 1:-1]
+            blocked = self.base.blocked | burning | self._obstacle
+            self._passable = Grid(occupied=blocked, georef=self.base.georef)
+        return self._passable
+
+    def escape(self) -> Grid:
+        """The map without the fire (obstacles blocked, no fire costs): where a vehicle caught
+        by the fire may still drive out."""
+        if self._escape is None:
+            self._escape = Grid(occupied=self.base.blocked | self._obstacle, cost=self._cost,
+                                georef=self.base.georef)  # fmt: skip
+        return self._escape
+
+    def _build(
+        self,
+        burning: npt.NDArray[np.bool_],
+        near: npt.NDArray[np.int8],
+        obstacle: npt.NDArray[np.bool_],
+    ) -> Grid:
+        burning, near = burning[1:-1, 1:-1], near[1:-1, 1:-1]
+        ring = (near > 0) & ~burning
+        cost = np.where(ring, self._cost * self.near_fire_cost, self._cost)
+        blocked = self.base.blocked | burning | obstacle
+        return Grid(occupied=blocked, cost=cost, georef=self.base.georef)
+
+    def _burn(self, cells: set[Cell], delta: int) -> None:
+        if not cells:
+            return
+        xs, ys = _columns(cells)
+        self._burning[ys + 1, xs + 1] = delta > 0
+        _count_neighbours(self._near, xs + 1, ys + 1, delta)
+
+    @staticmethod
+    def _scatter(array: npt.NDArray[np.bool_], cells: set[Cell], value: bool) -> None:
+        if cells:
+            xs, ys = _columns(cells)
+            array[ys, xs] = value
+
+
+def _columns(cells: Iterable[Cell]) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+    flat = np.array(list(cells), dtype=np.int64).reshape(-1, 2)
+    return flat[:, 0], flat[:, 1]
+
+
+def _count_neighbours(
+    near: npt.NDArray[np.int8], xs: npt.NDArray[np.int64], ys: npt.NDArray[np.int64], delta: int
+) -> None:
+    h, w = near.shape
+    for dx, dy in _NEIGHBOURS:
+        nx, ny = xs + dx, ys + dy
+        inside = (nx >= 0) & (nx < w) & (ny >= 0) & (ny < h)
+        np.add.at(near, (ny[inside], nx[inside]), delta)  # repeats add up
 
 
 # A burning cell a vehicle drives through to get out of the fire costs this many cells: only
@@ -260,7 +564,7 @@ def approach(
     ((0, 1), (1, 1), (2, 1), (3, 1))
     """
     grid = free_start(grid, start, escape=escape)
-    ring = sorted((c for c in _ring(fire) if grid.is_free(c)), key=lambda c: (octile(start, c), c))
+    ring = _free_ring(grid, fire, start)
     if not ring:
         return NoApproach(reason="every cell around the fire is blocked or burning")
     if apart_from:
@@ -288,9 +592,9 @@ def approach(
             return plan(grid, start, cell, planner=planner)
         except NoPathError:
             break  # a second large region: settle it by flooding the vehicle's
-    reachable = region(grid, start)
-    assert reachable is not None
-    inside = [c for c in ring if c in reachable]
+    labels = _labels(grid)
+    home_label = labels[start[1], start[0]]
+    inside = [c for c in ring if labels[c[1], c[0]] == home_label]
     return _plan_or_fail(grid, start, inside[0], planner) if inside else walled
 
 
@@ -516,7 +820,7 @@ class Decision:
 
 
 def dispatch(
-    grid: Grid,
+    grid: Grid | Callable[[], Grid],
     vehicles: Mapping[int, Cell],
     incidents: Mapping[str, tuple[Cell, ...]],
     *,
@@ -528,6 +832,8 @@ def dispatch(
     slots: Mapping[str, int] | None = None,
     held: Mapping[str, tuple[Cell, ...]] | None = None,
     spacing: int = 1,
+    uniform: Grid | None = None,
+    passable: Grid | None = None,
 ) -> Decision:
     """Plan (vehicle, fire) pairs on ``grid`` as ``rule`` asks, and apply it.
 
@@ -541,12 +847,31 @@ def dispatch(
     unreachable here), ``spacing`` how far apart vehicles on one fire stand
     (:func:`spacing_cells`).
 
+    ``uniform`` (:meth:`FireMap.uniform`: the same map with the edge of every fire blocked
+    instead of costly) is tried first for each pair when ``planner`` is one of
+    :data:`UNIFORM_FIRST`: on it the fire's own edge is opened (:func:`open_edge`) and JPS
+    plans, several times faster than A* over costs on a large map. A pair it finds no path
+    for (the way passes next to another fire, or the vehicle stands by one) is planned on
+    ``grid`` as before, and its cost there (the fire's edge counted ``near_fire_cost`` times)
+    is what the rule compares. ``grid`` may then be a function that builds it, called only
+    when a pair needs it (at a million cells the costs take tens of milliseconds to build), and
+    ``passable`` any grid with the same blocked cells (the costs not needed) for
+    :func:`open_edge`.
+
     Raises
     ------
     PlanningError
         When the planner itself is wrong (an unknown name), not for a missing path.
     """
     began = time.perf_counter()
+    built: list[Grid] = [grid] if isinstance(grid, Grid) else []
+
+    def weighted() -> Grid:
+        if not built:
+            assert not isinstance(grid, Grid)
+            built.append(grid())
+        return built[0]
+
     slots = {} if slots is None else slots
     held = {} if held is None else held
     paths: dict[tuple[int, str, tuple[Cell, ...]], Path] = {}
@@ -566,8 +891,28 @@ def dispatch(
         if (sysid, incident) in later:
             reasons[entry] = "failed it a moment ago"
             return None
-        found = approach_or_reason(grid, vehicles[sysid], incidents[incident], planner=planner,
-                                   escape=escape, apart_from=apart, spacing=spacing)  # fmt: skip
+        found: Path | NoApproach | None = None
+        start = vehicles[sysid]
+        if uniform is not None and planner in UNIFORM_FIRST:
+            if incident not in opened:
+                opened[incident] = open_edge(around(), passable or weighted(), incidents[incident])
+            found = approach_or_reason(opened[incident], start, incidents[incident],
+                                       planner=UNIFORM_PLANNER, apart_from=apart,
+                                       spacing=spacing)  # fmt: skip
+        if found is None or isinstance(found, NoApproach):
+            if planner in ("jps", "jps+"):  # uniform only: approach_or_reason drops the escape
+                found = approach_or_reason(weighted(), start, incidents[incident],
+                                           planner=planner, escape=escape, apart_from=apart,
+                                           spacing=spacing)  # fmt: skip
+            else:
+                # The way out of a fire, opened once per vehicle, not once per pair: each
+                # opening copies the map (a million cells: 8 MB of costs and a new search
+                # workspace).
+                if start not in freed:
+                    freed[start] = free_start(weighted(), start, escape=escape)
+                found = approach_or_reason(freed[start], start, incidents[incident],
+                                           planner=planner, apart_from=apart,
+                                           spacing=spacing)  # fmt: skip
         if isinstance(found, NoApproach):
             reasons[entry] = found.reason
             return None
@@ -578,10 +923,26 @@ def dispatch(
         found = approach_to(sysid, incident, tuple(held.get(incident, ())))
         return None if found is None else found[0]
 
+    rings: dict[str, npt.NDArray[np.int64]] = {}
+    opened: dict[str, Grid] = {}  # incident -> ``uniform`` with its edge open
+    freed: dict[Cell, Grid] = {}  # a vehicle's cell -> the costly grid it can leave
+    shared: list[Grid] = []
+
+    def around() -> Grid:
+        # ``uniform`` with the fire's edge open around every vehicle (ESCAPE_RADIUS): a vehicle
+        # that has just pumped a fire stands on its edge, boxed in on the uniform grid. One
+        # copy for all vehicles; burning cells stay blocked (the costly grid lets a vehicle
+        # out through those).
+        if not shared:
+            assert uniform is not None
+            shared.append(open_around(uniform, passable or weighted(), list(vehicles.values())))
+        return shared[0]
+
     def lower_bound(sysid: int, incident: str) -> float:
-        start = vehicles[sysid]
-        ring = _ring(incidents[incident])
-        return min((octile(start, c) for c in ring), default=math.inf)
+        if incident not in rings:
+            rings[incident] = ring_array(incidents[incident])
+        ring = rings[incident]
+        return float(_octiles(vehicles[sysid], ring).min()) if len(ring) else math.inf
 
     problem = DispatchProblem(
         vehicles=tuple(vehicles),
@@ -601,11 +962,31 @@ def dispatch(
         if (a.sysid, a.incident, a.apart_from) in paths and all(c.sysid != a.sysid for c in chosen):
             chosen.append(a)
     served = {a.incident for a in chosen}
+
+    def in_reach(incident: str) -> bool:
+        free = passable or weighted()  # the same blocked cells
+        labels = _labels(free)
+        if incident not in rings:
+            rings[incident] = ring_array(incidents[incident])
+        x, y = rings[incident][:, 0], rings[incident][:, 1]
+        inside = (x >= 0) & (x < free.width) & (y >= 0) & (y < free.height)
+        around = set(labels[y[inside], x[inside]].tolist()) - {0}
+        return any(
+            labels[c[1], c[0]] in around
+            for s, c in vehicles.items()
+            if (s, incident) not in exclude and free.in_bounds(c)
+        )
+
     unreachable = {}
     for incident in incidents:
         if incident in served or held.get(incident) or not vehicles:
             continue
-        # Waiting for a vehicle, or out of reach of all? One path settles it.
+        # Waiting for a vehicle, or out of reach of all? One path settles it -- or, with a
+        # complete planner, a vehicle in the region of one of the fire's free neighbours: at
+        # forest scale a front is hundreds of incidents, and planning one pair for each took
+        # a round 22 s in the drill lab.
+        if planner in COMPLETE and in_reach(incident):
+            continue
         order = sorted(vehicles, key=lambda s: (lower_bound(s, incident), s))
         if all(cost(sysid, incident) is None for sysid in order) and not any(
             (sysid, incident) in later for sysid in order
