@@ -22,7 +22,14 @@ from pathlib import Path
 from typing import Any
 
 from logs._errors import RecordingError
-from logs._read import ChannelInfo, RecordedMessage, Scan, ordered_messages, read_messages
+from logs._read import (
+    ChannelInfo,
+    RecordedMessage,
+    Scan,
+    open_file,
+    ordered_messages,
+    read_messages,
+)
 
 EVENT_OF_STATE = {
     "new": "incident",
@@ -268,7 +275,7 @@ def message_count(path: str | Path) -> int:
     from mcap.reader import make_reader
 
     try:
-        with open(path, "rb") as stream:
+        with open_file(Path(path)) as stream:
             summary = make_reader(stream).get_summary()
         if summary is not None and summary.statistics is not None:
             return int(summary.statistics.message_count)
@@ -282,7 +289,7 @@ def start_time_ns(path: str | Path) -> int | None:
     from mcap.reader import make_reader
 
     try:
-        with open(path, "rb") as stream:
+        with open_file(Path(path)) as stream:
             summary = make_reader(stream).get_summary()
         if summary is not None and summary.statistics is not None:
             stats = summary.statistics

@@ -12,6 +12,7 @@ nothing here depends on Fireline's channels.
 from __future__ import annotations
 
 import fnmatch
+import os
 import struct
 import zlib
 from collections.abc import Iterator, Sequence
@@ -87,9 +88,50 @@ class Scan:
     error: str = ""
 
 
-def _open(path: Path) -> Any:
+class _FileReader:
+    """A file opened for reading whose ``read(n)`` never asks for more than the file holds.
+
+    A damaged length field (a flipped byte) makes the mcap reader ask for petabytes; a plain
+    file's ``read`` allocates what it is asked for first, which raises ``MemoryError`` or
+    ``OverflowError``, or on a large enough machine takes all of its memory. Clamped, the read
+    comes back short and the reader reports a damaged record like any other.
+    """
+
+    def __init__(self, path: Path) -> None:
+        self._f = open(path, "rb")  # noqa: SIM115 - closed by close(), the callers' with
+        self._size = os.fstat(self._f.fileno()).st_size
+
+    def read(self, n: int | None = -1) -> bytes:
+        if n is None or n < 0:
+            return self._f.read()
+        return self._f.read(min(n, max(0, self._size - self._f.tell())))
+
+    def seek(self, offset: int, whence: int = 0) -> int:
+        return self._f.seek(offset, whence)
+
+    def tell(self) -> int:
+        return self._f.tell()
+
+    def seekable(self) -> bool:
+        return True
+
+    def readable(self) -> bool:
+        return True
+
+    def close(self) -> None:
+        self._f.close()
+
+    def __enter__(self) -> _FileReader:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def open_file(path: Path) -> Any:
+    """``path`` opened for the mcap readers (reads clamped to its size), or RecordingError."""
     try:
-        return open(path, "rb")  # closed by the callers' with
+        return _FileReader(path)  # closed by the callers' with
     except OSError as exc:
         raise RecordingError(path=str(path), reason=exc.strerror or str(exc)) from None
 
@@ -109,7 +151,7 @@ def stream_records(path: str | Path, scan: Scan) -> Iterator[Any]:
     from mcap.stream_reader import StreamReader
 
     path = Path(path)
-    with _open(path) as stream:
+    with open_file(path) as stream:
         reader = StreamReader(stream, skip_magic=False)
         it = iter(reader.records)
         while True:
@@ -204,7 +246,7 @@ def ordered_messages(
     """
     from mcap.reader import make_reader
 
-    with _open(Path(path)) as stream:
+    with open_file(Path(path)) as stream:
         try:
             reader = make_reader(stream)
             summary = reader.get_summary()

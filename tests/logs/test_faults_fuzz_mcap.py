@@ -6,6 +6,7 @@ reads back."""
 from __future__ import annotations
 
 import json
+import struct
 import tempfile
 from pathlib import Path
 
@@ -101,6 +102,21 @@ def test_bytes_corrupted(compression: str, flips: list[tuple[float, int]]) -> No
     data = bytearray(REAL[compression])
     for where, value in flips:
         data[int(where * len(data))] = value
+    _case(bytes(data))
+
+
+@pytest.mark.parametrize("compression", sorted(REAL))
+def test_a_chunk_length_of_petabytes_is_a_damaged_record(compression: str) -> None:
+    # A flipped high byte of a chunk's records length (found by the test above): the reader must not
+    # try to allocate what the length says.
+    data = bytearray(REAL[compression])
+    at = 8  # past the magic: walk the records (opcode, length, body) to the first chunk
+    while data[at] != 0x06:
+        at += 9 + struct.unpack_from("<Q", data, at + 1)[0]
+    # A chunk's body: start and end time, uncompressed size, CRC, compression, records length.
+    named = at + 9 + 8 + 8 + 8 + 4
+    records_length_at = named + 4 + struct.unpack_from("<I", data, named)[0]
+    data[records_length_at + 7] = 0x01  # its top byte: 2**56 bytes and more
     _case(bytes(data))
 
 

@@ -23,8 +23,10 @@ def _alert(x: int, y: int, t: int) -> bytes:
     ).encode()  # fmt: skip
 
 
-def _recording(path: Path, n: int) -> Path:
-    with Recorder(path, metadata={"fireline": {"site": "drill"}}) as rec:
+def _recording(path: Path, n: int, chunk_size_bytes: int = 1024 * 1024) -> Path:
+    with Recorder(
+        path, metadata={"fireline": {"site": "drill"}}, chunk_size_bytes=chunk_size_bytes
+    ) as rec:
         cap = Capture(recorder=rec, site="drill")
         for i in range(n):
             t = T0 + i * 1_000_000
@@ -53,10 +55,12 @@ def test_the_count_of_a_finished_file_comes_from_its_summary(tmp_path: Path) -> 
 
 
 def test_a_file_cut_short_is_counted_through(tmp_path: Path) -> None:
-    path = _recording(tmp_path / "drill.mcap", 6000)
+    # Small chunks: a file of many, so that the cut falls after some and before the rest
+    # whatever the timing (the recorder also closes a chunk every half second of wall time).
+    path = _recording(tmp_path / "drill.mcap", 6000, chunk_size_bytes=32 * 1024)
     cut = tmp_path / "cut.mcap"
     whole = path.read_bytes()
-    cut.write_bytes(whole[: len(whole) // 3])  # no summary, no footer
+    cut.write_bytes(whole[: len(whole) // 2])  # no summary, no footer
     readable = info(cut).messages
     assert 0 < readable < 6000
     assert message_count(cut) == readable
