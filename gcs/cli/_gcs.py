@@ -33,7 +33,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="CONN",
         help="MAVLink connection of a vehicle, e.g. tcp:127.0.0.1:5760 (repeatable)",
     )
-    p.add_argument("--planner", default="astar", help="planner name (see 'fireline planners')")
+    p.add_argument("--planner", default="auto", help="planner name (see 'fireline planners')")
     p.add_argument(
         "--origin",
         type=floats(2, "LAT,LON in degrees"),

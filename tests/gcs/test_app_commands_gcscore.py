@@ -34,7 +34,7 @@ def test_status_incidents_vehicles_and_errors() -> None:
             status = await h.query("status")
             assert status["ok"]
             r = status["result"]
-            assert (r["site"], r["planner"], r["auto_dispatch"]) == (SITE, "astar", True)
+            assert (r["site"], r["planner"], r["auto_dispatch"]) == (SITE, "auto", True)
             assert r["grid"] == {"width": 30, "height": 6, "cell_size_m": 4.0}
             assert r["vehicles"] == {"1": {"link": "ok", "mode": "HOLD", "incident": None}}
 
