@@ -58,7 +58,14 @@ def topic_matches(topic: str, globs: Sequence[str]) -> bool:
 
 
 # What a truncated or corrupt tail raises inside the mcap stream reader.
-_TAIL_ERRORS: tuple[type[BaseException], ...] = (struct.error, ValueError, EOFError, zlib.error)
+# (OverflowError: a length past 2**63 inside a chunk, read from memory.)
+_TAIL_ERRORS: tuple[type[BaseException], ...] = (
+    struct.error,
+    ValueError,
+    EOFError,
+    zlib.error,
+    OverflowError,
+)
 
 
 def _tail_errors() -> tuple[type[BaseException], ...]:

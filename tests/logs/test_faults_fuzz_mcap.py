@@ -11,7 +11,7 @@ import tempfile
 from pathlib import Path
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from gcs.cli import main
@@ -98,6 +98,8 @@ def test_truncated_anywhere(compression: str, fraction: float) -> None:
         max_size=6,
     ),
 )
+@example("zstd", [(0.2972625585835331, 1)])  # a chunk's length of petabytes (MemoryError)
+@example("none", [(0.46814556430399007, 128)])  # a length past 2**63 inside a chunk
 def test_bytes_corrupted(compression: str, flips: list[tuple[float, int]]) -> None:
     data = bytearray(REAL[compression])
     for where, value in flips:
