@@ -162,6 +162,13 @@ class Observer:
                 track.gcs = obj
 
     def _incidents(self, obj: dict[str, Any]) -> None:
+        # The list is ground control's whole book: an incident it no longer names merged into
+        # another (whose cells it now has). Kept here in its last state ("assigned"), it would
+        # hold the drill open to its timeout; the world's own count still says whether anything
+        # burns.
+        listed = {inc["id"] for inc in obj["incidents"]}
+        for gone in [i for i in self.incidents if i not in listed]:
+            del self.incidents[gone]
         for inc in obj["incidents"]:
             rec = self.incidents.get(inc["id"])
             if rec is None:
