@@ -133,6 +133,7 @@ class GcsConfig:
     # A fire takes one vehicle per this many burning cells (gcs._dispatch.vehicles_wanted):
     # about what a pump reaching 3.5 cells wets from the fire's edge (half a disc, pi r^2 / 2).
     cells_per_vehicle: int = 20
+    join_cells: int = 1  # an alert this many cells from a live incident joins it
 
     def __post_init__(self) -> None:
         for name in ("extinguish_s", "max_alert_age_s", "max_alert_skew_s", "lost_grace_s"):
@@ -144,6 +145,8 @@ class GcsConfig:
                 raise ValueError(f"{name} must be a number > 0, got {getattr(self, name)}")
         if not self.near_fire_cost >= 1:
             raise ValueError(f"near_fire_cost must be >= 1, got {self.near_fire_cost}")
+        if not (isinstance(self.join_cells, int) and self.join_cells >= 1):
+            raise ValueError(f"join_cells must be an integer >= 1, got {self.join_cells!r}")
         if not (isinstance(self.cells_per_vehicle, int) and self.cells_per_vehicle >= 1):
             raise ValueError(f"cells_per_vehicle must be an integer >= 1, got "
                              f"{self.cells_per_vehicle!r}")  # fmt: skip
@@ -267,7 +270,7 @@ class GroundControl:
             max_skew_s=config.max_alert_skew_s,
             verify=verify,
         )
-        self.book = IncidentBook()
+        self.book = IncidentBook(join_cells=config.join_cells)
         self.obstacles: set[Cell] = set()
         self.vehicles: dict[int, _Tracked] = {}
         # The latest dispatches, timed (bounded: a drill of hours must not grow without end).

@@ -3,8 +3,11 @@
 An incident is one burning cell or a cluster of 8-adjacent burning cells (a fire spreads to its
 eight neighbours in the simulator and in the thesis's ch. 8 model, so two reports one diagonal
 apart are the same fire). An alert next to a live incident joins it; an alert that touches two
-live incidents merges them into the older one. An incident that is ``out`` never grows again: a
-cell burning beside it later is a new fire.
+live incidents merges them into the older one. "Next to" is ``join_cells`` cells in any
+direction (1 by default: the eight neighbours): sensor nodes read the heat of fires a few
+cells away, so a front is reported by nodes up to that far ahead of it, and with 1 each such
+report would open an incident of its own (105-282 incidents for 20 fires at forest scale).
+An incident that is ``out`` never grows again: a cell burning beside it later is a new fire.
 
 The life cycle (every other move raises :class:`IncidentStateError`)::
 
@@ -150,12 +153,14 @@ class Added:
     absorbed: tuple[Incident, ...] = ()
 
 
-def _neighbours(cell: Cell) -> Iterable[Cell]:
-    x, y = cell
-    for dy in (-1, 0, 1):
-        for dx in (-1, 0, 1):
-            if dx or dy:
-                yield (x + dx, y + dy)
+def _offsets(reach: int) -> tuple[Cell, ...]:
+    """The cells within ``reach`` in any direction (Chebyshev distance), the centre first.
+
+    >>> len(_offsets(1)), len(_offsets(2)), _offsets(1)[0]
+    (9, 25, (0, 0))
+    """
+    ring = [(dx, dy) for dy in range(-reach, reach + 1) for dx in range(-reach, reach + 1)]
+    return ((0, 0), *(o for o in ring if o != (0, 0)))
 
 
 class IncidentBook:
@@ -174,7 +179,10 @@ class IncidentBook:
     'F2'
     """
 
-    def __init__(self) -> None:
+    def __init__(self, *, join_cells: int = 1) -> None:
+        if join_cells < 1:
+            raise ValueError(f"join_cells must be at least 1, not {join_cells}")
+        self._near = _offsets(join_cells)
         self._incidents: dict[str, Incident] = {}
         self._by_cell: dict[Cell, str] = {}  # live incidents only
         # incident -> (its reported_by tuple, the same as a set), kept while the tuple is that one
@@ -227,12 +235,10 @@ class IncidentBook:
 
     def add(self, alert: Alert) -> Added:
         """File an accepted alert: join the adjacent live incident, or open a new one."""
+        x, y = alert.cell
+        by_cell = self._by_cell
         touching = sorted(
-            {
-                self._by_cell[n]
-                for n in (alert.cell, *_neighbours(alert.cell))
-                if n in self._by_cell
-            },
+            {by_cell[n] for n in ((x + dx, y + dy) for dx, dy in self._near) if n in by_cell},
             key=lambda i: (self._incidents[i].first_seen_ns, int(i[1:])),
         )
         if not touching:

@@ -436,6 +436,10 @@ class _Drill:
                 f"{sc.pumping_s:g}",
                 "--cells-per-vehicle",
                 str(cells_per_pump(sc.pump_reach_m, sc.cell_size_m)),
+                # The simulator's nodes read fire up to their heat radius away: a front is
+                # reported that far ahead of it, and each report is the same fire.
+                "--join-cells",
+                str(_heat_radius_cells()),
                 # A node senses every 10 s (sim) and repeats an unacknowledged alert every 10 s:
                 # four of those, in wall time, let a cell still burning after the pump be
                 # reported again before its fire is called out.
@@ -772,3 +776,10 @@ def _nearest_free(grid: Any, cell: tuple[int, int]) -> tuple[int, int]:
                 if grid.is_free(c):
                     return c
     return cell
+
+
+def _heat_radius_cells() -> int:
+    # Imported here: every ``fireline`` command imports this module to build its parser.
+    from sitl_bridge import SensorParams
+
+    return SensorParams().heat_radius_cells

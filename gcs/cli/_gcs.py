@@ -57,6 +57,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("--cells-per-vehicle", type=int, default=20, metavar="N",
                    help="a fire takes a vehicle per N burning cells (default 20)")  # fmt: skip
+    p.add_argument("--join-cells", type=int, default=1, metavar="N",
+                   help="an alert within N cells of a live incident joins it (default 1: the "
+                   "eight neighbours; the drill passes its sensors' heat radius)")  # fmt: skip
     p.add_argument("--max-alert-age", type=float, default=300.0, metavar="S",
                    help="refuse alerts sensed longer ago than this (default 300)")  # fmt: skip
     p.add_argument("--signing-key", metavar="FILE",
@@ -96,6 +99,7 @@ def run_gcs(args: argparse.Namespace) -> int:
             check_s=args.check_s,
             max_alert_age_s=args.max_alert_age,
             cells_per_vehicle=args.cells_per_vehicle,
+            join_cells=args.join_cells,
         )
     except (ValueError, OSError, PlanningError) as exc:
         return fail(str(exc))
