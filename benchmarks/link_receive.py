@@ -10,9 +10,9 @@ before the clock starts, so the streamer's own speed does not enter.
 
 Ground control's side runs what ``fireline gcs`` runs per vehicle: ``gcs.link.connect``
 (:class:`~gcs.link.MavlinkLink` and :class:`~gcs.link.MavlinkVehicle`), every frame mirrored on
-a real Zenoh session as ``fireline gcs`` does it (``session.put`` on
-``gcs/mavlink/<sysid>/rx``; ``--mirror publisher``: through publishers declared once, as
-:class:`~gcs.link.ZenohMirror` does), and a task that publishes the vehicle's state on
+a real Zenoh session (``session.put`` on ``gcs/mavlink/<sysid>/rx``, as ``fireline gcs`` did
+before it declared its publishers; ``--mirror publisher``: through publishers declared once, as
+:class:`~gcs.link.ZenohMirror` and ``fireline gcs`` now do), and a task that publishes the vehicle's state on
 ``gcs/vehicles/<sysid>`` (schema-checked JSON) for every ``StateChanged`` event. A second Zenoh
 session, as a recorder would, counts the mirrored frames: every frame must arrive.
 
@@ -195,7 +195,7 @@ async def _run(
                 pass
             elif mode == "publisher":
                 mirror(direction, sysid, frame)  # declared publishers (gcs.link.ZenohMirror)
-            else:  # as fireline gcs mirrors today (gcs/_app.py publish_frame)
+            else:  # as fireline gcs mirrored before it declared its publishers
                 session.put(key(SITE, f"gcs/mavlink/{sysid}/{direction}"), frame)
             if direction == "rx":
                 got[0] += 1
@@ -257,8 +257,9 @@ def main(argv: list[str] | None = None) -> int:
         "--mirror",
         choices=("session", "publisher", "none"),
         default="session",
-        help="mirror each frame with session.put on its key, as fireline gcs does (session), "
-        "or with a publisher declared once per key, as gcs.link.ZenohMirror does (publisher), "
+        help="mirror each frame with session.put on its key, as fireline gcs did (session), "
+        "or with a publisher declared once per key, as gcs.link.ZenohMirror and fireline gcs "
+        "do (publisher), "
         "or not at all (none)",
     )
     parser.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)

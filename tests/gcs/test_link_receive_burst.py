@@ -109,17 +109,22 @@ def test_every_frame_reaches_the_mirror_decoded_or_not() -> None:
     asyncio.run(main())
 
 
+def _collecting(vehicle: MavlinkVehicle) -> tuple[list[VehicleEvent], asyncio.Task[None]]:
+    """The vehicle's events as they come, into a list, by a task the caller cancels."""
+    events = vehicle.events()
+    seen: list[VehicleEvent] = []
+
+    async def collect() -> None:
+        async for event in events:
+            seen.append(event)
+
+    return seen, asyncio.create_task(collect())
+
+
 def test_a_burst_of_positions_is_one_state_change_with_the_last() -> None:
     async def main() -> None:
         async with vehicle_on_tcp() as (rover, vehicle):
-            events = vehicle.events()
-            seen: list[VehicleEvent] = []
-
-            async def collect() -> None:
-                async for event in events:
-                    seen.append(event)
-
-            task = asyncio.create_task(collect())
+            seen, task = _collecting(vehicle)
             rover.write([rover.position(i) for i in range(1, 21)])
             await _until(lambda: vehicle.state.lat_deg == (LAT0 + 20) / 1e7)
             await asyncio.sleep(0.1)
@@ -137,14 +142,7 @@ def test_a_burst_of_positions_is_one_state_change_with_the_last() -> None:
 def test_events_keep_the_order_the_vehicle_sent_them_in() -> None:
     async def main() -> None:
         async with vehicle_on_tcp() as (rover, vehicle):
-            events = vehicle.events()
-            seen: list[VehicleEvent] = []
-
-            async def collect() -> None:
-                async for event in events:
-                    seen.append(event)
-
-            task = asyncio.create_task(collect())
+            seen, task = _collecting(vehicle)
             rover.write(
                 [
                     rover.position(1),
