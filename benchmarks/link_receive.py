@@ -12,9 +12,10 @@ Ground control's side runs what ``fireline gcs`` runs per vehicle: ``gcs.link.co
 (:class:`~gcs.link.MavlinkLink` and :class:`~gcs.link.MavlinkVehicle`), every frame mirrored on
 a real Zenoh session (``session.put`` on ``gcs/mavlink/<sysid>/rx``, as ``fireline gcs`` did
 before it declared its publishers; ``--mirror publisher``: through publishers declared once, as
-:class:`~gcs.link.ZenohMirror` and ``fireline gcs`` now do), and a task that publishes the vehicle's state on
-``gcs/vehicles/<sysid>`` (schema-checked JSON) for every ``StateChanged`` event. A second Zenoh
-session, as a recorder would, counts the mirrored frames: every frame must arrive.
+:class:`~gcs.link.ZenohMirror` and ``fireline gcs`` now do), and a task that publishes the
+vehicle's state on ``gcs/vehicles/<sysid>`` (schema-checked JSON) for every ``StateChanged``
+event. A second Zenoh session, as a recorder would, counts the mirrored frames: every frame
+must arrive.
 
 The figure is the loop thread's CPU time (``time.thread_time``, so Zenoh's own threads and the
 streamer are not counted) from the first telemetry frame to the last, over the frames. Run::
