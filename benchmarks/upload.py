@@ -18,6 +18,13 @@ and a second table gives Fireline's times over MAVSDK's (the ratio of the median
 median of the ratios of pairs run back to back on one seed). Run::
 
     PYTHONPATH=$PWD python benchmarks/upload.py --trials 5 --clean-trials 9 --markdown
+
+``--loop-hz 50`` paces the rover like ArduPilot Rover (``fireline sitl --loop-hz``: MAVLink is
+handled once per 50 Hz main-loop tick), so the vehicle sets the pace instead of the client.
+``--trace`` has the rover record when it wrote each MISSION_REQUEST and read each item
+(``fireline sitl --mission-trace``, ``time.monotonic_ns``, the clock both processes share) and
+adds a table of the client's reaction per item as the rover saw it: request written to the
+item read, and the rover's own turn, item read to the next request written.
 """
 
 from __future__ import annotations
@@ -25,6 +32,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
+import dataclasses
 import faulthandler
 import json
 import os
@@ -32,6 +40,7 @@ import socket
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass
@@ -73,11 +82,20 @@ class Trial:
     ok: bool
     seconds: float
     error: str
+    loop_hz: float = 0.0  # the rover's --loop-hz; 0: unpaced
+    # From the rover's trace (--trace), in us: the client's reaction per item, median and 90th
+    # percentile, and the rover's turn (item read to next request written), median.
+    reaction_us: float = float("nan")
+    reaction_p90_us: float = float("nan")
+    rover_turn_us: float = float("nan")
 
 
 @contextlib.contextmanager
-def rover_process(loss: float, seed: int) -> Iterator[int]:
-    """``fireline sitl`` on a free loopback port; yields the port, ends the process by PID."""
+def rover_process(
+    loss: float, seed: int, *, loop_hz: float = 0.0, trace: str | None = None
+) -> Iterator[int]:
+    """``fireline sitl`` on a free loopback port; yields the port, ends the process by PID
+    (which writes the trace, if asked for)."""
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
@@ -94,6 +112,10 @@ def rover_process(loss: float, seed: int) -> Iterator[int]:
         "--impair-seed",
         str(seed),
     ]
+    if loop_hz:
+        argv += ["--loop-hz", str(loop_hz)]
+    if trace is not None:
+        argv += ["--mission-trace", trace]
     proc = subprocess.Popen(
         argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env={**os.environ}
     )
@@ -148,9 +170,71 @@ async def _mavsdk(port: int, items: list[ItemInt]) -> float:
         return time.perf_counter() - began
 
 
-def run_trial(client: str, n: int, loss: float, seed: int, timeout_s: float) -> Trial:
+def reaction(trace_lines: list[str]) -> tuple[float, float, float]:
+    """From the rover's trace of an upload: the client's reaction to each request (the first
+    request for item k written to the first item k read after it), median and 90th percentile,
+    and the rover's turn (item k read to the first request for k + 1 written), median; in us.
+
+    >>> lines = [
+    ...     '{"kind": "request", "seq": 0, "mission_type": 0, "link": 0, "stamp_ns": 0}',
+    ...     '{"kind": "item", "seq": 0, "mission_type": 0, "link": 0, "stamp_ns": 50000}',
+    ...     '{"kind": "request", "seq": 1, "mission_type": 0, "link": 0, "stamp_ns": 80000}',
+    ...     '{"kind": "item", "seq": 1, "mission_type": 0, "link": 0, "stamp_ns": 150000}',
+    ... ]
+    >>> reaction(lines)
+    (60.0, 70.0, 30.0)
+    """
+    requested: dict[int, int] = {}
+    read: dict[int, int] = {}
+    for line in trace_lines:
+        e = json.loads(line)
+        if e["mission_type"] != 0:
+            continue
+        if e["kind"] == "request":
+            requested.setdefault(e["seq"], e["stamp_ns"])
+        elif e["seq"] in requested and e["stamp_ns"] >= requested[e["seq"]]:
+            read.setdefault(e["seq"], e["stamp_ns"])
+    answers = sorted((read[k] - requested[k]) / 1e3 for k in read)
+    turns = [(requested[k + 1] - read[k]) / 1e3 for k in read if k + 1 in requested]
+    if not answers:
+        return float("nan"), float("nan"), float("nan")
+    p90 = answers[min(len(answers) - 1, int(0.9 * len(answers)))]
+    turn = statistics.median(turns) if turns else float("nan")
+    return statistics.median(answers), p90, turn
+
+
+def run_trial(
+    client: str,
+    n: int,
+    loss: float,
+    seed: int,
+    timeout_s: float,
+    *,
+    loop_hz: float = 0.0,
+    trace: bool = False,
+) -> Trial:
+    with tempfile.TemporaryDirectory(prefix="fireline-upload-") as tmp:
+        trace_path = os.path.join(tmp, "trace.jsonl") if trace else None
+        t = _run_trial(client, n, loss, seed, timeout_s, loop_hz=loop_hz, trace=trace_path)
+        if trace_path is None or not os.path.exists(trace_path):
+            return t
+        with open(trace_path, encoding="utf-8") as f:
+            median, p90, turn = reaction(f.read().splitlines())
+    return dataclasses.replace(t, reaction_us=median, reaction_p90_us=p90, rover_turn_us=turn)
+
+
+def _run_trial(
+    client: str,
+    n: int,
+    loss: float,
+    seed: int,
+    timeout_s: float,
+    *,
+    loop_hz: float,
+    trace: str | None,
+) -> Trial:
     items = wire(n)
-    with rover_process(loss, seed) as port:
+    with rover_process(loss, seed, loop_hz=loop_hz, trace=trace) as port:
         if client == "mavsdk":
             job = _mavsdk(port, items)
         else:
@@ -170,6 +254,7 @@ def run_trial(client: str, n: int, loss: float, seed: int, timeout_s: float) -> 
                 ok=False,
                 seconds=float("nan"),
                 error=f"{type(exc).__name__}: {exc}"[:200],
+                loop_hz=loop_hz,
             )
         # What the rover now holds, read with Fireline's client (untimed; it copes with the
         # same loss): a client that reports success must have delivered every item.
@@ -184,6 +269,7 @@ def run_trial(client: str, n: int, loss: float, seed: int, timeout_s: float) -> 
         ok=ok,
         seconds=seconds,
         error="" if ok else "reported success, but the rover holds other items",
+        loop_hz=loop_hz,
     )
 
 
@@ -202,6 +288,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--losses", type=float, nargs="+", default=list(LOSSES))
     parser.add_argument("--clients", nargs="+", default=list(CLIENTS), choices=CLIENTS)
     parser.add_argument("--timeout", type=float, default=180.0, help="per trial, seconds")
+    parser.add_argument(
+        "--loop-hz",
+        type=float,
+        default=0.0,
+        metavar="N",
+        help="pace the rover like ArduPilot: MAVLink handled at N loop ticks a second "
+        "(Rover: 50); default 0, at once",
+    )
+    parser.add_argument(
+        "--trace",
+        action="store_true",
+        help="time each client's reaction to every request as the rover sees it",
+    )
     parser.add_argument("--json", metavar="FILE", help="also write every trial as JSON")
     parser.add_argument("--markdown", action="store_true", help="print a Markdown table")
     args = parser.parse_args(argv)
@@ -216,11 +315,20 @@ def main(argv: list[str] | None = None) -> int:
                 # during a cell does not favour one of them.
                 order = args.clients if seed % 2 == 0 else args.clients[::-1]
                 for client in order:
-                    t = run_trial(client, n, loss, seed, args.timeout)
+                    t = run_trial(
+                        client,
+                        n,
+                        loss,
+                        seed,
+                        args.timeout,
+                        loop_hz=args.loop_hz,
+                        trace=args.trace,
+                    )
                     trials.append(t)
+                    traced = f" reaction {t.reaction_us:7.1f} us" if args.trace else ""
                     print(
                         f"{client:16} {n:4} items {loss:4.0%} seed {seed}: "
-                        f"{'ok' if t.ok else 'FAIL'} {t.seconds:7.3f} s {t.error[:70]}",
+                        f"{'ok' if t.ok else 'FAIL'} {t.seconds:7.3f} s{traced} {t.error[:60]}",
                         file=sys.stderr,
                         flush=True,
                     )
@@ -233,6 +341,9 @@ def main(argv: list[str] | None = None) -> int:
         if "mavsdk" in args.clients:
             print()
             print(ratios(trials, [c for c in args.clients if c != "mavsdk"]))
+        if args.trace:
+            print()
+            print(reactions(trials, args.clients))
         print()
         print(
             f"Load average (1, 5, 15 min) before: {', '.join(f'{x:.1f}' for x in load_before)}; "
@@ -262,6 +373,30 @@ def ratios(trials: list[Trial], clients: list[str]) -> str:
                 row.append("-")
             pairs = [mine[s] / theirs[s] for s in mine if s in theirs]
             row.append(f"{statistics.median(pairs):.2f}" if pairs else "-")
+        rows.append("| " + " | ".join(row) + " |")
+    return "\n".join(rows)
+
+
+def reactions(trials: list[Trial], clients: list[str]) -> str:
+    """Per cell and client, from the rover's traces of the successful trials: the medians over
+    the trials of each trial's median and 90th percentile reaction, and of the rover's turn."""
+    head = "| items | loss | rover | " + " | ".join(
+        f"{c} reaction us (median / p90) | {c} rover turn us" for c in clients
+    )
+    rows = [head + " |", "|---:|---:|---:|" + "---:|---:|" * len(clients)]
+    for n, loss in sorted({(t.items, t.loss) for t in trials}):
+        cell = [t for t in trials if (t.items, t.loss) == (n, loss) and t.ok]
+        hz = cell[0].loop_hz if cell else 0.0
+        row = [f"{n}", f"{loss:.0%}", f"{hz:g} Hz" if hz else "unpaced"]
+        for c in clients:
+            mine = [t for t in cell if t.client == c and t.reaction_us == t.reaction_us]
+            if not mine:
+                row += ["-", "-"]
+                continue
+            med = statistics.median(t.reaction_us for t in mine)
+            p90 = statistics.median(t.reaction_p90_us for t in mine)
+            turn = statistics.median(t.rover_turn_us for t in mine)
+            row += [f"{med:.0f} / {p90:.0f}", f"{turn:.0f}"]
         rows.append("| " + " | ".join(row) + " |")
     return "\n".join(rows)
 

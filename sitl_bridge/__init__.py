@@ -5,7 +5,13 @@ from sitl_bridge._impairment import ImpairedQueue, Impairment
 from sitl_bridge._mission_server import MissionResult, MissionServer
 from sitl_bridge._rover import ACKERMANN, SKID_STEER, Mode, Obstacles, Rover, RoverProfile
 from sitl_bridge._rover_errors import AttachError, ProtocolStateError, RoverConfigError, RoverError
-from sitl_bridge._rover_mavlink import BASE_PORT, RoverConfig, RoverSim, running_rover
+from sitl_bridge._rover_mavlink import (
+    BASE_PORT,
+    RoverConfig,
+    RoverSim,
+    TraceEvent,
+    running_rover,
+)
 from sitl_bridge._sensors import RELAYS, SensorNetwork, SensorParams
 from sitl_bridge._sim_process import Ignition, SimConfig, SimProcess, SimSummary
 from sitl_bridge._sitl_attach import AttachState, SitlAttach
@@ -50,6 +56,7 @@ __all__ = [
     "SimSummary",
     "SitlAttach",
     "Terrain",
+    "TraceEvent",
     "Vegetation",
     "VehicleTruth",
     "Wind",

@@ -16,6 +16,18 @@ One thread runs everything with ``selectors``: no lock is needed, and the vehicl
 protocol and the links see one order of events. Vehicle time (physics, telemetry rates, the
 mission protocol's 1 s / 8 s timers) is the shared :class:`logs.SimClock`, sped up like
 ArduPilot SITL's ``--speedup``; the impairment delays are wall time (``time.monotonic``).
+
+By default the loop answers each message as soon as it arrives. ArduPilot does not: its
+scheduler reads and handles MAVLink once per main-loop iteration (Rover: 50 Hz,
+``SCHED_LOOP_RATE``), so an upload's next request waits for the next loop and the vehicle, not
+the ground station, sets the pace (measured on Rover 4.7 SITL: about 21 ms per mission item).
+``RoverConfig.loop_hz`` (``--loop-hz``) runs the loop that way: it sleeps until each tick of
+vehicle time and then reads, handles and sends everything at once.
+
+``RoverConfig.trace_mission`` records, on ``time.monotonic_ns`` (the clock every process on the
+host shares), when each frame carrying a MISSION_REQUEST left in ``send()`` and when the bytes
+carrying each MISSION_ITEM(_INT) came out of ``recv()``: a ground station's reaction to each
+request, seen from the vehicle (:attr:`RoverSim.mission_trace`).
 """
 
 from __future__ import annotations
@@ -144,6 +156,10 @@ class RoverConfig:
     port: int | None = None  # None: 5760 + 10 * instance; 0: any free port
     # The MAVLink 2 signing secret (32 bytes); kept out of repr so it never reaches a log.
     signing_key: bytes | None = field(default=None, repr=False)
+    # Handle MAVLink only at this many main-loop ticks per vehicle second (ArduPilot Rover:
+    # 50); None: at once.
+    loop_hz: float | None = None
+    trace_mission: bool = False  # record RoverSim.mission_trace
 
     def __post_init__(self) -> None:
         if not 0 <= self.instance <= 253:
@@ -162,6 +178,12 @@ class RoverConfig:
             raise RoverConfigError(
                 option="signing_key", value=len(self.signing_key), reason="must be 32 bytes"
             )
+        if self.loop_hz is not None and not (
+            math.isfinite(self.loop_hz) and 0 < self.loop_hz <= 10_000
+        ):
+            raise RoverConfigError(
+                option="loop_hz", value=self.loop_hz, reason="must be in (0, 10000]"
+            )
         if self.out_udp is not None and self.out_udp[0] != "127.0.0.1":
             raise RoverConfigError(
                 option="out", value=self.out_udp, reason="only 127.0.0.1 is allowed"
@@ -176,6 +198,21 @@ class RoverConfig:
         return BASE_PORT + 10 * self.instance if self.port is None else self.port
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class TraceEvent:
+    """One mission-protocol frame crossing the rover's socket (``RoverConfig.trace_mission``).
+
+    ``kind`` is ``"request"`` (a MISSION_REQUEST(_INT) handed to ``send()``) or ``"item"`` (a
+    MISSION_ITEM(_INT) taken from ``recv()``); ``stamp_ns`` is ``time.monotonic_ns()`` then.
+    """
+
+    kind: str
+    seq: int
+    mission_type: int
+    link: int
+    stamp_ns: int
+
+
 @dataclass(slots=True)
 class _Link:
     """One client: its socket, its MAVLink channel and its stream rates."""
@@ -185,10 +222,13 @@ class _Link:
     udp_peer: tuple[str, int] | None
     channel: Any
     rx: ImpairedQueue[Any] | None
-    tx: ImpairedQueue[bytes] | None
+    # Frames with the request they carry (seq, mission type), for the trace; else None.
+    tx: ImpairedQueue[tuple[bytes, tuple[int, int] | None]] | None
     intervals_s: dict[int, float | None] = field(default_factory=dict)
     next_due_s: dict[int, float] = field(default_factory=dict)
     outbuf: bytearray = field(default_factory=bytearray)
+    # Traced requests waiting in outbuf: where each frame ends in it, its seq and mission type.
+    traced: list[tuple[int, int, int]] = field(default_factory=list)
     closed: bool = False
 
 
@@ -288,6 +328,7 @@ class RoverSim:
             udp.setblocking(False)
             self._add_link(udp, udp_peer=config.out_udp)
         self._announced_home: tuple[float, float, float] | None = None
+        self.mission_trace: list[TraceEvent] | None = [] if config.trace_mission else None
         self._closed = False
 
     # ---- links ---------------------------------------------------------------------------
@@ -297,7 +338,7 @@ class RoverSim:
         self._link_ids += 1
         imp = self.config.impairment
         rx: ImpairedQueue[Any] | None = None
-        tx: ImpairedQueue[bytes] | None = None
+        tx: ImpairedQueue[tuple[bytes, tuple[int, int] | None]] | None = None
         if imp.active:
             # One seeded generator per direction and link: the same run drops the same frames.
             rx = ImpairedQueue(imp, random.Random(f"{imp.seed}/{link_id}/rx"))
@@ -369,10 +410,29 @@ class RoverSim:
     def run(self, stop: threading.Event) -> None:
         """Poll until ``stop`` is set, then close."""
         try:
-            while not stop.is_set():
-                self.poll(self._wait_s())
+            if self.config.loop_hz is None:
+                while not stop.is_set():
+                    self.poll(self._wait_s())
+            else:
+                self._run_paced(stop, self.config.loop_hz)
         finally:
             self.close()
+
+    def _run_paced(self, stop: threading.Event, loop_hz: float) -> None:
+        """One poll per tick, as ArduPilot's scheduler services its links once per loop.
+
+        Between ticks nothing is read: what arrives waits in the socket. A tick that comes
+        late (the host was busy) is not made up for: the next one is a period after it, as
+        ArduPilot's loop waits for its next IMU sample rather than running twice.
+        """
+        next_tick = time.monotonic()
+        while not stop.is_set():
+            delay = next_tick - time.monotonic()
+            if delay > 0 and stop.wait(delay):
+                return
+            self.poll(0.0)
+            period = self.clock.wall_delay_s(1.0 / loop_hz)
+            next_tick = max(next_tick + period, time.monotonic())
 
     def _wait_s(self) -> float:
         """Wall time until the next telemetry message is due (at most one tick)."""
@@ -414,8 +474,8 @@ class RoverSim:
         wall = time.monotonic()  # what was sent during this poll is due now, not next poll
         for link in list(self._links.values()):
             if link.tx is not None:
-                for frame in link.tx.pop_due(now_s=wall):
-                    link.outbuf += frame
+                for frame, request in link.tx.pop_due(now_s=wall):
+                    self._queue(link, frame, request)
             self._flush(link)
 
     def _accept(self) -> None:
@@ -442,11 +502,24 @@ class RoverSim:
         if not data and link.udp_peer is None:
             self._close_link(link)
             return
+        read_ns = time.monotonic_ns()
         msgs = link.channel.parse_buffer(data) or []
         wall = time.monotonic()
+        trace = self.mission_trace
         for msg in msgs:
-            if msg.get_type() == "BAD_DATA":
+            kind = msg.get_type()
+            if kind == "BAD_DATA":
                 continue
+            if trace is not None and kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
+                trace.append(
+                    TraceEvent(
+                        kind="item",
+                        seq=msg.seq,
+                        mission_type=msg.mission_type,
+                        link=link.link_id,
+                        stamp_ns=read_ns,
+                    )
+                )
             if link.rx is not None:
                 link.rx.push(msg, now_s=wall)
             else:
@@ -470,8 +543,28 @@ class RoverSim:
                 self._close_link(link)
             else:
                 link.outbuf.clear()
+                link.traced.clear()
             return
+        if link.traced:
+            self._trace_sent(link, sent, time.monotonic_ns())
         del link.outbuf[:sent]
+
+    def _trace_sent(self, link: _Link, sent: int, stamp_ns: int) -> None:
+        assert self.mission_trace is not None
+        left = []
+        for end, seq, mission_type in link.traced:
+            if end <= sent:
+                event = TraceEvent(
+                    kind="request",
+                    seq=seq,
+                    mission_type=mission_type,
+                    link=link.link_id,
+                    stamp_ns=stamp_ns,
+                )
+                self.mission_trace.append(event)
+            else:
+                left.append((end - sent, seq, mission_type))
+        link.traced = left
 
     def _send(self, link: _Link, msg: Any) -> None:
         if link.closed or len(link.outbuf) > MAX_BACKLOG_BYTES:
@@ -481,10 +574,21 @@ class RoverSim:
         # pymavlink numbers frames in MAVLink.send(), not in pack(): a GCS counts lost frames
         # by this sequence.
         link.channel.seq = (link.channel.seq + 1) % 256
+        request: tuple[int, int] | None = None
+        if self.mission_trace is not None and msg.get_type() in (
+            "MISSION_REQUEST",
+            "MISSION_REQUEST_INT",
+        ):
+            request = (msg.seq, msg.mission_type)
         if link.tx is not None:
-            link.tx.push(frame, now_s=time.monotonic())
+            link.tx.push((frame, request), now_s=time.monotonic())
         else:
-            link.outbuf += frame
+            self._queue(link, frame, request)
+
+    def _queue(self, link: _Link, frame: bytes, request: tuple[int, int] | None) -> None:
+        link.outbuf += frame
+        if request is not None:
+            link.traced.append((len(link.outbuf), *request))
 
     def _broadcast(self, msg: Any) -> None:
         for link in list(self._links.values()):

@@ -5,8 +5,12 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from typing import TYPE_CHECKING
 
 from gcs.cli._args import EXIT_BAD_INPUT, fail, floats
+
+if TYPE_CHECKING:
+    from sitl_bridge import TraceEvent
 
 
 def _udp(text: str) -> tuple[str, int]:
@@ -79,6 +83,19 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="MAVLink 2 signing key file (fireline keygen): sign telemetry, ignore unsigned, "
         "badly signed and replayed commands and missions",
     )
+    p.add_argument(
+        "--loop-hz",
+        type=float,
+        metavar="N",
+        help="handle MAVLink only at N main-loop ticks per vehicle second, as ArduPilot's "
+        "scheduler does (Rover: 50); default: at once",
+    )
+    p.add_argument(
+        "--mission-trace",
+        metavar="FILE",
+        help="on exit, write when each MISSION_REQUEST was sent and each MISSION_ITEM read "
+        "(JSON lines, time.monotonic_ns) to FILE",
+    )
     p.add_argument("--no-zenoh", action="store_true", help="do not join Zenoh at all")
     p.add_argument(
         "--attach",
@@ -93,7 +110,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def run_sitl(args: argparse.Namespace) -> int:
     from logs import LogError, SimClock, options_from_args, read_key_file
     from planners import Georef, Grid, PlanningError
-    from sitl_bridge import ACKERMANN, SKID_STEER, Impairment, RoverConfig, RoverError
+    from sitl_bridge import ACKERMANN, SKID_STEER, Impairment, RoverConfig, RoverError, RoverSim
     from sitl_bridge._rover_process import run_rover
 
     try:
@@ -147,6 +164,8 @@ def run_sitl(args: argparse.Namespace) -> int:
             impairment=impairment,
             port=args.port,
             signing_key=read_key_file(args.signing_key) if args.signing_key else None,
+            loop_hz=args.loop_hz,
+            trace_mission=args.mission_trace is not None,
             **extra,
         )
         clock = SimClock(
@@ -155,18 +174,33 @@ def run_sitl(args: argparse.Namespace) -> int:
         )
         zenoh = None if args.no_zenoh else options_from_args(args)
 
-        def ready(sim: object) -> None:
-            port = getattr(sim, "port", None)
+        sims: list[RoverSim] = []
+
+        def ready(sim: RoverSim) -> None:
+            sims.append(sim)
             signed = ", signed" if config.signing_key is not None else ""
             print(
-                f"fireline sitl: rover sysid {config.sysid} on tcp:127.0.0.1:{port}{signed}",
+                f"fireline sitl: rover sysid {config.sysid} on tcp:127.0.0.1:{sim.port}{signed}",
                 flush=True,
             )
 
-        return run_rover(config, clock, zenoh=zenoh, on_ready=ready)
+        code = run_rover(config, clock, zenoh=zenoh, on_ready=ready)
+        if args.mission_trace is not None and sims and sims[0].mission_trace is not None:
+            _write_trace(args.mission_trace, sims[0].mission_trace)
+        return code
     except (RoverError, PlanningError, LogError, ValueError, OSError) as exc:
         print(f"fireline sitl: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+
+
+def _write_trace(path: str, events: list[TraceEvent]) -> None:
+    """One JSON object per line, in the order the rover saw them."""
+    import dataclasses
+    import json
+
+    with open(path, "w", encoding="utf-8") as f:
+        for event in events:
+            f.write(json.dumps(dataclasses.asdict(event)) + "\n")
 
 
 def _attach(args: argparse.Namespace) -> int:

@@ -31,6 +31,8 @@ from gcs.link._frames import FrameReader
 from logs import enable_signing, refresh_signing_clock
 
 _READ_TIMEOUT_S = 0.2  # how often the serial reader thread looks at the stop flag
+# A TCP read's buffer: below glibc's mmap threshold (128 KiB), far above a burst of frames.
+_READ_BYTES = 64 * 1024
 _RECONNECT_S = 0.5
 _CONNECT_TIMEOUT_S = 5.0
 _RECONNECT_TIMEOUT_S = 1.0
@@ -126,14 +128,26 @@ class _Inbox:
         return msg
 
 
-class _Stream(asyncio.Protocol):
-    """The TCP connection's callbacks, on the loop thread."""
+class _Stream(asyncio.BufferedProtocol):
+    """The TCP connection's callbacks, on the loop thread.
+
+    A buffered protocol: the transport reads into one buffer kept for the connection's life.
+    A plain :class:`asyncio.Protocol` gets each read as a new ``bytes`` that asyncio's
+    selector transport allocates at 256 KiB and shrinks to what arrived; glibc serves an
+    allocation that large with ``mmap``, so every read cost ``mmap``, ``mremap`` and ``munmap``
+    besides the ``recv`` (strace), about 10 us per read here, more than the rest of the reply
+    to a MISSION_REQUEST (``BENCHMARKS.md``, "Mission upload").
+    """
 
     def __init__(self, link: MavlinkLink) -> None:
         self._link = link
+        self._view = memoryview(bytearray(_READ_BYTES))
 
-    def data_received(self, data: bytes) -> None:
-        self._link._received(data)
+    def get_buffer(self, sizehint: int) -> memoryview:
+        return self._view
+
+    def buffer_updated(self, nbytes: int) -> None:
+        self._link._received(bytes(self._view[:nbytes]))
 
     def connection_lost(self, exc: Exception | None) -> None:
         self._link._lost(self)
