@@ -25,6 +25,11 @@ handled once per 50 Hz main-loop tick), so the vehicle sets the pace instead of 
 (``fireline sitl --mission-trace``, ``time.monotonic_ns``, the clock both processes share) and
 adds a table of the client's reaction per item as the rover saw it: request written to the
 item read, and the rover's own turn, item read to the next request written.
+
+``--where N`` instead times Fireline's path for each item inside the client, over uploads of
+N items to an unpaced rover (``--pin ROVER_CPU CLIENT_CPU`` pins the two processes)::
+
+    PYTHONPATH=$PWD python benchmarks/upload.py --where 500 --uploads 4 [--pin 0 1]
 """
 
 from __future__ import annotations
@@ -45,6 +50,7 @@ import time
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 # Run as a script, benchmarks/ is first on the path, and its planners.py would shadow the
 # planners package: the repository root takes its place.
@@ -92,7 +98,12 @@ class Trial:
 
 @contextlib.contextmanager
 def rover_process(
-    loss: float, seed: int, *, loop_hz: float = 0.0, trace: str | None = None
+    loss: float,
+    seed: int,
+    *,
+    loop_hz: float = 0.0,
+    trace: str | None = None,
+    cpu: int | None = None,
 ) -> Iterator[int]:
     """``fireline sitl`` on a free loopback port; yields the port, ends the process by PID
     (which writes the trace, if asked for)."""
@@ -119,6 +130,8 @@ def rover_process(
     proc = subprocess.Popen(
         argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env={**os.environ}
     )
+    if cpu is not None:
+        os.sched_setaffinity(proc.pid, {cpu})
     try:
         deadline = time.monotonic() + 20
         while True:
@@ -273,6 +286,112 @@ def _run_trial(
     )
 
 
+def where(n: int, uploads: int, pin: tuple[int, int] | None) -> str:
+    """Fireline's path for each item, timed inside the client (``--where``).
+
+    Wraps, for the measurement only, the loop's ``select``, the TCP protocol's
+    ``buffer_updated`` and ``MavlinkLink._write`` with ``perf_counter_ns`` stamps: select
+    returned -> the bytes reach the link; -> the reply is handed to the socket; the ``send``
+    system call; -> the read's callback returns (the next item packed ahead, the tracking);
+    -> back in ``select``. Also the client thread's CPU time and the loop's iterations per
+    item, and the rover's trace (its reaction and turn as in ``--trace``).
+    """
+    from gcs.link import _link  # private on purpose: the benchmark instruments it
+
+    clock = time.perf_counter_ns
+    stamp = {"select": 0, "read": 0, "written": 0, "read_end": 0}
+    spans: dict[str, list[int]] = {
+        "select returned -> bytes reach the link": [],
+        "-> reply handed to the socket": [],
+        "send() system call": [],
+        "-> read callback returns (next item packed, tracking)": [],
+        "-> back in select()": [],
+    }
+    names = list(spans)
+    on = [False]
+    buffer_updated = _link._Stream.buffer_updated
+    write = _link.MavlinkLink._write
+
+    def timed_buffer_updated(self: Any, nbytes: int) -> None:
+        t = clock()
+        if on[0]:
+            spans[names[0]].append(t - stamp["select"])
+        stamp["read"] = t
+        buffer_updated(self, nbytes)
+        t = clock()
+        if on[0] and stamp["written"] > stamp["read"]:
+            spans[names[3]].append(t - stamp["written"])
+        stamp["read_end"] = t
+
+    def timed_write(self: Any, data: bytes) -> bool:
+        t = clock()
+        ok = write(self, data)
+        t2 = clock()
+        if on[0]:
+            spans[names[1]].append(t - stamp["read"])
+            spans[names[2]].append(t2 - t)
+        stamp["written"] = t2
+        return ok
+
+    async def run(port: int) -> tuple[float, float]:
+        loop = asyncio.get_running_loop()
+        selector: Any = loop._selector  # type: ignore[attr-defined]
+        select, run_once = selector.select, loop._run_once  # type: ignore[attr-defined]
+        turns = [0]
+
+        def timed_select(timeout: float | None = None) -> Any:
+            if on[0] and stamp["read_end"] > stamp["select"]:
+                spans[names[4]].append(clock() - stamp["read_end"])
+            events = select(timeout)
+            stamp["select"] = clock()
+            return events
+
+        def counted_run_once() -> None:
+            turns[0] += 1
+            run_once()
+
+        selector.select = timed_select
+        loop._run_once = counted_run_once  # type: ignore[attr-defined]
+        items = wire(n)
+        async with connect(f"tcp:127.0.0.1:{port}", timeout_s=20) as vehicle:
+            await asyncio.sleep(0.3)
+            on[0], began, iterations = True, time.thread_time(), turns[0]
+            for _ in range(uploads):
+                await vehicle.upload_only(items)
+            on[0] = False
+            cpu_us = (time.thread_time() - began) / (n * uploads) * 1e6
+            return cpu_us, (turns[0] - iterations) / (n * uploads)
+
+    _link._Stream.buffer_updated = timed_buffer_updated  # type: ignore[method-assign]
+    _link.MavlinkLink._write = timed_write  # type: ignore[method-assign]
+    before = os.sched_getaffinity(0)
+    try:
+        if pin is not None:
+            os.sched_setaffinity(0, {pin[1]})
+        with tempfile.TemporaryDirectory(prefix="fireline-upload-") as tmp:
+            trace = os.path.join(tmp, "trace.jsonl")
+            with rover_process(0.0, 0, trace=trace, cpu=None if pin is None else pin[0]) as port:
+                cpu_us, per_item = asyncio.run(run(port))
+            with open(trace, encoding="utf-8") as f:
+                answer, p90, turn = reaction(f.read().splitlines())
+    finally:
+        os.sched_setaffinity(0, before)
+        _link._Stream.buffer_updated = buffer_updated  # type: ignore[method-assign]
+        _link.MavlinkLink._write = write  # type: ignore[method-assign]
+    rows = ["| per item (median / p90) | us |", "|---|---:|"]
+    for name, values in spans.items():
+        values.sort()
+        p = values[min(len(values) - 1, int(0.9 * len(values)))]
+        rows.append(f"| {name} | {statistics.median(values) / 1e3:.1f} / {p / 1e3:.1f} |")
+    rows.append(f"| client thread CPU time | {cpu_us:.1f} |")
+    rows.append(f"| event loop iterations | {per_item:.2f} |")
+    rows.append(
+        f"| rover: request written -> item read (median / p90) | {answer:.1f} / {p90:.1f} |"
+    )
+    rows.append(f"| rover: item read -> next request written (median) | {turn:.1f} |")
+    return "\n".join(rows)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--trials", type=int, default=5)
@@ -301,9 +420,29 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="time each client's reaction to every request as the rover sees it",
     )
+    parser.add_argument(
+        "--where",
+        type=int,
+        metavar="N",
+        help="time Fireline's path per item inside the client, uploading N items",
+    )
+    parser.add_argument("--uploads", type=int, default=4, help="with --where: how many")
+    parser.add_argument(
+        "--pin",
+        type=int,
+        nargs=2,
+        metavar=("ROVER_CPU", "CLIENT_CPU"),
+        help="with --where: pin the rover and the client to these CPUs",
+    )
     parser.add_argument("--json", metavar="FILE", help="also write every trial as JSON")
     parser.add_argument("--markdown", action="store_true", help="print a Markdown table")
     args = parser.parse_args(argv)
+    if args.where:
+        load_before = os.getloadavg()
+        print(where(args.where, args.uploads, tuple(args.pin) if args.pin else None))
+        print()
+        print(f"Load average before: {load_before[0]:.1f}; after: {os.getloadavg()[0]:.1f}.")
+        return 0
 
     trials: list[Trial] = []
     load_before = os.getloadavg()
