@@ -21,6 +21,7 @@ if _TYPE_CHECKING:
     from gcs._dispatch import (
         Assignment,
         AssignmentRule,
+        Busy,
         Decision,
         DispatchProblem,
         NoApproach,
@@ -65,6 +66,7 @@ _WHERE = {
     "AlertIntake": "gcs._alerts",
     "Assignment": "gcs._dispatch",
     "AssignmentRule": "gcs._dispatch",
+    "Busy": "gcs._dispatch",
     "CommandError": "gcs._errors",
     "Cut": "gcs._replan",
     "Decision": "gcs._dispatch",
@@ -115,6 +117,7 @@ __all__ = [
     "AlertIntake",
     "Assignment",
     "AssignmentRule",
+    "Busy",
     "CommandError",
     "Cut",
     "Decision",

@@ -42,6 +42,7 @@ from gcs._alerts import (
 from gcs._dispatch import (
     NEAR_FIRE_COST,
     AssignmentRule,
+    Busy,
     FireMap,
     NoApproach,
     approach_or_reason,
@@ -166,7 +167,9 @@ class DecisionTiming:
     ``ready_perf_ns`` is when this decision could first be taken: the later of the moment the
     fire last came to need a(nother) vehicle (its first alert, the alert that grew it past its
     vehicles or found it still burning, a vehicle leaving it) and the moment the vehicle sent
-    last became free. ``first`` marks an incident's first dispatch.
+    last became free. ``first`` marks an incident's first dispatch; ``repointed_from`` the fire
+    a re-pointed vehicle left for this one (initial attack: it was busy there, not free, and
+    ``ready_perf_ns`` counts from when its mission there started, if later than the need).
     """
 
     incident: str
@@ -176,6 +179,7 @@ class DecisionTiming:
     plan_s: float
     ready_perf_ns: int = 0
     first: bool = True
+    repointed_from: str | None = None
 
     @property
     def latency_s(self) -> float:
@@ -225,6 +229,11 @@ class _Tracked:
     published_s: float = -math.inf
     # When it last became free of a fire (perf ns; 0: free from the start).
     idle_perf_ns: int = 0
+    # When its current mission started (perf ns): from then it may be re-pointed.
+    started_perf_ns: int = 0
+    # It was re-pointed to its fire and has not pumped since: not re-pointed again
+    # (gcs._dispatch.Busy).
+    repointed: bool = False
     published_key: tuple[Any, ...] = ()
     publish_due: bool = False
 
@@ -310,6 +319,8 @@ class GroundControl:
         self.decision_lock = asyncio.Lock()
         self.fire_map = FireMap(self.grid, near_fire_cost=config.near_fire_cost)
         self._fire_map_seen: tuple[int, int] = (-1, -1)
+        # The last round that could offer only busy vehicles (see _assign).
+        self._repoint_seen: tuple[Any, ...] = ()
         self._stopped = True
         # A new fire was filed: the intake waits for the decision round that answers it
         # (_intake_loop); set by each round once its assignments are made.
@@ -740,11 +751,47 @@ class GroundControl:
                     t.task.cancel()
                 self._free(sysid, needs_home=True)
 
+    def _busy(self) -> dict[int, Busy]:
+        """The vehicles on their way to a fire that could be sent elsewhere instead: mission
+        uploaded and started, not arrived (pumping), link up, not held or recalled."""
+        out = {}
+        for sysid in sorted(self.vehicles):
+            t = self.vehicles[sysid]
+            cell = self.vehicle_cell(sysid)
+            incident = None if t.incident is None else self.book.get(t.incident)
+            if (
+                incident is not None
+                and incident.state in WITH_VEHICLE
+                and sysid in incident.vehicles
+                and t.mission is not None
+                and t.started
+                and t.task is None
+                and not (t.arrived or t.held or t.recalled)
+                and t.state.link == "ok"
+                and cell is not None
+                and self.grid.in_bounds(cell)
+            ):
+                out[sysid] = Busy(incident=incident.id, cell=cell, repointed=t.repointed)
+        return out
+
     async def _assign(self) -> None:
         waiting = self._waiting()
         joinable = self._joinable()
         idle = {s: self.vehicle_cell(s) for s in sorted(self.vehicles) if self._available(s)}
-        if not (waiting or joinable) or not idle:
+        # Initial attack: a fire nobody fights may take a vehicle from another fire
+        # (gcs._dispatch.nearest_by_path_cost); the rule says which, the app only who could.
+        busy = self._busy() if waiting else {}
+        crews = {i.id: len(i.vehicles) for i in self.book.live() if i.vehicles}
+        if not idle:
+            # Offered only busy vehicles, the same fires and vehicles as a round that moved
+            # none: the answer would be the same (no loop of plans while every fire has one).
+            seen = (self._generation, tuple((i.id, len(i.cells)) for i in waiting),
+                    tuple((v, b.incident, b.repointed) for v, b in busy.items()),
+                    tuple(sorted(crews.items())))  # fmt: skip
+            if seen == self._repoint_seen:
+                busy = {}
+            self._repoint_seen = seen
+        if not (waiting or joinable) or not (idle or busy):
             return
         self._sync_fire_map()
         # The costs are built on the planning thread, and only if a pair needs them: most are
@@ -776,19 +823,27 @@ class GroundControl:
             spacing=self.spacing(),
             uniform=self.fire_map.uniform(),
             passable=self.fire_map.passable(),
+            busy=busy,
+            crews=crews,
         )
         for a, path in decision.assignments:
             incident = self.book.get(a.incident)
             if (
                 incident is None
                 or not self._still_open(incident, a.apart_from)
-                or not self._available(a.sysid)
+                or not (
+                    self._available(a.sysid)
+                    if a.repointed_from is None
+                    else self._may_repoint(a.sysid, a.repointed_from)
+                )
                 or a.sysid in self._refused.get(a.incident, set())
                 or a.sysid in self._failed.get(a.incident, {})
             ):
                 self._dispatch_dirty = True  # the world moved while we planned: decide again
+                self._repoint_seen = ()
                 continue
-            self._start_mission(a.sysid, incident, path, decision.plan_s)
+            self._start_mission(a.sysid, incident, path, decision.plan_s,
+                                repointed_from=a.repointed_from)  # fmt: skip
         for incident_id, reason in decision.unreachable.items():
             incident = self.book.get(incident_id)
             if incident is None or incident.state not in (S.NEW, S.UNREACHABLE):
@@ -800,6 +855,17 @@ class GroundControl:
                 self.book.update(incident_id, reason=reason)
             self._book_dirty = True
             log.warning("incident %s unreachable: %s", incident_id, reason)
+
+    def _may_repoint(self, sysid: int, source: str) -> bool:
+        """Is ``sysid`` still busy on ``source``, and does ``source`` keep another vehicle?"""
+        busy = self._busy().get(sysid)
+        fire = self.book.get(source)
+        return (
+            busy is not None
+            and busy.incident == source
+            and fire is not None
+            and len(fire.vehicles) >= 2
+        )
 
     def _still_open(self, incident: Incident, apart_from: tuple[Cell, ...]) -> bool:
         """Does the decision to send a vehicle to ``incident``, planned clear of
@@ -819,11 +885,29 @@ class GroundControl:
             self._dispatch_dirty = True
             return None
 
-    def _start_mission(self, sysid: int, incident: Incident, path: Path, plan_s: float) -> bool:
+    def _start_mission(
+        self,
+        sysid: int,
+        incident: Incident,
+        path: Path,
+        plan_s: float,
+        *,
+        repointed_from: str | None = None,
+    ) -> bool:
         t = self.vehicles[sysid]
         mission = self._build(sysid, incident, path)
         if mission is None:
             return False
+        ready_perf_ns = max(self._need_perf.get(incident.id, 0), t.idle_perf_ns)
+        if repointed_from is not None:
+            # Initial attack: it leaves a fire that keeps its other vehicles (and may take
+            # another later); the new mission replaces the old one while it drives.
+            ready_perf_ns = max(self._need_perf.get(incident.id, 0), t.started_perf_ns)
+            log.info("vehicle %d re-pointed from %s to %s, which had no vehicle", sysid,
+                     repointed_from, incident.id)  # fmt: skip
+            self.leave(repointed_from, sysid, reason=f"vehicle {sysid} re-pointed to {incident.id}")
+            t.repointed = True
+            incident = self.book.get(incident.id) or incident
         t.incident, t.mission, t.needs_home, t.started = incident.id, mission, False, False
         t.arrived = t.seq_fresh = False
         if not incident.vehicles:
@@ -839,15 +923,17 @@ class GroundControl:
                 received_perf_ns=self._received_perf.get(incident.id, 0),
                 upload_started_perf_ns=time.perf_counter_ns(),
                 plan_s=plan_s,
-                ready_perf_ns=max(self._need_perf.get(incident.id, 0), t.idle_perf_ns),
+                ready_perf_ns=ready_perf_ns,
                 first=incident.id not in self._dispatched,
+                repointed_from=repointed_from,
             )
         )
         self._dispatched.add(incident.id)
         log.info("incident %s -> vehicle %d (%d cells, cost %.1f; %d vehicle(s) on it)",
                  incident.id, sysid, len(path.cells), path.cost,
                  len(incident.vehicles) + 1)  # fmt: skip
-        self._spawn(sysid, self._fly(sysid, incident.id, mission, replace=False))
+        replace = repointed_from is not None
+        self._spawn(sysid, self._fly(sysid, incident.id, mission, replace=replace))
         return True
 
     def _refuse(self, incident_id: str, sysid: int, *, passing: bool) -> None:
@@ -913,6 +999,7 @@ class GroundControl:
                     await control.start_mission()
                 if t.mission is mission:
                     t.started = True
+                    t.started_perf_ns = time.perf_counter_ns()
         except (GcsError, TimeoutError) as exc:
             reason = f"vehicle {sysid} failed the mission: {exc or 'timed out'}"
             log.warning("incident %s: %s", incident_id, reason)
@@ -1003,7 +1090,7 @@ class GroundControl:
 
     def _free(self, sysid: int, *, needs_home: bool) -> None:
         t = self.vehicles[sysid]
-        t.incident, t.mission, t.arrived = None, None, False
+        t.incident, t.mission, t.arrived, t.repointed = None, None, False, False
         t.needs_home = needs_home
         t.idle_perf_ns = time.perf_counter_ns()
         self._generation += 1  # a vehicle somewhere new: unreachable fires get another look
@@ -1165,6 +1252,7 @@ class GroundControl:
         """Vehicle ``sysid`` reached its approach cell of ``incident``: on its record, and the
         fire is being put out (if it was not already, by another vehicle)."""
         self.vehicles[sysid].arrived = True
+        self.vehicles[sysid].repointed = False
         if incident.state is S.ASSIGNED:
             incident = self.book.move(incident.id, S.EN_ROUTE)
         if incident.state is S.EN_ROUTE:

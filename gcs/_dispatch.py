@@ -18,7 +18,9 @@ Three steps, each a pure function over frozen values:
    actors, ch. 4.6), each fire gets the vehicle that reaches it soonest by road rather than
    the one nearest as the crow flies, and ties go to the older fire, then the lower system id.
    It plans lazily (cheapest lower bound first), so a far vehicle is not planned for when a
-   near one is already known to be cheaper.
+   near one is already known to be cheaper. A fire left without a vehicle then (none idle, or
+   none idle reaches it) takes one re-pointed from a fire that keeps another (initial attack,
+   :class:`Busy`).
 
 A large fire takes more than one vehicle. :func:`vehicles_wanted` is the rule: one vehicle for
 every ``cells_per_vehicle`` burning cells (what one pump covers from the fire's edge), rounded
@@ -643,12 +645,28 @@ class Assignment:
 
     ``apart_from`` holds the approach cells its path keeps clear of: those of the vehicles
     already on that fire or sent to it earlier in the same round (empty for a fire's first
-    vehicle).
+    vehicle). ``repointed_from`` is the fire the vehicle leaves for this one (a re-pointing,
+    see :func:`nearest_by_path_cost`), None for an idle vehicle.
     """
 
     sysid: int
     incident: str
     apart_from: tuple[Cell, ...] = ()
+    repointed_from: str | None = None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Busy:
+    """A vehicle on its way to a fire that ground control could send elsewhere instead: its
+    mission is started, it has not arrived (a vehicle pumping is never offered: its pump
+    finishes), its link is up and the operator does not hold it.
+
+    ``repointed`` says it was re-pointed to ``incident`` and has not pumped since.
+    """
+
+    incident: str
+    cell: Cell
+    repointed: bool = False
 
 
 ApproachTo = Callable[[int, str, tuple[Cell, ...]], tuple[float, Cell] | None]
@@ -683,6 +701,8 @@ class DispatchProblem:
     slots: Mapping[str, int] = field(default_factory=dict)
     held: Mapping[str, tuple[Cell, ...]] = field(default_factory=dict)
     approach_to: ApproachTo | None = None
+    busy: Mapping[int, Busy] = field(default_factory=dict)
+    crews: Mapping[str, int] = field(default_factory=dict)
 
     @classmethod
     def from_costs(
@@ -690,6 +710,9 @@ class DispatchProblem:
         vehicles: Sequence[int],
         incidents: Sequence[str],
         costs: Mapping[tuple[int, str], float],
+        *,
+        busy: Mapping[int, Busy] | None = None,
+        crews: Mapping[str, int] | None = None,
     ) -> DispatchProblem:
         """A problem with known costs (a missing pair has no path); the bound is the cost."""
 
@@ -701,7 +724,8 @@ class DispatchProblem:
             return math.inf if found is None else found
 
         return cls(vehicles=tuple(vehicles), incidents=tuple(incidents), cost=cost,
-                   lower_bound=bound)  # fmt: skip
+                   lower_bound=bound, busy=dict(busy or {}),
+                   crews=dict(crews or {}))  # fmt: skip
 
 
 AssignmentRule = Callable[[DispatchProblem], tuple[Assignment, ...]]
@@ -729,6 +753,21 @@ def nearest_by_path_cost(problem: DispatchProblem) -> tuple[Assignment, ...]:
     ...     {(1, "F1"): 5.0, (2, "F1"): 3.0, (1, "F2"): 4.0, (2, "F2"): 9.0})
     >>> [(a.sysid, a.incident) for a in nearest_by_path_cost(p)]
     [(2, 'F1'), (1, 'F2')]
+
+    **Initial attack.** A fire still without a vehicle once the idle ones are placed (none was
+    left, or none reaches it) takes a :class:`Busy` vehicle from another fire -- never the last
+    one there (``crews``), never one re-pointed since it last pumped, never one pumping (those
+    are not offered) -- of those, the cheapest to it by planned path, and the same greedy way
+    for several such fires. A new fire is small and cheap to put out now; the fire left keeps
+    its other vehicles and takes another when one comes free. Vehicles do not oscillate: a
+    vehicle only ever moves to a fire with no vehicle, where it is then the last; and it moves
+    at most once between two pumps.
+
+    >>> busy = {1: Busy(incident="F1", cell=(0, 0)), 2: Busy(incident="F1", cell=(9, 0))}
+    >>> p = DispatchProblem.from_costs((), ("F1", "F2"), {(1, "F2"): 9.0, (2, "F2"): 1.0},
+    ...     busy=busy, crews={"F1": 2})
+    >>> [(a.sysid, a.incident, a.repointed_from) for a in nearest_by_path_cost(p)]
+    [(2, 'F2', 'F1')]
     """
     age = {incident: i for i, incident in enumerate(problem.incidents)}
     unfought = [
@@ -757,9 +796,51 @@ def nearest_by_path_cost(problem: DispatchProblem) -> tuple[Assignment, ...]:
         taken_v.add(sysid)
         taken_i.add(incident)
         out.append(Assignment(sysid=sysid, incident=incident))
+    if problem.busy:
+        out += _repoint(problem, [i for i in unfought if i not in taken_i], age)
     if problem.approach_to is None:
         return tuple(out)
     return tuple(out) + _extra_vehicles(problem, out, age)
+
+
+def _repoint(
+    problem: DispatchProblem, left: Sequence[str], age: Mapping[str, int]
+) -> list[Assignment]:
+    """Initial attack, the re-pointing pass of :func:`nearest_by_path_cost`: each fire still
+    without a vehicle takes a busy vehicle from a fire that keeps another, cheapest pair by
+    planned path first (lazily, as the first pass)."""
+    crews = dict(problem.crews)
+    left = [i for i in left if not crews.get(i, 0)]
+
+    def spare(sysid: int) -> bool:
+        busy = problem.busy[sysid]
+        return not busy.repointed and crews.get(busy.incident, 0) >= 2
+
+    heap = [
+        (problem.lower_bound(sysid, incident), age[incident], sysid, False, incident)
+        for incident in left
+        for sysid in sorted(problem.busy)
+        if spare(sysid)
+    ]
+    heapq.heapify(heap)
+    taken_v: set[int] = set()
+    taken_i: set[str] = set()
+    out: list[Assignment] = []
+    while heap:
+        key, a, sysid, exact, incident = heapq.heappop(heap)
+        if sysid in taken_v or incident in taken_i or math.isinf(key) or not spare(sysid):
+            continue
+        if not exact:
+            cost = problem.cost(sysid, incident)
+            if cost is not None:
+                heapq.heappush(heap, (cost, a, sysid, True, incident))
+            continue
+        source = problem.busy[sysid].incident
+        crews[source] -= 1
+        taken_v.add(sysid)
+        taken_i.add(incident)
+        out.append(Assignment(sysid=sysid, incident=incident, repointed_from=source))
+    return out
 
 
 def _extra_vehicles(
@@ -834,6 +915,8 @@ def dispatch(
     spacing: int = 1,
     uniform: Grid | None = None,
     passable: Grid | None = None,
+    busy: Mapping[int, Busy] | None = None,
+    crews: Mapping[str, int] | None = None,
 ) -> Decision:
     """Plan (vehicle, fire) pairs on ``grid`` as ``rule`` asks, and apply it.
 
@@ -858,6 +941,10 @@ def dispatch(
     ``passable`` any grid with the same blocked cells (the costs not needed) for
     :func:`open_edge`.
 
+    ``busy`` and ``crews`` are the :class:`DispatchProblem`'s: vehicles on a fire the rule may
+    re-point, planned from their :attr:`Busy.cell`. Whether a fire is unreachable is said from
+    the idle ``vehicles`` only (a busy vehicle goes where it was sent).
+
     Raises
     ------
     PlanningError
@@ -874,6 +961,8 @@ def dispatch(
 
     slots = {} if slots is None else slots
     held = {} if held is None else held
+    busy = {} if busy is None else busy
+    starts = {**{s: b.cell for s, b in busy.items()}, **vehicles}  # where each one plans from
     paths: dict[tuple[int, str, tuple[Cell, ...]], Path] = {}
     reasons: dict[tuple[int, str, tuple[Cell, ...]], str] = {}
 
@@ -892,7 +981,7 @@ def dispatch(
             reasons[entry] = "failed it a moment ago"
             return None
         found: Path | NoApproach | None = None
-        start = vehicles[sysid]
+        start = starts[sysid]
         if uniform is not None and planner in UNIFORM_FIRST:
             if incident not in opened:
                 opened[incident] = open_edge(around(), passable or weighted(), incidents[incident])
@@ -935,25 +1024,27 @@ def dispatch(
         # out through those).
         if not shared:
             assert uniform is not None
-            shared.append(open_around(uniform, passable or weighted(), list(vehicles.values())))
+            shared.append(open_around(uniform, passable or weighted(), list(starts.values())))
         return shared[0]
 
     def lower_bound(sysid: int, incident: str) -> float:
         if incident not in rings:
             rings[incident] = ring_array(incidents[incident])
         ring = rings[incident]
-        return float(_octiles(vehicles[sysid], ring).min()) if len(ring) else math.inf
+        return float(_octiles(starts[sysid], ring).min()) if len(ring) else math.inf
 
     problem = DispatchProblem(
         vehicles=tuple(vehicles),
         incidents=tuple(incidents),
         cost=cost,
         lower_bound=lower_bound,
-        vehicle_cells=dict(vehicles),
+        vehicle_cells=dict(starts),
         incident_cells=dict(incidents),
         slots=dict(slots),
         held={i: tuple(c) for i, c in held.items()},
         approach_to=approach_to,
+        busy=dict(busy),
+        crews=dict(crews or {}),
     )
     # A rule may only pick pairs that have a path, each vehicle once; any other pick is
     # dropped, not driven.
