@@ -180,6 +180,35 @@ class DecisionTiming:
     ready_perf_ns: int = 0
     first: bool = True
     repointed_from: str | None = None
+    # The decision path stage by stage (perf ns; 0 when not known): the incident's first alert
+    # filed in the book, the decision round began (``_assign``), planning handed to the
+    # planning thread, its decision back on the loop, the mission built.
+    filed_perf_ns: int = 0
+    round_perf_ns: int = 0
+    handed_perf_ns: int = 0
+    planned_perf_ns: int = 0
+    built_perf_ns: int = 0
+
+    def stages_ms(self) -> dict[str, float]:
+        """The stages of a first dispatch, in ms: ``intake`` (received to filed), ``wait``
+        (filed, or ready if later, to the round), ``prepare`` (the round's work on the loop
+        before planning), ``plan`` (handed to the thread until back on the loop; ``plan_s`` is
+        the thread's own part), ``build`` (the mission), ``start`` (built to upload start).
+        Empty when a stamp is missing."""
+        stamps = (self.received_perf_ns, self.filed_perf_ns, self.round_perf_ns,
+                  self.handed_perf_ns, self.planned_perf_ns, self.built_perf_ns,
+                  self.upload_started_perf_ns)  # fmt: skip
+        if not all(stamps):
+            return {}
+        received, filed, began, handed, planned, built, started = stamps
+        return {
+            "intake": (filed - received) / 1e6,
+            "wait": (began - max(filed, self.ready_perf_ns)) / 1e6,
+            "prepare": (handed - began) / 1e6,
+            "plan": (planned - handed) / 1e6,
+            "build": (built - planned) / 1e6,
+            "start": (started - built) / 1e6,
+        }
 
     @property
     def latency_s(self) -> float:
@@ -287,6 +316,7 @@ class GroundControl:
         self.auto_held = False
         self.started_s = 0.0
         self._received_perf: dict[str, int] = {}
+        self._filed_perf: dict[str, int] = {}  # incident -> its first alert filed (perf ns)
         # incident -> when it last came to need a(nother) vehicle (perf ns; DecisionTiming)
         self._need_perf: dict[str, int] = {}
         self._open: set[str] = set()  # incidents fought that take another vehicle
@@ -361,6 +391,9 @@ class GroundControl:
             stack.callback(queryable.undeclare)
             # Alerts wait in the inbox meanwhile; the first fire must not pay the load.
             warm_up(self.planner)
+            # Nor the planning map's first build (the escape grid's costs checked, the uniform
+            # and passable grids): 35-45 ms at a million cells, once.
+            self.warm_map()
             async with asyncio.TaskGroup() as tg:
                 self._tg = tg
                 tg.create_task(self._intake_loop())
@@ -386,6 +419,14 @@ class GroundControl:
                     self.planner,
                 )
                 await self._decide_loop()
+
+    def warm_map(self) -> None:
+        """Build the planning map's grids for the map as it is now (they are kept until the
+        fire changes, and the escape grid until an obstacle is reported)."""
+        self._sync_fire_map()
+        self.fire_map.escape()
+        self.fire_map.uniform()
+        self.fire_map.passable()
 
     async def _vehicle_link(
         self, connection: str, factory: VehicleFactory, first: asyncio.Event
@@ -511,6 +552,7 @@ class GroundControl:
         if added.created:
             self._urgent = True
             self._received_perf[incident.id] = received_perf
+            self._filed_perf[incident.id] = time.perf_counter_ns()
             self._need_perf[incident.id] = received_perf
             log.info("incident %s: fire at %d,%d", incident.id, *alert.cell)
         elif incident.state is S.UNREACHABLE:
@@ -537,6 +579,7 @@ class GroundControl:
 
     def _release_absorbed(self, other: Incident, into: Incident) -> None:
         self._received_perf.setdefault(into.id, self._received_perf.pop(other.id, 0))
+        self._filed_perf.setdefault(into.id, self._filed_perf.pop(other.id, 0))
         self._need_perf.setdefault(into.id, self._need_perf.pop(other.id, 0))
         if other.vehicle is not None and other.vehicle != into.vehicle:
             t = self.vehicles.get(other.vehicle)
@@ -595,7 +638,7 @@ class GroundControl:
                 checking_since_ns=None,
             )
             for table in (self._refused, self._failed, self._unreachable_gen, self._received_perf,
-                          self._pumped, self._need_perf):  # fmt: skip
+                          self._pumped, self._need_perf, self._filed_perf):  # fmt: skip
                 table.pop(incident.id, None)
             self._open.discard(incident.id)
             self._dispatched.discard(incident.id)
@@ -775,14 +818,30 @@ class GroundControl:
         return out
 
     async def _assign(self) -> None:
+        """Decide the fires that wait for a vehicle, then the open places of fires fought.
+
+        Two questions to the rule, one after the other: first the waiting fires alone (each
+        one place; an idle vehicle or, failing that, a re-pointed one), whose missions start
+        before the second, the open places of the fires being fought (those just sent a first
+        vehicle included) for the idle vehicles left. The default rule fills first vehicles
+        before extra ones anyway; asked at once, a new fire's upload waited for the planning of
+        every extra place as well (at forest scale up to half the round).
+        """
         waiting = self._waiting()
+        if waiting:
+            await self._decide(waiting, [])
         joinable = self._joinable()
+        if joinable:
+            await self._decide([], joinable)
+
+    async def _decide(self, waiting: list[Incident], joinable: list[Incident]) -> None:
+        began = time.perf_counter_ns()
         idle = {s: self.vehicle_cell(s) for s in sorted(self.vehicles) if self._available(s)}
         # Initial attack: a fire nobody fights may take a vehicle from another fire
         # (gcs._dispatch.nearest_by_path_cost); the rule says which, the app only who could.
         busy = self._busy() if waiting else {}
         crews = {i.id: len(i.vehicles) for i in self.book.live() if i.vehicles}
-        if not idle:
+        if waiting and not idle:
             # Offered only busy vehicles, the same fires and vehicles as a round that moved
             # none: the answer would be the same (no loop of plans while every fire has one).
             seen = (self._generation, tuple((i.id, len(i.cells)) for i in waiting),
@@ -799,7 +858,9 @@ class GroundControl:
         grid = self.fire_map.grid_later()
         fires = sorted(waiting + joinable, key=lambda i: (i.first_seen_ns, int(i.id[1:])))
         cells = {i.id: i.cells for i in fires}
-        slots = {i.id: self.wanted(i) - len(i.vehicles) for i in fires}
+        # A waiting fire's first place now; its others with the fires being fought.
+        slots = {i.id: 1 for i in waiting}
+        slots |= {i.id: self.wanted(i) - len(i.vehicles) for i in joinable}
         held = {i.id: self.held_cells(i) for i in joinable}
         # A vehicle that failed an incident is not offered it again: it would fail again.
         exclude = {(v, i) for i, vs in self._refused.items() for v in vs}
@@ -808,6 +869,7 @@ class GroundControl:
         later = {(v, i) for i, vs in self._failed.items() for v in vs}
         escape = self._escape_grid()
         vehicles = {s: c for s, c in idle.items() if c is not None}
+        handed = time.perf_counter_ns()
         decision = await asyncio.to_thread(
             dispatch,
             grid,
@@ -826,6 +888,7 @@ class GroundControl:
             busy=busy,
             crews=crews,
         )
+        stages = (began, handed, time.perf_counter_ns())
         for a, path in decision.assignments:
             incident = self.book.get(a.incident)
             if (
@@ -843,7 +906,7 @@ class GroundControl:
                 self._repoint_seen = ()
                 continue
             self._start_mission(a.sysid, incident, path, decision.plan_s,
-                                repointed_from=a.repointed_from)  # fmt: skip
+                                repointed_from=a.repointed_from, stages=stages)  # fmt: skip
         for incident_id, reason in decision.unreachable.items():
             incident = self.book.get(incident_id)
             if incident is None or incident.state not in (S.NEW, S.UNREACHABLE):
@@ -878,12 +941,29 @@ class GroundControl:
         """The builder's mission, or None (logged, the pair not offered again) when it refuses
         the path: a builder is another package's code and must not stop ground control."""
         try:
-            return self.builder(self.grid, path, aim_cell(incident, path), self.config.extinguish_s)
+            return self.builder(self.grid, path, self._aim(incident, path),
+                                self.config.extinguish_s)  # fmt: skip
         except (MissionError, ValueError) as exc:
             log.error("no mission for vehicle %d to %s: %s", sysid, incident.id, exc)
             self._refused.setdefault(incident.id, set()).add(sysid)
             self._dispatch_dirty = True
             return None
+
+    def _aim(self, incident: Incident, path: Path) -> Cell:
+        """:func:`aim_cell`, looked up around the path's end first: a planned approach cell is
+        next to the fire, and the nearest of its cells is then one of its eight neighbours
+        (the full scan of a 20,000-cell fire took 3 ms a mission)."""
+        x, y = path.goal
+        near = [
+            (x + dx, y + dy)
+            for dx in (-1, 0, 1)
+            for dy in (-1, 0, 1)
+            if (dx or dy) and (at := self.book.at((x + dx, y + dy))) is not None
+            and at.id == incident.id
+            # the book indexes suspect cells too: rare, and then looked up in the cells
+            and (not incident.suspect or (x + dx, y + dy) in incident.cells)
+        ]  # fmt: skip
+        return min(near) if near else aim_cell(incident, path)
 
     def _start_mission(
         self,
@@ -893,11 +973,13 @@ class GroundControl:
         plan_s: float,
         *,
         repointed_from: str | None = None,
+        stages: tuple[int, int, int] = (0, 0, 0),
     ) -> bool:
         t = self.vehicles[sysid]
         mission = self._build(sysid, incident, path)
         if mission is None:
             return False
+        built = time.perf_counter_ns()
         ready_perf_ns = max(self._need_perf.get(incident.id, 0), t.idle_perf_ns)
         if repointed_from is not None:
             # Initial attack: it leaves a fire that keeps its other vehicles (and may take
@@ -926,6 +1008,11 @@ class GroundControl:
                 ready_perf_ns=ready_perf_ns,
                 first=incident.id not in self._dispatched,
                 repointed_from=repointed_from,
+                filed_perf_ns=self._filed_perf.get(incident.id, 0),
+                round_perf_ns=stages[0],
+                handed_perf_ns=stages[1],
+                planned_perf_ns=stages[2],
+                built_perf_ns=built,
             )
         )
         self._dispatched.add(incident.id)

@@ -91,19 +91,36 @@ _OFFSET = np.int64(1 << 30)
 def ring_array(cells: Sequence[Cell]) -> npt.NDArray[np.int64]:
     """The cells next to ``cells`` and not among them, as an ``(n, 2)`` array of x, y sorted
     by x then y (the same cells as the set :func:`planning_grid` raises the cost of, off-grid
-    ones included).
+    ones included). Read-only.
 
     A fire of 20,000 cells has a ring of thousands; built cell by cell in Python it took tens
-    of milliseconds for every vehicle a decision bounded, here a millisecond or two.
+    of milliseconds for every vehicle a decision bounded, here a few. The ring of a tuple is
+    kept for the last few tuples asked (an incident's cells are a tuple that changes only when
+    the fire does): a decision asks for each fire's ring once per vehicle it plans, and at
+    forest scale that was 70 ms of a round of 120 (the decision-path benchmark).
 
     >>> ring_array([(0, 0)]).tolist()
     [[-1, -1], [-1, 0], [-1, 1], [0, -1], [0, 1], [1, -1], [1, 0], [1, 1]]
     """
+    if isinstance(cells, tuple):
+        with _RINGS_LOCK:
+            for kept, ring in _RINGS:
+                if kept is cells:
+                    return ring
     fire = np.array(cells, dtype=np.int64).reshape(-1, 2) + _OFFSET
     own = fire[:, 0] * _SHIFT + fire[:, 1]
     around = np.concatenate([own + (dx * _SHIFT + dy) for dx, dy in _NEIGHBOURS])
     keys = np.setdiff1d(around, own)  # sorted and unique
-    return np.stack([keys // _SHIFT - _OFFSET, keys % _SHIFT - _OFFSET], axis=1)
+    made = np.stack([keys // _SHIFT - _OFFSET, keys % _SHIFT - _OFFSET], axis=1)
+    made.setflags(write=False)
+    if isinstance(cells, tuple):
+        with _RINGS_LOCK:
+            _RINGS.appendleft((cells, made))
+    return made
+
+
+_RINGS: deque[tuple[tuple[Cell, ...], npt.NDArray[np.int64]]] = deque(maxlen=64)
+_RINGS_LOCK = threading.Lock()
 
 
 def _octiles(start: Cell, xy: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
@@ -982,6 +999,9 @@ def dispatch(
             return None
         found: Path | NoApproach | None = None
         start = starts[sysid]
+        if walled_off(start, incident):
+            reasons[entry] = f"no path from {start[0]},{start[1]}: the fire is walled off from it"
+            return None
         if uniform is not None and planner in UNIFORM_FIRST:
             if incident not in opened:
                 opened[incident] = open_edge(around(), passable or weighted(), incidents[incident])
@@ -1013,6 +1033,25 @@ def dispatch(
         return None if found is None else found[0]
 
     rings: dict[str, npt.NDArray[np.int64]] = {}
+    pockets: dict[Cell, set[Cell] | None] = {}
+
+    def walled_off(start: Cell, incident: str) -> bool:
+        # A vehicle in a pocket of the map without the fire (``escape``: at most POCKET_CELLS
+        # cells, walled in by obstacles) reaches only a fire with an edge cell in it; the fire
+        # can only take cells away. Said here before any grid is opened or planned on: such a
+        # vehicle took a round 100 ms at forest scale, every round it was idle (the drill's
+        # eighth rover; the decision-path benchmark).
+        if escape is None or planner not in COMPLETE or not escape.is_free(start):
+            return False
+        if start not in pockets:
+            pockets[start] = region(escape, start, limit=POCKET_CELLS)
+        pocket = pockets[start]
+        if pocket is None:
+            return False
+        if incident not in rings:
+            rings[incident] = ring_array(incidents[incident])
+        return not any((x, y) in pocket for x, y in rings[incident].tolist())
+
     opened: dict[str, Grid] = {}  # incident -> ``uniform`` with its edge open
     freed: dict[Cell, Grid] = {}  # a vehicle's cell -> the costly grid it can leave
     shared: list[Grid] = []

@@ -407,6 +407,16 @@ class IncidentBook:
         cached = self._reporters.get(incident.id)
         if cached is not None and cached[0] is not incident.reported_by:
             del self._reporters[incident.id]
+        if (
+            old is not None
+            and old.cells is incident.cells
+            and old.suspect is incident.suspect
+            and (old.state in LIVE) == (incident.state in LIVE)
+        ):
+            # The same cells, as live as before (a vehicle joined or left, a time was set):
+            # nothing to index again -- at forest scale 20,000 cells, 2-3 ms a change, and a
+            # dispatch makes three.
+            return
         mine = (*incident.cells, *incident.suspect)
         if old is not None:  # cells an incident no longer holds (suspects dropped, say)
             kept = set(mine)
