@@ -120,6 +120,11 @@ class LabResult:
     # dispatch from its first alert, and every dispatch from when it could first be taken.
     first_ms: list[float] = field(default_factory=list)
     decide_ms: list[float] = field(default_factory=list)
+    # Every dispatch as ground control timed it: incident, sysid, first, repointed_from,
+    # latency_ms (from the first alert), decision_ms (from when it could be taken), waited_ms
+    # (first alert to when a vehicle could take it: 0 when one was free), and its stages
+    # (DecisionTiming.stages_ms).
+    dispatches: list[dict[str, Any]] = field(default_factory=list)
 
 
 def straight_line(problem: DispatchProblem) -> tuple[Assignment, ...]:
@@ -290,6 +295,7 @@ async def _run(
     decision_ms: list[float] = []
     first_ms: list[float] = []  # each incident's first dispatch, from its first alert
     decide_ms: list[float] = []  # every dispatch, from when it could be taken (decision_s)
+    dispatches: list[dict[str, Any]] = []
     accepted: list[dict[str, Any]] = []
     outcome = "horizon"
     ignited: list[tuple[Cell, float]] = []
@@ -399,6 +405,21 @@ async def _run(
                     if t.first:
                         first_ms.append(t.latency_s * 1e3)
                     decide_ms.append(t.decision_s * 1e3)
+                    dispatches.append(
+                        {
+                            "incident": t.incident,
+                            "sysid": t.sysid,
+                            "first": t.first,
+                            "repointed_from": t.repointed_from,
+                            "latency_ms": t.latency_s * 1e3,
+                            "decision_ms": t.decision_s * 1e3,
+                            "waited_ms": max(0, t.ready_perf_ns - t.received_perf_ns) / 1e6,
+                            "plan_ms": t.plan_s * 1e3,
+                            "stages_ms": t.stages_ms(),
+                            "received_perf_ns": t.received_perf_ns,
+                            "upload_started_perf_ns": t.upload_started_perf_ns,
+                        }
+                    )
                     accepted.append(
                         {
                             "incident": t.incident,
@@ -446,6 +467,25 @@ async def _run(
                     )
                     last_print = time.monotonic()
                 await asyncio.sleep(0.05)
+            for d in dispatches:
+                # This dispatch's own MISSION_ACK: the first of that vehicle for that fire
+                # after its upload began.
+                mine, since = (d["incident"], d["sysid"]), d["upload_started_perf_ns"]
+                acks = [
+                    m
+                    for m in gcs.acceptances
+                    if (m.incident, m.sysid) == mine and m.accepted_perf_ns >= since
+                ]
+                ack = acks[0] if acks else None
+                d["items"] = None if ack is None else ack.items
+                d["accepted_ms"] = (
+                    None if ack is None else (ack.accepted_perf_ns - d["received_perf_ns"]) / 1e6
+                )
+                d["upload_ms"] = (
+                    None
+                    if ack is None
+                    else (ack.accepted_perf_ns - d["upload_started_perf_ns"]) / 1e6
+                )
             for a in accepted:
                 inc = gcs.book.get(a["incident"])
                 acc = getattr(inc, "accepted_ns", None)
@@ -485,6 +525,7 @@ async def _run(
         decision_ms=decision_ms,
         first_ms=first_ms,
         decide_ms=decide_ms,
+        dispatches=dispatches,
         accepted=accepted,
         peak_rss_mib=rss_peak,
         rss_by_part_mib=rss_parts,

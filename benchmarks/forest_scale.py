@@ -83,6 +83,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="then run the same scenario with ground control in this process "
         "(benchmarks/_drill_lab.py) and report its alert intake from inside",
     )
+    p.add_argument("--lab-only", action="store_true", help="only the --lab run, its dispatches")
     p.add_argument(
         "--write",
         type=Path,
@@ -245,7 +246,53 @@ def lab_run(args: argparse.Namespace) -> dict[str, Any]:
         "alerts_sent": r.alerts_sent, "decision_ms": r.decision_ms, "first_ms": r.first_ms,
         "decide_ms": r.decide_ms, "accepted": r.accepted,
         "plan_s": [a.get("plan_s") for a in r.accepted], "peak_rss_mib": r.peak_rss_mib,
+        "dispatches": r.dispatches,
     }  # fmt: skip
+
+
+STAGES = ("intake", "wait", "prepare", "plan", "build", "start")
+
+
+def _ms(values: list[float]) -> str:
+    if not values:
+        return "none"
+    return (f"median {pct(values, 50):.0f} ms, p99 {pct(values, 99):.0f} ms, "
+            f"max {max(values):.0f} ms")  # fmt: skip
+
+
+def dispatch_text(dispatches: list[dict[str, Any]]) -> str:
+    """Ground control's dispatches from inside: split by whether a vehicle was free, stage by
+    stage, re-pointings, and alert to mission accepted against the pacing floor."""
+    first = [d for d in dispatches if d["first"]]
+    free = [d for d in first if d["repointed_from"] is None and d["waited_ms"] < 1.0]
+    repointed = [d for d in first if d["repointed_from"] is not None]
+    waited = [d for d in first if d["repointed_from"] is None and d["waited_ms"] >= 1.0]
+    later = [d for d in dispatches if not d["first"]]
+    stages = []
+    for name in STAGES:
+        values = [d["stages_ms"][name] for d in free + repointed if d["stages_ms"]]
+        if values:
+            stages.append(f"{name} {pct(values, 50):.1f} / {pct(values, 99):.1f}")
+    acc = [d for d in first if d.get("accepted_ms") is not None and d.get("items")]
+    within = [d for d in acc
+              if d["accepted_ms"] <= 1.2 * d["items"] * ARDUPILOT_S_PER_ITEM * 1e3]  # fmt: skip
+    upload = [d["upload_ms"] for d in acc]
+    return (
+        f"Each incident's first dispatch, from when it could be taken (`decision_s`): with a "
+        f"vehicle free, {len(free)}: {_ms([d['decision_ms'] for d in free])}; re-pointed "
+        f"(initial attack), {len(repointed)}: {_ms([d['decision_ms'] for d in repointed])}; "
+        f"fires that waited for a vehicle, {len(waited)}: waited "
+        f"{_ms([d['waited_ms'] for d in waited])}, then decided in "
+        f"{_ms([d['decision_ms'] for d in waited])}. Stages of the free and re-pointed ones "
+        f"(median / p99 ms; `DecisionTiming.stages_ms`): {', '.join(stages) or 'none'}. "
+        f"Other dispatches (extra places of large fires, fires sent out again), {len(later)}: "
+        f"{_ms([d['decision_ms'] for d in later])}. Alert to mission accepted (the rover's "
+        f"MISSION_ACK) for first dispatches, {len(acc)}: "
+        f"{_ms([d['accepted_ms'] for d in acc])}, {len(within)} within 1.2 x items x 21 ms; "
+        f"the upload itself (upload start to ACK) {_ms(upload)}, missions of "
+        f"{min((d['items'] for d in acc), default=0)}-{max((d['items'] for d in acc), default=0)}"
+        " items."
+    )
 
 
 def pct(values: list[float], q: float) -> float:
@@ -254,6 +301,13 @@ def pct(values: list[float], q: float) -> float:
 
 def main(args: argparse.Namespace) -> int:
     from logs import free_tcp_endpoint
+
+    if args.lab_only:
+        inside = lab_run(args)
+        if args.json:
+            args.json.write_text(json.dumps(inside, indent=1) + "\n", encoding="utf-8")
+        print(dispatch_text(inside["dispatches"]))
+        return 0
 
     toml, meta = scenario_toml(args)
     with tempfile.TemporaryDirectory(prefix="fireline-forest-") as tmp:
@@ -369,6 +423,8 @@ def main(args: argparse.Namespace) -> int:
             f"{pct(inside['decide_ms'], 50):.0f} ms, p99 {pct(inside['decide_ms'], 99):.0f} ms; "
             "of which planning (`dispatch`, on a worker thread) median "
             f"{pct(plans, 50) * 1e3:.0f} ms, max {max(plans, default=float('nan')) * 1e3:.0f} ms.",
+            "",
+            dispatch_text(inside["dispatches"]),
         ]
     body = "\n".join(
         [

@@ -222,6 +222,17 @@ class DecisionTiming:
         return (self.upload_started_perf_ns - began) / 1e9
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MissionAccepted:
+    """A vehicle accepted a fire mission (its MISSION_ACK): ``accepted_perf_ns`` against the
+    :class:`DecisionTiming` of the same incident and vehicle gives alert to mission accepted."""
+
+    incident: str
+    sysid: int
+    items: int
+    accepted_perf_ns: int
+
+
 @dataclass(slots=True)
 class _Tracked:
     """What ground control keeps about one vehicle (loop-owned, never shared)."""
@@ -313,6 +324,7 @@ class GroundControl:
         self.vehicles: dict[int, _Tracked] = {}
         # The latest dispatches, timed (bounded: a drill of hours must not grow without end).
         self.timings: deque[DecisionTiming] = deque(maxlen=10_000)
+        self.acceptances: deque[MissionAccepted] = deque(maxlen=10_000)
         self.auto_held = False
         self.started_s = 0.0
         self._received_perf: dict[str, int] = {}
@@ -1073,6 +1085,10 @@ class GroundControl:
         try:
             async with asyncio.timeout(self.config.command_timeout_s + self.config.arm_deadline_s):
                 await _upload_retrying(control, list(mission.items))
+                accepted = MissionAccepted(incident=incident_id, sysid=sysid,
+                                           items=len(mission.items),
+                                           accepted_perf_ns=time.perf_counter_ns())  # fmt: skip
+                self.acceptances.append(accepted)
                 if t.incident != incident_id:
                     return
                 self.book.update(incident_id, accepted_ns=self.clock_ns())
