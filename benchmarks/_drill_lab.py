@@ -77,6 +77,10 @@ class LabDrill:
     # Rectangles of blocked cells drawn over the generated forest, ((x0, y0), (x1, y1))
     # inclusive: walls with a gap, where straight-line distance misleads dispatch.
     walls: tuple[tuple[Cell, Cell], ...] = ()
+    # Ground control's --join-cells and --cells-per-vehicle (``fireline drill`` passes the
+    # sensors' heat radius and what the pump covers, ``cells_per_pump``).
+    join_cells: int = 1
+    cells_per_vehicle: int = 20
 
     @property
     def check_s(self) -> float:
@@ -351,6 +355,8 @@ async def _run(
             state_file=str(run_dir / "gcs-state.json"),
             extinguish_s=drill.pumping_s,
             check_s=drill.check_s,
+            join_cells=drill.join_cells,
+            cells_per_vehicle=drill.cells_per_vehicle,
         )
         ready: asyncio.Future[GroundControl] = asyncio.get_running_loop().create_future()
         gcs_task = asyncio.create_task(

@@ -103,6 +103,9 @@ REPLAN_AHEAD_CELLS = 25
 # A vehicle's state whose link, mode, mission progress and assignment are unchanged goes out at
 # most this often (seconds): its position alone changes with every telemetry message.
 VEHICLE_PUBLISH_S = 0.2
+# The state file is written at once when an assignment changes, otherwise at most this often
+# (seconds): see GroundControl._save_soon.
+SAVE_EVERY_S = 1.0
 VERBS = ("status", "incidents", "vehicles", "dispatch", "recall", "hold", "resume", "replan",
          "planner")  # fmt: skip
 
@@ -348,6 +351,9 @@ class GroundControl:
         self._last_ack_s = -math.inf
         self._publish_timer = False
         self._last_incidents_bytes = 0
+        self._saved_s = -math.inf
+        self._saved_key: tuple[Any, ...] = ()
+        self._save_timer = False
         self._wake = asyncio.Event()
         # Alerts wait here, taken all at once by the intake loop (see gcs._alerts.AlertInbox).
         self.inbox = AlertInbox()
@@ -368,6 +374,9 @@ class GroundControl:
         # (_intake_loop); set by each round once its assignments are made.
         self._urgent = False
         self._assigned = asyncio.Event()
+        # A new fire was filed since the decision round last looked at the waiting fires: the
+        # round decides it before its other work (extra places, replanning).
+        self._new_fire = False
 
     # -- the process -----------------------------------------------------------------------
 
@@ -396,6 +405,7 @@ class GroundControl:
 
         async with AsyncExitStack() as stack:
             self._stopped = False
+            stack.callback(self._save)  # the latest state, however recent the last write
             stack.callback(setattr, self, "_stopped", True)  # no late timer puts after this
             sub = self.session.declare_subscriber(key(self.site, "wsan/alerts/**"), on_sample)
             stack.callback(sub.undeclare)
@@ -512,6 +522,8 @@ class GroundControl:
                         self._reacknowledge()
                     continue
                 self._file(result, received_perf)
+                if self._urgent and not self.auto_held:
+                    break  # a new fire: its decision before the rest of the slice
             if self._urgent:
                 # A fire that waits for a vehicle: its decision goes before the rest of the
                 # burst.
@@ -562,7 +574,7 @@ class GroundControl:
         for other in added.absorbed:
             self._release_absorbed(other, incident)
         if added.created:
-            self._urgent = True
+            self._urgent = self._new_fire = True
             self._received_perf[incident.id] = received_perf
             self._filed_perf[incident.id] = time.perf_counter_ns()
             self._need_perf[incident.id] = received_perf
@@ -622,7 +634,7 @@ class GroundControl:
                 log.error("decision round failed: %s", exc)
             if self._book_dirty:
                 self._publish_incidents()
-                self._save()
+                self._save_soon()
 
     def _fighting(self, sysid: int) -> str | None:
         t = self.vehicles.get(sysid)
@@ -728,6 +740,11 @@ class GroundControl:
         if self._dispatch_dirty and not self.auto_held:
             self._dispatch_dirty = False
             await self._assign()
+            while self._new_fire and not self.auto_held:  # filed while the round planned
+                self._new_fire = False
+                waiting = self._waiting()
+                if waiting:
+                    await self._decide(waiting, [])
         self._assigned.set()
         if self._world_dirty:
             self._world_dirty = False
@@ -839,6 +856,7 @@ class GroundControl:
         before extra ones anyway; asked at once, a new fire's upload waited for the planning of
         every extra place as well (at forest scale up to half the round).
         """
+        self._new_fire = False
         waiting = self._waiting()
         if waiting:
             await self._decide(waiting, [])
@@ -1225,7 +1243,12 @@ class GroundControl:
         passable = self.fire_map.passable()  # what is blocked: all a cut looks at
         burning = self.fire_map.burning
         replanned = []
-        for sysid, t in self.vehicles.items():
+        for sysid, t in list(self.vehicles.items()):
+            if self._new_fire and not force and not self.auto_held:
+                # A new fire waits for its decision: the rest is checked in the next round.
+                self._world_dirty = True
+                self._wake.set()
+                break
             if t.mission is None or t.incident is None:
                 continue
             incident = self.book.get(t.incident)
@@ -1585,9 +1608,42 @@ class GroundControl:
             t.publish_due = False
             self._publish_vehicle(sysid)  # the latest state, or later if one went out since
 
+    def _save_soon(self) -> None:
+        """Write the state file now when an assignment changed (what a restart must follow),
+        otherwise at most every :data:`SAVE_EVERY_S` (a timer writes the latest).
+
+        At forest scale every alert slice changes the book, and each write of 20,000 cells
+        took 16-21 ms of the loop: a new fire's alert filed meanwhile waited that long."""
+        if self.config.state_file is None:
+            return
+        loop = asyncio.get_running_loop()
+        key_ = self._save_key()
+        if key_ != self._saved_key or loop.time() - self._saved_s >= SAVE_EVERY_S:
+            self._save()
+        elif not self._save_timer:
+            self._save_timer = True
+            loop.call_later(self._saved_s + SAVE_EVERY_S - loop.time(), self._save_due)
+
+    def _save_key(self) -> tuple[Any, ...]:
+        # What a restart acts on: who flies which mission to which fire, in which state.
+        return (
+            self.auto_held,
+            len(self.obstacles),
+            tuple((s, t.incident, id(t.mission)) for s, t in self.vehicles.items()),
+            tuple((i.id, i.state, i.vehicles) for i in self.book.live()),
+        )
+
+    def _save_due(self) -> None:
+        self._save_timer = False
+        if not self._stopped:
+            self._save()
+
     def _save(self) -> None:
         if self.config.state_file is None:
             return
+        with contextlib.suppress(RuntimeError):  # no loop: a final write at stop
+            self._saved_s = asyncio.get_running_loop().time()
+        self._saved_key = self._save_key()
         save_state(
             self.config.state_file,
             SavedState(
