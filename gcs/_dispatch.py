@@ -483,6 +483,10 @@ def region(grid: Grid, start: Cell, *, limit: int | None = None) -> set[Cell] | 
     """
     if not grid.is_free(start):
         return set()
+    if limit is not None:
+        settled, found = _region_in_window(grid, start, limit)
+        if settled:
+            return found
     blocked = grid.blocked
     seen = {start}
     todo = deque([start])
@@ -496,6 +500,40 @@ def region(grid: Grid, start: Cell, *, limit: int | None = None) -> set[Cell] | 
                     return None
                 todo.append((nx, ny))
     return seen
+
+
+# How far around the start a bounded :func:`region` labels the map first (cells).
+_WINDOW = 32
+
+
+def _region_in_window(grid: Grid, start: Cell, limit: int) -> tuple[bool, set[Cell] | None]:
+    """:func:`region` with a ``limit``, settled by labelling the window of ``_WINDOW`` cells
+    around ``start`` (a C pass over a few thousand cells; the Python flood of 513 cells took
+    2 ms, three times per vehicle and fire at forest scale). Settled with None when the
+    start's component in the window already has more than ``limit`` cells, with the component
+    when it touches no side of the window inside the map (then it is the whole region); not
+    settled when only the flood can tell (it leaves the window with ``limit`` cells or fewer in
+    it)."""
+    x, y = start
+    x0, x1 = max(0, x - _WINDOW), min(grid.width, x + _WINDOW + 1)
+    y0, y1 = max(0, y - _WINDOW), min(grid.height, y + _WINDOW + 1)
+    labels, _count = ndimage.label(~grid.blocked[y0:y1, x0:x1])  # 4-connected
+    mine = labels == labels[y - y0, x - x0]
+    if int(mine.sum()) > limit:
+        return True, None
+    sides = []
+    if x0 > 0:
+        sides.append(mine[:, 0])
+    if x1 < grid.width:
+        sides.append(mine[:, -1])
+    if y0 > 0:
+        sides.append(mine[0, :])
+    if y1 < grid.height:
+        sides.append(mine[-1, :])
+    if any(side.any() for side in sides):
+        return False, None
+    ys, xs = np.nonzero(mine)
+    return True, set(zip((xs + x0).tolist(), (ys + y0).tolist(), strict=True))
 
 
 # A region of at most this many cells is a pocket: flooding it costs a few milliseconds, far

@@ -13,7 +13,7 @@ import pytest
 
 from gcs._alerts import Alert
 from gcs._app import GcsConfig, GroundControl, _Tracked, aim_cell
-from gcs._dispatch import FireMap, dispatch, ring_array
+from gcs._dispatch import FireMap, dispatch, region, ring_array
 from planners import Georef, Grid, Path
 from tests.gcs._gcscore_rover import FakeRover
 
@@ -115,3 +115,19 @@ def test_a_new_fire_starts_its_upload_before_the_extra_places_are_planned() -> N
                     t.task.cancel()
 
     asyncio.run(scenario())
+
+
+def test_a_bounded_region_is_the_flood_s_answer() -> None:
+    # Seeded random maps from open to nearly walled, starts anywhere: the windowed labelling
+    # and the flood agree (the window is 65 x 65 cells; these maps are larger, and their
+    # pockets both small and past the limit).
+    rng = np.random.default_rng(12)
+    for density in (0.2, 0.4, 0.5, 0.6):
+        grid = Grid(occupied=rng.random((90, 140)) < density)
+        for _ in range(40):
+            start = (int(rng.integers(0, 140)), int(rng.integers(0, 90)))
+            whole = region(grid, start)
+            assert whole is not None
+            for limit in (1, 30, 512):
+                expected = whole if len(whole) <= limit else None
+                assert region(grid, start, limit=limit) == expected, (density, start, limit)
