@@ -15,6 +15,7 @@ if _TYPE_CHECKING:
         DecisionTiming,
         GcsConfig,
         GroundControl,
+        MissionAccepted,
         VehicleFactory,
         run_ground_control,
     )
@@ -81,6 +82,7 @@ _WHERE = {
     "IncidentStateError": "gcs._errors",
     "ItemReached": "gcs._vehicle",
     "LinkError": "gcs._errors",
+    "MissionAccepted": "gcs._app",
     "MissionBuilder": "gcs._fire_mission",
     "MissionTransferError": "gcs._errors",
     "NoApproach": "gcs._dispatch",
@@ -132,6 +134,7 @@ __all__ = [
     "IncidentStateError",
     "ItemReached",
     "LinkError",
+    "MissionAccepted",
     "MissionBuilder",
     "MissionTransferError",
     "NoApproach",
