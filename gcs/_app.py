@@ -984,15 +984,17 @@ class GroundControl:
         next to the fire, and the nearest of its cells is then one of its eight neighbours
         (the full scan of a 20,000-cell fire took 3 ms a mission)."""
         x, y = path.goal
-        near = [
-            (x + dx, y + dy)
-            for dx in (-1, 0, 1)
-            for dy in (-1, 0, 1)
-            if (dx or dy) and (at := self.book.at((x + dx, y + dy))) is not None
-            and at.id == incident.id
-            # the book indexes suspect cells too: rare, and then looked up in the cells
-            and (not incident.suspect or (x + dx, y + dy) in incident.cells)
-        ]  # fmt: skip
+
+        def burns(cell: Cell) -> bool:
+            at = self.book.at(cell)
+            # The book indexes suspect cells too: rare, and then looked up in the cells.
+            return (at is not None and at.id == incident.id
+                    and (not incident.suspect or cell in incident.cells))  # fmt: skip
+
+        if burns(path.goal):  # it caught fire since it was planned
+            return path.goal
+        near = [(x + dx, y + dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)
+                if (dx or dy) and burns((x + dx, y + dy))]  # fmt: skip
         return min(near) if near else aim_cell(incident, path)
 
     def _start_mission(

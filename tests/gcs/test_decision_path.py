@@ -83,9 +83,11 @@ def test_the_aim_cell_looked_up_around_the_approach_cell_is_the_scanned_one() ->
         gcs._file(_alert(cell, seq), 0)
     incidents = gcs.book.live()
     assert len(incidents) > 1  # a goal can be next to another fire's cells as well
-    free = [c for c in ((x, y) for x in range(20) for y in range(12)) if c not in cells]
+    # Every cell as the path's end: free ones (the planned case) and burning ones (a cell that
+    # caught fire after it was planned: the pump aims at it).
+    everywhere = [(x, y) for x in range(20) for y in range(12)]
     for incident in incidents:
-        for goal in free:
+        for goal in everywhere:
             path = Path(cells=(goal,), cost=0.0, length_m=0.0, hops=0, expanded=0,
                         planner="test")  # fmt: skip
             assert gcs._aim(incident, path) == aim_cell(incident, path), (incident.id, goal)
