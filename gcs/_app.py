@@ -42,6 +42,7 @@ from gcs._alerts import (
 from gcs._dispatch import (
     NEAR_FIRE_COST,
     AssignmentRule,
+    Busy,
     FireMap,
     NoApproach,
     approach_or_reason,
@@ -102,6 +103,9 @@ REPLAN_AHEAD_CELLS = 25
 # A vehicle's state whose link, mode, mission progress and assignment are unchanged goes out at
 # most this often (seconds): its position alone changes with every telemetry message.
 VEHICLE_PUBLISH_S = 0.2
+# The state file is written at once when an assignment changes, otherwise at most this often
+# (seconds): see GroundControl._save_soon.
+SAVE_EVERY_S = 1.0
 VERBS = ("status", "incidents", "vehicles", "dispatch", "recall", "hold", "resume", "replan",
          "planner")  # fmt: skip
 
@@ -166,7 +170,9 @@ class DecisionTiming:
     ``ready_perf_ns`` is when this decision could first be taken: the later of the moment the
     fire last came to need a(nother) vehicle (its first alert, the alert that grew it past its
     vehicles or found it still burning, a vehicle leaving it) and the moment the vehicle sent
-    last became free. ``first`` marks an incident's first dispatch.
+    last became free. ``first`` marks an incident's first dispatch; ``repointed_from`` the fire
+    a re-pointed vehicle left for this one (initial attack: it was busy there, not free, and
+    ``ready_perf_ns`` counts from when its mission there started, if later than the need).
     """
 
     incident: str
@@ -176,6 +182,36 @@ class DecisionTiming:
     plan_s: float
     ready_perf_ns: int = 0
     first: bool = True
+    repointed_from: str | None = None
+    # The decision path stage by stage (perf ns; 0 when not known): the incident's first alert
+    # filed in the book, the decision round began (``_assign``), planning handed to the
+    # planning thread, its decision back on the loop, the mission built.
+    filed_perf_ns: int = 0
+    round_perf_ns: int = 0
+    handed_perf_ns: int = 0
+    planned_perf_ns: int = 0
+    built_perf_ns: int = 0
+
+    def stages_ms(self) -> dict[str, float]:
+        """The stages of a first dispatch, in ms: ``intake`` (received to filed), ``wait``
+        (filed, or ready if later, to the round), ``prepare`` (the round's work on the loop
+        before planning), ``plan`` (handed to the thread until back on the loop; ``plan_s`` is
+        the thread's own part), ``build`` (the mission), ``start`` (built to upload start).
+        Empty when a stamp is missing."""
+        stamps = (self.received_perf_ns, self.filed_perf_ns, self.round_perf_ns,
+                  self.handed_perf_ns, self.planned_perf_ns, self.built_perf_ns,
+                  self.upload_started_perf_ns)  # fmt: skip
+        if not all(stamps):
+            return {}
+        received, filed, began, handed, planned, built, started = stamps
+        return {
+            "intake": (filed - received) / 1e6,
+            "wait": (began - max(filed, self.ready_perf_ns)) / 1e6,
+            "prepare": (handed - began) / 1e6,
+            "plan": (planned - handed) / 1e6,
+            "build": (built - planned) / 1e6,
+            "start": (started - built) / 1e6,
+        }
 
     @property
     def latency_s(self) -> float:
@@ -187,6 +223,17 @@ class DecisionTiming:
         """Ground control's own time: from when the decision could be taken."""
         began = max(self.ready_perf_ns, self.received_perf_ns)
         return (self.upload_started_perf_ns - began) / 1e9
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MissionAccepted:
+    """A vehicle accepted a fire mission (its MISSION_ACK): ``accepted_perf_ns`` against the
+    :class:`DecisionTiming` of the same incident and vehicle gives alert to mission accepted."""
+
+    incident: str
+    sysid: int
+    items: int
+    accepted_perf_ns: int
 
 
 @dataclass(slots=True)
@@ -225,6 +272,11 @@ class _Tracked:
     published_s: float = -math.inf
     # When it last became free of a fire (perf ns; 0: free from the start).
     idle_perf_ns: int = 0
+    # When its current mission started (perf ns): from then it may be re-pointed.
+    started_perf_ns: int = 0
+    # It was re-pointed to its fire and has not pumped since: not re-pointed again
+    # (gcs._dispatch.Busy).
+    repointed: bool = False
     published_key: tuple[Any, ...] = ()
     publish_due: bool = False
 
@@ -275,9 +327,11 @@ class GroundControl:
         self.vehicles: dict[int, _Tracked] = {}
         # The latest dispatches, timed (bounded: a drill of hours must not grow without end).
         self.timings: deque[DecisionTiming] = deque(maxlen=10_000)
+        self.acceptances: deque[MissionAccepted] = deque(maxlen=10_000)
         self.auto_held = False
         self.started_s = 0.0
         self._received_perf: dict[str, int] = {}
+        self._filed_perf: dict[str, int] = {}  # incident -> its first alert filed (perf ns)
         # incident -> when it last came to need a(nother) vehicle (perf ns; DecisionTiming)
         self._need_perf: dict[str, int] = {}
         self._open: set[str] = set()  # incidents fought that take another vehicle
@@ -297,6 +351,9 @@ class GroundControl:
         self._last_ack_s = -math.inf
         self._publish_timer = False
         self._last_incidents_bytes = 0
+        self._saved_s = -math.inf
+        self._saved_key: tuple[Any, ...] = ()
+        self._save_timer = False
         self._wake = asyncio.Event()
         # Alerts wait here, taken all at once by the intake loop (see gcs._alerts.AlertInbox).
         self.inbox = AlertInbox()
@@ -310,11 +367,16 @@ class GroundControl:
         self.decision_lock = asyncio.Lock()
         self.fire_map = FireMap(self.grid, near_fire_cost=config.near_fire_cost)
         self._fire_map_seen: tuple[int, int] = (-1, -1)
+        # The last round that could offer only busy vehicles (see _assign).
+        self._repoint_seen: tuple[Any, ...] = ()
         self._stopped = True
         # A new fire was filed: the intake waits for the decision round that answers it
         # (_intake_loop); set by each round once its assignments are made.
         self._urgent = False
         self._assigned = asyncio.Event()
+        # A new fire was filed since the decision round last looked at the waiting fires: the
+        # round decides it before its other work (extra places, replanning).
+        self._new_fire = False
 
     # -- the process -----------------------------------------------------------------------
 
@@ -343,6 +405,7 @@ class GroundControl:
 
         async with AsyncExitStack() as stack:
             self._stopped = False
+            stack.callback(self._save)  # the latest state, however recent the last write
             stack.callback(setattr, self, "_stopped", True)  # no late timer puts after this
             sub = self.session.declare_subscriber(key(self.site, "wsan/alerts/**"), on_sample)
             stack.callback(sub.undeclare)
@@ -350,6 +413,9 @@ class GroundControl:
             stack.callback(queryable.undeclare)
             # Alerts wait in the inbox meanwhile; the first fire must not pay the load.
             warm_up(self.planner)
+            # Nor the planning map's first build (the escape grid's costs checked, the uniform
+            # and passable grids): 35-45 ms at a million cells, once.
+            self.warm_map()
             async with asyncio.TaskGroup() as tg:
                 self._tg = tg
                 tg.create_task(self._intake_loop())
@@ -375,6 +441,14 @@ class GroundControl:
                     self.planner,
                 )
                 await self._decide_loop()
+
+    def warm_map(self) -> None:
+        """Build the planning map's grids for the map as it is now (they are kept until the
+        fire changes, and the escape grid until an obstacle is reported)."""
+        self._sync_fire_map()
+        self.fire_map.escape()
+        self.fire_map.uniform()
+        self.fire_map.passable()
 
     async def _vehicle_link(
         self, connection: str, factory: VehicleFactory, first: asyncio.Event
@@ -448,6 +522,8 @@ class GroundControl:
                         self._reacknowledge()
                     continue
                 self._file(result, received_perf)
+                if self._urgent and not self.auto_held:
+                    break  # a new fire: its decision before the rest of the slice
             if self._urgent:
                 # A fire that waits for a vehicle: its decision goes before the rest of the
                 # burst.
@@ -498,8 +574,9 @@ class GroundControl:
         for other in added.absorbed:
             self._release_absorbed(other, incident)
         if added.created:
-            self._urgent = True
+            self._urgent = self._new_fire = True
             self._received_perf[incident.id] = received_perf
+            self._filed_perf[incident.id] = time.perf_counter_ns()
             self._need_perf[incident.id] = received_perf
             log.info("incident %s: fire at %d,%d", incident.id, *alert.cell)
         elif incident.state is S.UNREACHABLE:
@@ -526,6 +603,7 @@ class GroundControl:
 
     def _release_absorbed(self, other: Incident, into: Incident) -> None:
         self._received_perf.setdefault(into.id, self._received_perf.pop(other.id, 0))
+        self._filed_perf.setdefault(into.id, self._filed_perf.pop(other.id, 0))
         self._need_perf.setdefault(into.id, self._need_perf.pop(other.id, 0))
         if other.vehicle is not None and other.vehicle != into.vehicle:
             t = self.vehicles.get(other.vehicle)
@@ -556,7 +634,7 @@ class GroundControl:
                 log.error("decision round failed: %s", exc)
             if self._book_dirty:
                 self._publish_incidents()
-                self._save()
+                self._save_soon()
 
     def _fighting(self, sysid: int) -> str | None:
         t = self.vehicles.get(sysid)
@@ -584,7 +662,7 @@ class GroundControl:
                 checking_since_ns=None,
             )
             for table in (self._refused, self._failed, self._unreachable_gen, self._received_perf,
-                          self._pumped, self._need_perf):  # fmt: skip
+                          self._pumped, self._need_perf, self._filed_perf):  # fmt: skip
                 table.pop(incident.id, None)
             self._open.discard(incident.id)
             self._dispatched.discard(incident.id)
@@ -662,6 +740,11 @@ class GroundControl:
         if self._dispatch_dirty and not self.auto_held:
             self._dispatch_dirty = False
             await self._assign()
+            while self._new_fire and not self.auto_held:  # filed while the round planned
+                self._new_fire = False
+                waiting = self._waiting()
+                if waiting:
+                    await self._decide(waiting, [])
         self._assigned.set()
         if self._world_dirty:
             self._world_dirty = False
@@ -740,11 +823,64 @@ class GroundControl:
                     t.task.cancel()
                 self._free(sysid, needs_home=True)
 
+    def _busy(self) -> dict[int, Busy]:
+        """The vehicles on their way to a fire that could be sent elsewhere instead: mission
+        uploaded and started, not arrived (pumping), link up, not held or recalled."""
+        out = {}
+        for sysid in sorted(self.vehicles):
+            t = self.vehicles[sysid]
+            cell = self.vehicle_cell(sysid)
+            incident = None if t.incident is None else self.book.get(t.incident)
+            if (
+                incident is not None
+                and incident.state in WITH_VEHICLE
+                and sysid in incident.vehicles
+                and t.mission is not None
+                and t.started
+                and t.task is None
+                and not (t.arrived or t.held or t.recalled)
+                and t.state.link == "ok"
+                and cell is not None
+                and self.grid.in_bounds(cell)
+            ):
+                out[sysid] = Busy(incident=incident.id, cell=cell, repointed=t.repointed)
+        return out
+
     async def _assign(self) -> None:
+        """Decide the fires that wait for a vehicle, then the open places of fires fought.
+
+        Two questions to the rule, one after the other: first the waiting fires alone (each
+        one place; an idle vehicle or, failing that, a re-pointed one), whose missions start
+        before the second, the open places of the fires being fought (those just sent a first
+        vehicle included) for the idle vehicles left. The default rule fills first vehicles
+        before extra ones anyway; asked at once, a new fire's upload waited for the planning of
+        every extra place as well (at forest scale up to half the round).
+        """
+        self._new_fire = False
         waiting = self._waiting()
+        if waiting:
+            await self._decide(waiting, [])
         joinable = self._joinable()
+        if joinable:
+            await self._decide([], joinable)
+
+    async def _decide(self, waiting: list[Incident], joinable: list[Incident]) -> None:
+        began = time.perf_counter_ns()
         idle = {s: self.vehicle_cell(s) for s in sorted(self.vehicles) if self._available(s)}
-        if not (waiting or joinable) or not idle:
+        # Initial attack: a fire nobody fights may take a vehicle from another fire
+        # (gcs._dispatch.nearest_by_path_cost); the rule says which, the app only who could.
+        busy = self._busy() if waiting else {}
+        crews = {i.id: len(i.vehicles) for i in self.book.live() if i.vehicles}
+        if waiting and not idle:
+            # Offered only busy vehicles, the same fires and vehicles as a round that moved
+            # none: the answer would be the same (no loop of plans while every fire has one).
+            seen = (self._generation, tuple((i.id, len(i.cells)) for i in waiting),
+                    tuple((v, b.incident, b.repointed) for v, b in busy.items()),
+                    tuple(sorted(crews.items())))  # fmt: skip
+            if seen == self._repoint_seen:
+                busy = {}
+            self._repoint_seen = seen
+        if not (waiting or joinable) or not (idle or busy):
             return
         self._sync_fire_map()
         # The costs are built on the planning thread, and only if a pair needs them: most are
@@ -752,7 +888,9 @@ class GroundControl:
         grid = self.fire_map.grid_later()
         fires = sorted(waiting + joinable, key=lambda i: (i.first_seen_ns, int(i.id[1:])))
         cells = {i.id: i.cells for i in fires}
-        slots = {i.id: self.wanted(i) - len(i.vehicles) for i in fires}
+        # A waiting fire's first place now; its others with the fires being fought.
+        slots = {i.id: 1 for i in waiting}
+        slots |= {i.id: self.wanted(i) - len(i.vehicles) for i in joinable}
         held = {i.id: self.held_cells(i) for i in joinable}
         # A vehicle that failed an incident is not offered it again: it would fail again.
         exclude = {(v, i) for i, vs in self._refused.items() for v in vs}
@@ -761,6 +899,7 @@ class GroundControl:
         later = {(v, i) for i, vs in self._failed.items() for v in vs}
         escape = self._escape_grid()
         vehicles = {s: c for s, c in idle.items() if c is not None}
+        handed = time.perf_counter_ns()
         decision = await asyncio.to_thread(
             dispatch,
             grid,
@@ -776,19 +915,28 @@ class GroundControl:
             spacing=self.spacing(),
             uniform=self.fire_map.uniform(),
             passable=self.fire_map.passable(),
+            busy=busy,
+            crews=crews,
         )
+        stages = (began, handed, time.perf_counter_ns())
         for a, path in decision.assignments:
             incident = self.book.get(a.incident)
             if (
                 incident is None
                 or not self._still_open(incident, a.apart_from)
-                or not self._available(a.sysid)
+                or not (
+                    self._available(a.sysid)
+                    if a.repointed_from is None
+                    else self._may_repoint(a.sysid, a.repointed_from)
+                )
                 or a.sysid in self._refused.get(a.incident, set())
                 or a.sysid in self._failed.get(a.incident, {})
             ):
                 self._dispatch_dirty = True  # the world moved while we planned: decide again
+                self._repoint_seen = ()
                 continue
-            self._start_mission(a.sysid, incident, path, decision.plan_s)
+            self._start_mission(a.sysid, incident, path, decision.plan_s,
+                                repointed_from=a.repointed_from, stages=stages)  # fmt: skip
         for incident_id, reason in decision.unreachable.items():
             incident = self.book.get(incident_id)
             if incident is None or incident.state not in (S.NEW, S.UNREACHABLE):
@@ -801,6 +949,17 @@ class GroundControl:
             self._book_dirty = True
             log.warning("incident %s unreachable: %s", incident_id, reason)
 
+    def _may_repoint(self, sysid: int, source: str) -> bool:
+        """Is ``sysid`` still busy on ``source``, and does ``source`` keep another vehicle?"""
+        busy = self._busy().get(sysid)
+        fire = self.book.get(source)
+        return (
+            busy is not None
+            and busy.incident == source
+            and fire is not None
+            and len(fire.vehicles) >= 2
+        )
+
     def _still_open(self, incident: Incident, apart_from: tuple[Cell, ...]) -> bool:
         """Does the decision to send a vehicle to ``incident``, planned clear of
         ``apart_from``, still hold now that the round's earlier assignments are made?"""
@@ -812,18 +971,57 @@ class GroundControl:
         """The builder's mission, or None (logged, the pair not offered again) when it refuses
         the path: a builder is another package's code and must not stop ground control."""
         try:
-            return self.builder(self.grid, path, aim_cell(incident, path), self.config.extinguish_s)
+            return self.builder(self.grid, path, self._aim(incident, path),
+                                self.config.extinguish_s)  # fmt: skip
         except (MissionError, ValueError) as exc:
             log.error("no mission for vehicle %d to %s: %s", sysid, incident.id, exc)
             self._refused.setdefault(incident.id, set()).add(sysid)
             self._dispatch_dirty = True
             return None
 
-    def _start_mission(self, sysid: int, incident: Incident, path: Path, plan_s: float) -> bool:
+    def _aim(self, incident: Incident, path: Path) -> Cell:
+        """:func:`aim_cell`, looked up around the path's end first: a planned approach cell is
+        next to the fire, and the nearest of its cells is then one of its eight neighbours
+        (the full scan of a 20,000-cell fire took 3 ms a mission)."""
+        x, y = path.goal
+
+        def burns(cell: Cell) -> bool:
+            at = self.book.at(cell)
+            # The book indexes suspect cells too: rare, and then looked up in the cells.
+            return (at is not None and at.id == incident.id
+                    and (not incident.suspect or cell in incident.cells))  # fmt: skip
+
+        if burns(path.goal):  # it caught fire since it was planned
+            return path.goal
+        near = [(x + dx, y + dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)
+                if (dx or dy) and burns((x + dx, y + dy))]  # fmt: skip
+        return min(near) if near else aim_cell(incident, path)
+
+    def _start_mission(
+        self,
+        sysid: int,
+        incident: Incident,
+        path: Path,
+        plan_s: float,
+        *,
+        repointed_from: str | None = None,
+        stages: tuple[int, int, int] = (0, 0, 0),
+    ) -> bool:
         t = self.vehicles[sysid]
         mission = self._build(sysid, incident, path)
         if mission is None:
             return False
+        built = time.perf_counter_ns()
+        ready_perf_ns = max(self._need_perf.get(incident.id, 0), t.idle_perf_ns)
+        if repointed_from is not None:
+            # Initial attack: it leaves a fire that keeps its other vehicles (and may take
+            # another later); the new mission replaces the old one while it drives.
+            ready_perf_ns = max(self._need_perf.get(incident.id, 0), t.started_perf_ns)
+            log.info("vehicle %d re-pointed from %s to %s, which had no vehicle", sysid,
+                     repointed_from, incident.id)  # fmt: skip
+            self.leave(repointed_from, sysid, reason=f"vehicle {sysid} re-pointed to {incident.id}")
+            t.repointed = True
+            incident = self.book.get(incident.id) or incident
         t.incident, t.mission, t.needs_home, t.started = incident.id, mission, False, False
         t.arrived = t.seq_fresh = False
         if not incident.vehicles:
@@ -839,15 +1037,22 @@ class GroundControl:
                 received_perf_ns=self._received_perf.get(incident.id, 0),
                 upload_started_perf_ns=time.perf_counter_ns(),
                 plan_s=plan_s,
-                ready_perf_ns=max(self._need_perf.get(incident.id, 0), t.idle_perf_ns),
+                ready_perf_ns=ready_perf_ns,
                 first=incident.id not in self._dispatched,
+                repointed_from=repointed_from,
+                filed_perf_ns=self._filed_perf.get(incident.id, 0),
+                round_perf_ns=stages[0],
+                handed_perf_ns=stages[1],
+                planned_perf_ns=stages[2],
+                built_perf_ns=built,
             )
         )
         self._dispatched.add(incident.id)
         log.info("incident %s -> vehicle %d (%d cells, cost %.1f; %d vehicle(s) on it)",
                  incident.id, sysid, len(path.cells), path.cost,
                  len(incident.vehicles) + 1)  # fmt: skip
-        self._spawn(sysid, self._fly(sysid, incident.id, mission, replace=False))
+        replace = repointed_from is not None
+        self._spawn(sysid, self._fly(sysid, incident.id, mission, replace=replace))
         return True
 
     def _refuse(self, incident_id: str, sysid: int, *, passing: bool) -> None:
@@ -900,6 +1105,10 @@ class GroundControl:
         try:
             async with asyncio.timeout(self.config.command_timeout_s + self.config.arm_deadline_s):
                 await _upload_retrying(control, list(mission.items))
+                accepted = MissionAccepted(incident=incident_id, sysid=sysid,
+                                           items=len(mission.items),
+                                           accepted_perf_ns=time.perf_counter_ns())  # fmt: skip
+                self.acceptances.append(accepted)
                 if t.incident != incident_id:
                     return
                 self.book.update(incident_id, accepted_ns=self.clock_ns())
@@ -913,6 +1122,7 @@ class GroundControl:
                     await control.start_mission()
                 if t.mission is mission:
                     t.started = True
+                    t.started_perf_ns = time.perf_counter_ns()
         except (GcsError, TimeoutError) as exc:
             reason = f"vehicle {sysid} failed the mission: {exc or 'timed out'}"
             log.warning("incident %s: %s", incident_id, reason)
@@ -1003,7 +1213,7 @@ class GroundControl:
 
     def _free(self, sysid: int, *, needs_home: bool) -> None:
         t = self.vehicles[sysid]
-        t.incident, t.mission, t.arrived = None, None, False
+        t.incident, t.mission, t.arrived, t.repointed = None, None, False, False
         t.needs_home = needs_home
         t.idle_perf_ns = time.perf_counter_ns()
         self._generation += 1  # a vehicle somewhere new: unreachable fires get another look
@@ -1035,7 +1245,12 @@ class GroundControl:
         passable = self.fire_map.passable()  # what is blocked: all a cut looks at
         burning = self.fire_map.burning
         replanned = []
-        for sysid, t in self.vehicles.items():
+        for sysid, t in list(self.vehicles.items()):
+            if self._new_fire and not force and not self.auto_held:
+                # A new fire waits for its decision: the rest is checked in the next round.
+                self._world_dirty = True
+                self._wake.set()
+                break
             if t.mission is None or t.incident is None:
                 continue
             incident = self.book.get(t.incident)
@@ -1165,6 +1380,7 @@ class GroundControl:
         """Vehicle ``sysid`` reached its approach cell of ``incident``: on its record, and the
         fire is being put out (if it was not already, by another vehicle)."""
         self.vehicles[sysid].arrived = True
+        self.vehicles[sysid].repointed = False
         if incident.state is S.ASSIGNED:
             incident = self.book.move(incident.id, S.EN_ROUTE)
         if incident.state is S.EN_ROUTE:
@@ -1394,9 +1610,42 @@ class GroundControl:
             t.publish_due = False
             self._publish_vehicle(sysid)  # the latest state, or later if one went out since
 
+    def _save_soon(self) -> None:
+        """Write the state file now when an assignment changed (what a restart must follow),
+        otherwise at most every :data:`SAVE_EVERY_S` (a timer writes the latest).
+
+        At forest scale every alert slice changes the book, and each write of 20,000 cells
+        took 16-21 ms of the loop: a new fire's alert filed meanwhile waited that long."""
+        if self.config.state_file is None:
+            return
+        loop = asyncio.get_running_loop()
+        key_ = self._save_key()
+        if key_ != self._saved_key or loop.time() - self._saved_s >= SAVE_EVERY_S:
+            self._save()
+        elif not self._save_timer:
+            self._save_timer = True
+            loop.call_later(self._saved_s + SAVE_EVERY_S - loop.time(), self._save_due)
+
+    def _save_key(self) -> tuple[Any, ...]:
+        # What a restart acts on: who flies which mission to which fire, in which state.
+        return (
+            self.auto_held,
+            len(self.obstacles),
+            tuple((s, t.incident, id(t.mission)) for s, t in self.vehicles.items()),
+            tuple((i.id, i.state, i.vehicles) for i in self.book.live()),
+        )
+
+    def _save_due(self) -> None:
+        self._save_timer = False
+        if not self._stopped:
+            self._save()
+
     def _save(self) -> None:
         if self.config.state_file is None:
             return
+        with contextlib.suppress(RuntimeError):  # no loop: a final write at stop
+            self._saved_s = asyncio.get_running_loop().time()
+        self._saved_key = self._save_key()
         save_state(
             self.config.state_file,
             SavedState(
