@@ -28,7 +28,7 @@ import os
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -132,32 +132,40 @@ class LabResult:
 
 
 def straight_line(problem: DispatchProblem) -> tuple[Assignment, ...]:
-    """Greedy on straight-line distance, vehicle cell to the fire's nearest cell.
+    """Ground control's own rule with straight-line distance in place of planned path cost.
 
-    The peer of ground control's own rule (planned path cost): the same greedy order, but by
-    the crow's distance, ignoring walls and water. A pick the planner cannot reach falls to
-    the next pair.
+    The peer of ``nearest_by_path_cost``: the same passes (each fire's first vehicle, initial
+    attack, the extra places of large fires) and the same greedy order, but every pair keyed
+    by the crow's distance from the vehicle to the fire's nearest cell (to the approach cell
+    for an extra place), ignoring walls and water. Only the metric differs, so the outcome
+    benchmark compares the metric, not the passes. A pair the planner cannot reach still falls
+    to the next pair.
     """
-    pairs = sorted(
-        (
-            min(math.dist(problem.vehicle_cells[v], c) for c in problem.incident_cells[i]),
-            k,
-            v,
-            i,
+    cells = problem.vehicle_cells
+
+    def crow(sysid: int, incident: str) -> float:
+        return min(math.dist(cells[sysid], c) for c in problem.incident_cells[incident])
+
+    def cost(sysid: int, incident: str) -> float | None:
+        return None if problem.cost(sysid, incident) is None else crow(sysid, incident)
+
+    planned = problem.approach_to
+
+    def approach_to(
+        sysid: int, incident: str, apart: tuple[Cell, ...]
+    ) -> tuple[float, Cell] | None:
+        assert planned is not None
+        found = planned(sysid, incident, apart)
+        return None if found is None else (math.dist(cells[sysid], found[1]), found[1])
+
+    return nearest_by_path_cost(
+        replace(
+            problem,
+            cost=cost,
+            lower_bound=crow,
+            approach_to=None if planned is None else approach_to,
         )
-        for k, i in enumerate(problem.incidents)
-        for v in problem.vehicles
     )
-    taken_v: set[int] = set()
-    taken_i: set[str] = set()
-    out: list[Assignment] = []
-    for _, _, v, i in pairs:
-        if v in taken_v or i in taken_i or problem.cost(v, i) is None:
-            continue
-        taken_v.add(v)
-        taken_i.add(i)
-        out.append(Assignment(sysid=v, incident=i))
-    return tuple(out)
 
 
 RULES: dict[str, AssignmentRule] = {
