@@ -43,7 +43,7 @@ import math
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -828,20 +828,35 @@ def nearest_by_path_cost(problem: DispatchProblem) -> tuple[Assignment, ...]:
     unfought = [
         i for i in problem.incidents if not problem.held.get(i) and problem.slots.get(i, 1) >= 1
     ]
+    pairs = [(sysid, incident) for incident in unfought for sysid in problem.vehicles]
+    out = [Assignment(sysid=s, incident=i) for s, i in _cheapest_first(problem, pairs, age)]
+    taken_i = {a.incident for a in out}
+    if problem.busy:
+        out += _repoint(problem, [i for i in unfought if i not in taken_i], age)
+    if problem.approach_to is None:
+        return tuple(out)
+    return tuple(out) + _extra_vehicles(problem, out, age)
+
+
+def _cheapest_first(
+    problem: DispatchProblem,
+    pairs: Iterable[tuple[int, str]],
+    age: Mapping[str, int],
+    may_take: Callable[[int], bool] = lambda sysid: True,
+) -> Iterator[tuple[int, str]]:
+    """The greedy passes' loop: of ``pairs`` (vehicle, fire), take the cheapest by planned
+    cost, drop that vehicle's and that fire's other pairs, and repeat; lazily, as
+    :func:`nearest_by_path_cost` says. ``may_take`` is asked again before each pair is taken:
+    the caller may change its answer between two pairs."""
     # (key, age, sysid, exact, incident): an unplanned bound sorts before a planned cost of
     # the same key, so it is planned before that cost is trusted.
-    heap = [
-        (problem.lower_bound(sysid, incident), age[incident], sysid, False, incident)
-        for incident in unfought
-        for sysid in problem.vehicles
-    ]
+    heap = [(problem.lower_bound(s, i), age[i], s, False, i) for s, i in pairs]
     heapq.heapify(heap)
     taken_v: set[int] = set()
     taken_i: set[str] = set()
-    out: list[Assignment] = []
     while heap:
         key, a, sysid, exact, incident = heapq.heappop(heap)
-        if sysid in taken_v or incident in taken_i or math.isinf(key):
+        if sysid in taken_v or incident in taken_i or math.isinf(key) or not may_take(sysid):
             continue
         if not exact:
             cost = problem.cost(sysid, incident)
@@ -850,12 +865,7 @@ def nearest_by_path_cost(problem: DispatchProblem) -> tuple[Assignment, ...]:
             continue
         taken_v.add(sysid)
         taken_i.add(incident)
-        out.append(Assignment(sysid=sysid, incident=incident))
-    if problem.busy:
-        out += _repoint(problem, [i for i in unfought if i not in taken_i], age)
-    if problem.approach_to is None:
-        return tuple(out)
-    return tuple(out) + _extra_vehicles(problem, out, age)
+        yield sysid, incident
 
 
 def _repoint(
@@ -871,29 +881,11 @@ def _repoint(
         busy = problem.busy[sysid]
         return not busy.repointed and crews.get(busy.incident, 0) >= 2
 
-    heap = [
-        (problem.lower_bound(sysid, incident), age[incident], sysid, False, incident)
-        for incident in left
-        for sysid in sorted(problem.busy)
-        if spare(sysid)
-    ]
-    heapq.heapify(heap)
-    taken_v: set[int] = set()
-    taken_i: set[str] = set()
+    pairs = [(s, i) for i in left for s in sorted(problem.busy) if spare(s)]
     out: list[Assignment] = []
-    while heap:
-        key, a, sysid, exact, incident = heapq.heappop(heap)
-        if sysid in taken_v or incident in taken_i or math.isinf(key) or not spare(sysid):
-            continue
-        if not exact:
-            cost = problem.cost(sysid, incident)
-            if cost is not None:
-                heapq.heappush(heap, (cost, a, sysid, True, incident))
-            continue
+    for sysid, incident in _cheapest_first(problem, pairs, age, spare):
         source = problem.busy[sysid].incident
-        crews[source] -= 1
-        taken_v.add(sysid)
-        taken_i.add(incident)
+        crews[source] -= 1  # read by ``spare`` before the next pair is taken
         out.append(Assignment(sysid=sysid, incident=incident, repointed_from=source))
     return out
 
