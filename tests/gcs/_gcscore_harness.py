@@ -10,7 +10,7 @@ import asyncio
 import contextlib
 import json
 import time
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncIterator, Callable, Sequence
 from contextlib import asynccontextmanager
 from dataclasses import dataclass, field
 from typing import Any
@@ -18,9 +18,15 @@ from typing import Any
 from gcs._app import GcsConfig, GroundControl, run_ground_control
 from gcs._fire_mission import interim_fire_mission
 from logs import ZenohOptions, decode, free_tcp_endpoint, key, open_session
+from missions import Cmd, MissionItem
 from tests.gcs._gcscore_rover import FakeRover, factory_for
 
 SITE = "gcstest"
+
+
+def fire_missions(rover: FakeRover) -> list[list[MissionItem]]:
+    """The missions to a fire the rover was given (they end waiting there: NAV_LOITER_TIME)."""
+    return [u for _, u in rover.uploads if any(i.command == Cmd.NAV_LOITER_TIME for i in u)]
 
 
 def alert_payload(x: int, y: int, *, stamp_ns: int | None = None, seq: int = 0) -> bytes:
@@ -71,6 +77,16 @@ class Harness:
                 return value
             await asyncio.sleep(0.02)
         raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
+
+    async def file_fire(self, cells: Sequence[tuple[int, int]], incident_id: str = "F1") -> None:
+        """Alert every cell of one fire with decisions held, so that one decision sees it whole."""
+        await self.query("hold")
+        for x, y in cells:
+            self.alert(x, y)
+        await self.until(
+            lambda: (i := self.incident(incident_id)) and len(i["cells"]) == len(cells)
+        )
+        await self.query("resume")
 
     def incident(self, incident_id: str) -> dict[str, Any] | None:
         if not self.incidents:

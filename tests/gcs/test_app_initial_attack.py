@@ -8,7 +8,7 @@ import asyncio
 
 from missions import Cmd, MissionItem, latlon_to_cell
 from planners import Georef, Grid
-from tests.gcs._gcscore_harness import Harness, running_gcs
+from tests.gcs._gcscore_harness import Harness, fire_missions, running_gcs
 from tests.gcs._gcscore_rover import FakeRover
 
 GEO = Georef(origin_lat_deg=-35.36, origin_lon_deg=149.16, cell_size_m=4.0)
@@ -18,21 +18,13 @@ FIRE = [(x, y) for x in range(19, 22) for y in range(2, 5)]
 SECOND = (3, 6)  # a small fire near the west rover's base, lit once both have left
 
 
-def fire_missions(rover: FakeRover) -> list[list[MissionItem]]:
-    return [u for _, u in rover.uploads if any(i.command == Cmd.NAV_LOITER_TIME for i in u)]
-
-
 def goal_of(mission: list[MissionItem]) -> tuple[int, int]:
     wait = next(i for i in mission if i.command == Cmd.NAV_LOITER_TIME)
     return latlon_to_cell(GEO, wait.lat_deg, wait.lon_deg)
 
 
 async def _both_on_their_way(h: Harness) -> None:
-    await h.query("hold")  # every cell filed first, then one decision
-    for x, y in FIRE:
-        h.alert(x, y)
-    await h.until(lambda: (i := h.incident("F1")) and len(i["cells"]) == len(FIRE))
-    await h.query("resume")
+    await h.file_fire(FIRE)
     await h.until(lambda: all(h.gcs.vehicles[s].started for s in (1, 2)))
 
 

@@ -10,9 +10,9 @@ from pathlib import Path
 
 from gcs._incidents import Incident, IncidentState
 from gcs._state import SavedState, load_state, save_state
-from missions import Cmd, MissionItem, latlon_to_cell
+from missions import Cmd, latlon_to_cell
 from planners import Georef, Grid
-from tests.gcs._gcscore_harness import Harness, running_gcs
+from tests.gcs._gcscore_harness import fire_missions, running_gcs
 from tests.gcs._gcscore_rover import FakeRover
 
 GEO = Georef(origin_lat_deg=-35.36, origin_lon_deg=149.16, cell_size_m=4.0)
@@ -21,23 +21,10 @@ GRID = Grid.from_ascii("\n".join(["." * 40] * 7), georef=GEO)
 FIRE = [(x, y) for x in range(19, 22) for y in range(2, 5)]
 
 
-def fire_missions(rover: FakeRover) -> list[list[MissionItem]]:
-    """The missions to a fire the rover was given (they end waiting there: NAV_LOITER_TIME)."""
-    return [u for _, u in rover.uploads if any(i.command == Cmd.NAV_LOITER_TIME for i in u)]
-
-
 def goal_of(rover: FakeRover) -> tuple[int, int]:
     """The approach cell of the rover's last fire mission (where it waits)."""
     wait = next(i for i in fire_missions(rover)[-1] if i.command == Cmd.NAV_LOITER_TIME)
     return latlon_to_cell(GEO, wait.lat_deg, wait.lon_deg)
-
-
-async def _start_fire(h: Harness) -> None:
-    await h.query("hold")  # every cell filed first, then one decision
-    for x, y in FIRE:
-        h.alert(x, y)
-    await h.until(lambda: (i := h.incident("F1")) and len(i["cells"]) == len(FIRE))
-    await h.query("resume")
 
 
 def test_two_vehicles_fight_one_large_fire_and_both_pump() -> None:
@@ -46,7 +33,7 @@ def test_two_vehicles_fight_one_large_fire_and_both_pump() -> None:
         east = FakeRover(sysid=2, grid=GRID, cell=(39, 3), speedup=20.0)
         rovers = {"fake:1": west, "fake:2": east}
         async with running_gcs(rovers, GRID, extinguish_s=1.0, cells_per_vehicle=4) as h:
-            await _start_fire(h)
+            await h.file_fire(FIRE)
             both = await h.until(lambda: (i := h.incident("F1")) and len(i["vehicles"]) == 2 and i)
             assert sorted(both["vehicles"]) == [1, 2]
             await h.until(lambda: h.incident("F1")["state"] == "out", 30)
@@ -74,7 +61,7 @@ def test_a_small_fire_keeps_one_vehicle() -> None:
         east = FakeRover(sysid=2, grid=GRID, cell=(39, 3), speedup=20.0)
         rovers = {"fake:1": west, "fake:2": east}
         async with running_gcs(rovers, GRID, extinguish_s=1.0, cells_per_vehicle=20) as h:
-            await _start_fire(h)
+            await h.file_fire(FIRE)
             await h.until(lambda: h.incident("F1")["state"] == "out", 30)
             assert len(h.incident("F1")["fought_by"]) == 1
             assert [len(fire_missions(r)) for r in (west, east)].count(0) == 1
@@ -109,7 +96,7 @@ def test_a_restart_mid_fight_follows_both_vehicles_again(tmp_path: Path) -> None
                   "cells_per_vehicle": 4}  # fmt: skip
         try:
             async with running_gcs(rovers, GRID, **common) as h:
-                await _start_fire(h)
+                await h.file_fire(FIRE)
                 await h.until(
                     lambda: (
                         (i := h.incident("F1"))
