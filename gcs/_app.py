@@ -546,15 +546,11 @@ class GroundControl:
         fresh.extend(new)
         known.extend(old)
 
-    def _fresh_first(self, payloads: list[tuple[str, bytes, int]]) -> list[tuple[str, bytes, int]]:
-        """The payloads, those that may be a new fire first (a cell not burning and not next to
-        a burning one, as the planning map last saw them), each part in its order."""
-        fresh, known = self._split(payloads)
-        return fresh + known
-
     def _split(
         self, payloads: list[tuple[str, bytes, int]]
     ) -> tuple[list[tuple[str, bytes, int]], list[tuple[str, bytes, int]]]:
+        """The payloads that may be a new fire (a cell not burning and not next to a burning
+        one, as the planning map last saw them), and the others, each part in its order."""
         fresh: list[tuple[str, bytes, int]] = []
         known: list[tuple[str, bytes, int]] = []
         near = self.fire_map.near_fire

@@ -23,7 +23,8 @@ def test_alerts_that_may_be_a_new_fire_are_filed_before_those_of_known_fires() -
     cells = [(5, 5), (7, 6), (20, 2), (6, 4), (25, 8), (4, 4)]
     payloads = [(key(SITE, f"wsan/alerts/{x}/{y}"), b"{}", i) for i, (x, y) in enumerate(cells)]
     payloads.append((key(SITE, "wsan/alerts/not/a-cell"), b"{}", 99))
-    ordered = gcs._fresh_first(payloads)
+    fresh, known = gcs._split(payloads)
+    ordered = fresh + known
     # Far from the known fire first (and what is not an alert key, for the intake to refuse),
     # each part in the order it came.
     assert [p[2] for p in ordered] == [2, 4, 99, 0, 1, 3, 5]
