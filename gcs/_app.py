@@ -1008,11 +1008,13 @@ class GroundControl:
         if mission is None:
             return False
         built = time.perf_counter_ns()
-        ready_perf_ns = max(self._need_perf.get(incident.id, 0), t.idle_perf_ns)
+        # Could first be taken once the fire needed it and the vehicle was free (a re-pointed
+        # one: once its mission to the other fire had started).
+        free_since = t.idle_perf_ns if repointed_from is None else t.started_perf_ns
+        ready_perf_ns = max(self._need_perf.get(incident.id, 0), free_since)
         if repointed_from is not None:
             # Initial attack: it leaves a fire that keeps its other vehicles (and may take
             # another later); the new mission replaces the old one while it drives.
-            ready_perf_ns = max(self._need_perf.get(incident.id, 0), t.started_perf_ns)
             log.info("vehicle %d re-pointed from %s to %s, which had no vehicle", sysid,
                      repointed_from, incident.id)  # fmt: skip
             self.leave(repointed_from, sysid, reason=f"vehicle {sysid} re-pointed to {incident.id}")
