@@ -22,6 +22,7 @@ import itertools
 import json
 import math
 import shutil
+import signal
 import sys
 import time
 from pathlib import Path
@@ -248,6 +249,14 @@ class _Drill:
     # -- the run ------------------------------------------------------------------------------
 
     def run(self) -> int:
+        """The drill; SIGINT (Ctrl-C) or SIGTERM stops it cleanly (exit 128 + the signal)."""
+        from gcs.cli._supervisor import interrupted_by
+
+        with interrupted_by((signal.SIGINT, signal.SIGTERM)) as caught:
+            code = self._run()
+        return 128 + caught[0] if caught and code == 130 else code
+
+    def _run(self) -> int:
         from gcs.cli._drill_observer import KEYS, Observer
         from gcs.cli._supervisor import Supervisor
         from logs import ZenohOptions, key, open_session

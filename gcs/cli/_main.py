@@ -26,6 +26,7 @@ from gcs.cli import (
     _sim,
     _sitl,
 )
+from gcs.cli._supervisor import watch_supervisor
 
 _COMMANDS = (
     _plan,
@@ -69,6 +70,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 1
+    watch_supervisor()
     try:
         code: int = args.run(args)
     except KeyboardInterrupt:

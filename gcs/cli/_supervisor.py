@@ -5,20 +5,35 @@ The supervisor owns their PIDs: on exit (normal, error or Ctrl-C) it asks each t
 SIGINT (a clean shutdown: the recorder finishes its file), then SIGTERM, then SIGKILL. Each
 child has its own grace before SIGTERM: the recorder, which must drain its backlog (up to
 32 MiB) and write the file's summary, gets longer than a part that only closes its links.
+
+A supervisor killed outright (SIGKILL, the OOM killer) cannot stop anyone, and its children
+run in their own sessions (so a terminal's Ctrl-C reaches the drill alone): each child is
+told its supervisor's PID (``FIRELINE_SUPERVISOR_PID``) and, through :func:`watch_supervisor`
+(started by ``fireline``'s entry point), stops itself with SIGTERM -- the clean stop every part
+handles -- once that process is gone. :func:`interrupted_by` makes SIGTERM stop the drill as
+SIGINT does, and SIGINT work even when the drill was started with it ignored (a background
+job of a shell without job control), since a drill that cannot be asked to stop leaves its
+parts running.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
 import sys
+import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, MutableMapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import IO
+
+SUPERVISOR_PID_ENV = "FIRELINE_SUPERVISOR_PID"
+# How often an orphan checks for its supervisor: it stops within this of the supervisor's death.
+WATCH_PERIOD_S = 0.5
 
 
 @dataclass(slots=True)
@@ -79,7 +94,7 @@ class Supervisor:
             # Its own process group, so the terminal's Ctrl-C reaches the drill alone and the
             # drill stops its children in order.
             start_new_session=True,
-            env={**os.environ, "PYTHONUNBUFFERED": "1"},
+            env={**os.environ, "PYTHONUNBUFFERED": "1", SUPERVISOR_PID_ENV: str(os.getpid())},
         )
         child = Child(
             name=name,
@@ -117,3 +132,44 @@ class Supervisor:
         for log in self._logs:
             log.close()
         self._logs.clear()
+
+
+@contextlib.contextmanager
+def interrupted_by(signals: Sequence[signal.Signals]) -> Iterator[list[signal.Signals]]:
+    """Each of ``signals`` raises KeyboardInterrupt in the main thread while inside; the list
+    yielded holds the signal that did (empty if none), the old handlers restored after.
+
+    Python leaves SIGINT alone when the process started with it ignored; this does not, so the
+    drill can always be asked to stop.
+    """
+    caught: list[signal.Signals] = []
+
+    def handler(signum: int, _frame: object) -> None:
+        caught.append(signal.Signals(signum))
+        raise KeyboardInterrupt
+
+    old = {sig: signal.signal(sig, handler) for sig in signals}
+    try:
+        yield caught
+    finally:
+        for sig, previous in old.items():
+            signal.signal(sig, previous)
+
+
+def watch_supervisor(environ: MutableMapping[str, str] = os.environ) -> bool:
+    """In a supervised child, start a daemon thread that sends this process SIGTERM once its
+    supervisor (named in ``FIRELINE_SUPERVISOR_PID``) is gone; True if one was started."""
+    # Popped, so that a process this one starts does not watch a supervisor not its parent.
+    raw = environ.pop(SUPERVISOR_PID_ENV, "")
+    if not raw.isdigit():
+        return False
+    supervisor = int(raw)
+    # Started under a supervisor that already died, os.getppid() is not it: stop at once.
+
+    def watch() -> None:
+        while os.getppid() == supervisor:
+            time.sleep(WATCH_PERIOD_S)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=watch, name="watch-supervisor", daemon=True).start()
+    return True

@@ -42,7 +42,11 @@ def _drill(out: Path, *extra: str) -> tuple[subprocess.CompletedProcess[str], di
     except subprocess.TimeoutExpired:
         # The drill stops its parts on SIGINT, as on Ctrl-C; nothing may stay behind.
         proc.send_signal(signal.SIGINT)
-        stdout, _ = proc.communicate(timeout=30)
+        try:
+            stdout, _ = proc.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()  # its parts stop themselves once their supervisor is gone
+            stdout, _ = proc.communicate()
         pytest.fail(f"the drill did not finish in {BUDGET_S} s:\n{stdout[-3000:]}")
     done = subprocess.CompletedProcess(cmd, proc.returncode, stdout, "")
     assert report.exists(), stdout[-3000:]

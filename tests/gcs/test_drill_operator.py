@@ -107,7 +107,11 @@ def test_ignite_dispatch_recall_during_a_drill(tmp_path: Path) -> None:
         time.sleep(1.0)
     finally:
         drill.send_signal(signal.SIGINT)
-        output = drill.communicate(timeout=60)[0]
+        try:
+            output = drill.communicate(timeout=60)[0]
+        except subprocess.TimeoutExpired:
+            drill.kill()  # its parts stop themselves once their supervisor is gone
+            output = drill.communicate()[0]
     assert drill.returncode == 130, output
 
     report = json.loads((out / "report.json").read_text())
