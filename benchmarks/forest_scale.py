@@ -65,6 +65,7 @@ sections = _sibling("_sections")
 
 HEADING = "Forest scale"
 ARDUPILOT_S_PER_ITEM = 0.021
+DENSITY = 0.12  # the generated forest's share of obstacle cells
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -109,13 +110,42 @@ def layout(
     # anywhere at least 20 cells from every base.
     side = int(np.ceil(np.sqrt(nveh)))
     step = size / side
-    vehicles = [(int(step * (i % side + 0.5)), int(step * (i // side + 0.5))) for i in range(nveh)]
+    spread = [(int(step * (i % side + 0.5)), int(step * (i // side + 0.5))) for i in range(nveh)]
+    vehicles = _on_open_ground(spread, size, args.seed)
     fires: list[tuple[tuple[int, int], float]] = []
     while len(fires) < nign:
         c = (int(rng.integers(5, size - 5)), int(rng.integers(5, size - 5)))
         if min(np.hypot(c[0] - v[0], c[1] - v[1]) for v in vehicles) >= 20:
             fires.append((c, 5.0 + args.every * len(fires)))
     return vehicles, fires
+
+
+def _on_open_ground(bases: list[tuple[int, int]], size: int, seed: int) -> list[tuple[int, int]]:
+    """Each base moved, if the generated forest walls it into a pocket, to the nearest cell of
+    the forest's largest open region.
+
+    A rover in a pocket can reach no fire and measures nothing (seed 12's eighth base was one).
+    The drill clears a margin around every base and ignition, which only removes obstacles, so
+    a base on the largest region of this forest (cleared around the bases alone) stays on it
+    once the ignitions are cleared too.
+    """
+    from scipy import ndimage
+
+    from sitl_bridge._forest import generate_forest
+
+    text = generate_forest(size, size, seed=seed, obstacle_density=DENSITY, clear=bases)
+    rows = text.splitlines()[4:]  # after the Moving AI header; the first row is the northern
+    open_ = np.array([[c == "." for c in row] for row in reversed(rows)])
+    labels, _ = ndimage.label(open_)  # 4-connected: without corner cutting, a vehicle's region
+    largest = int(np.argmax(np.bincount(labels.ravel())[1:])) + 1
+    cells = np.argwhere(labels == largest)  # (y, x)
+    moved = []
+    for x, y in bases:
+        if labels[y, x] != largest:
+            ny, nx = cells[int(np.argmin((cells[:, 0] - y) ** 2 + (cells[:, 1] - x) ** 2))]
+            x, y = int(nx), int(ny)
+        moved.append((x, y))
+    return moved
 
 
 def scenario_toml(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
@@ -129,7 +159,7 @@ def scenario_toml(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
         'planner = "auto"',
         "[map]",
         f"generate = {{ width = {size}, height = {size}, seed = {args.seed}, "
-        "obstacle_density = 0.12 }",
+        f"obstacle_density = {DENSITY:g} }}",
         "origin = [-35.363261, 149.165230]",
         "cell_size_m = 10.0",
         "[base]",
@@ -239,7 +269,7 @@ def lab_run(args: argparse.Namespace) -> dict[str, Any]:
         width=size, height=size, map_seed=args.seed, vehicles=tuple(vehicles),
         ignitions=tuple(fires), seed=args.seed, speedup=args.speedup, horizon_s=horizon,
         fire_step_s=10.0, burn_time_s=60.0, pump_reach_m=40.0, extinguish_time_s=5.0,
-        pumping_s=30.0,
+        pumping_s=30.0, obstacle_density=DENSITY,
         # Ground control as `fireline drill` starts it for this scenario.
         join_cells=_heat_radius_cells(), cells_per_vehicle=cells_per_pump(40.0, 10.0),
     )  # fmt: skip
