@@ -776,8 +776,9 @@ class GroundControl:
         return sorted(out, key=lambda i: (i.first_seen_ns, int(i.id[1:])))
 
     def wanted(self, incident: Incident) -> int:
-        """How many vehicles ``incident`` takes (:func:`gcs._dispatch.vehicles_wanted`)."""
-        return vehicles_wanted(len(incident.cells), self.config.cells_per_vehicle)
+        """How many vehicles ``incident`` takes (:func:`gcs._dispatch.vehicles_wanted`) by its
+        burning area (:meth:`gcs._incidents.IncidentBook.size`), not its alert area."""
+        return vehicles_wanted(self.book.size(incident), self.config.cells_per_vehicle)
 
     def _takes_another(self, incident: Incident) -> bool:
         """A fire being fought (not checked) that has room for one more vehicle."""

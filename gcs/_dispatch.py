@@ -24,7 +24,9 @@ Three steps, each a pure function over frozen values:
 
 A large fire takes more than one vehicle. :func:`vehicles_wanted` is the rule: one vehicle for
 every ``cells_per_vehicle`` burning cells (what one pump covers from the fire's edge), rounded
-up. The default rule fills those extra places only after every waiting fire has its first
+up; ground control counts the burning cells as :meth:`gcs._incidents.IncidentBook.size`, the
+fire's alert area eroded by the reach of one burning cell's alerts (a one-cell fire raises some
+21 nodes). The default rule fills those extra places only after every waiting fire has its first
 vehicle (a fire nobody fights grows unchecked; one already fought is being held), and it fills
 them the same greedy way: of the idle vehicles and the places still open, the cheapest by
 planned path first. A vehicle that joins a fire plans to an approach cell at least

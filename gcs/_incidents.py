@@ -9,6 +9,13 @@ cells away, so a front is reported by nodes up to that far ahead of it, and with
 report would open an incident of its own (105-282 incidents for 20 fires at forest scale).
 An incident that is ``out`` never grows again: a cell burning beside it later is a new fire.
 
+An incident's cells are its *alert area*: every cell whose node alerted. The fire itself is
+smaller, because a node alerts to the heat of fires around it: one burning cell raises the 21
+nodes within about two cells (the bundled sensor model), so a count of the alert area took a
+one-cell fire for 21 cells and sent it two vehicles. :meth:`IncidentBook.size` is the fire's
+size as ground control counts vehicles by it: :func:`burning_cells`, the alert area eroded by
+the reach of one burning cell's alerts (see there), kept up to date as alerts arrive.
+
 The life cycle (every other move raises :class:`IncidentStateError`)::
 
     new ----------> assigned ----> en_route ----> extinguishing ----> out
@@ -163,6 +170,152 @@ def _offsets(reach: int) -> tuple[Cell, ...]:
     return ((0, 0), *(o for o in ring if o != (0, 0)))
 
 
+# A cell missing from an alert area whose eight neighbours include this many that alerted is
+# counted as alerting: a failed, silent or not yet heard node inside a fire. Measured on the
+# sensor model with 5 % of the nodes failed (tests/gcs/test_incident_size_sensors.py): without
+# it, each such hole cut a disc of 21 cells out of the estimate and a 142-cell fire counted as
+# 66; with it, 139. A gap of the outline has at most five alerting neighbours, so no fire grows.
+_FILL_NEIGHBOURS = 7
+_EIGHT = _offsets(1)[1:]
+
+
+def alert_reach(join_cells: int) -> tuple[Cell, ...]:
+    """The cells around one burning cell whose nodes alert to it, as offsets: those nearer
+    than ``join_cells - 1/2`` (Euclidean), the centre first.
+
+    ``join_cells`` is how far from a fire a node may report it (ground control is told the
+    sensors' heat radius); the nodes at that rim feel the least of a fire's heat, and one
+    burning cell's heat does not carry them over their alert rules there. Measured on the
+    bundled sensor model (heat radius 3, ``sitl_bridge._sensors``): a burning cell raises the
+    21 nodes within sqrt 5 cells, the 21 cells nearer than 2.5; those within 3 (29) only where
+    several burning cells add up. A Euclidean disc, not a Chebyshev square: the heat falls off
+    with the distance between cell centres, so the corners of the square (2, 2) stay quiet.
+
+    >>> len(alert_reach(1)), len(alert_reach(2)), len(alert_reach(3)), alert_reach(3)[0]
+    (1, 9, 21, (0, 0))
+    """
+    if join_cells < 1:
+        raise ValueError(f"join_cells must be at least 1, not {join_cells}")
+    # d^2 < (j - 1/2)^2 = j^2 - j + 1/4, for an integer d^2: d^2 <= j^2 - j.
+    limit = join_cells * join_cells - join_cells
+    return tuple(o for o in _offsets(join_cells) if o[0] * o[0] + o[1] * o[1] <= limit)
+
+
+class BurningArea:
+    """:func:`burning_cells` of an alert area that grows: fed cells as they alert, each cell
+    costs a few dictionary updates (its reach and its eight neighbours), never the whole area
+    again (at forest scale an incident of 20,000 cells grows by one cell per alert).
+
+    The erosion is kept as counts: ``_count[c]`` is how many cells of the (filled) alert area
+    lie in the reach around ``c``; ``c`` is burning when that is the whole reach (which
+    includes ``c`` itself). The area only grows, so a count only rises.
+
+    >>> area = BurningArea(join_cells=2)
+    >>> area.add((x, y) for x in range(5) for y in range(5))
+    >>> area.alerting, area.cells
+    (25, 9)
+    """
+
+    __slots__ = ("_alerts", "_burning", "_count", "_inside", "_near", "_reach")
+
+    def __init__(self, *, join_cells: int) -> None:
+        self._reach = alert_reach(join_cells)
+        self._alerts: set[Cell] = set()
+        self._inside: set[Cell] = set()  # the alerts and the cells filled in between
+        self._near: dict[Cell, int] = {}  # alerting eight-neighbours of a cell not alerting
+        self._count: dict[Cell, int] = {}
+        self._burning = 0
+
+    @property
+    def alerting(self) -> int:
+        """The alert area, in cells (distinct cells fed)."""
+        return len(self._alerts)
+
+    @property
+    def cells(self) -> int:
+        """The estimated burning area, in cells: at least 1 while any cell alerts, at most the
+        alert area."""
+        if len(self._reach) == 1:  # nothing to erode: every alerting cell burns
+            return len(self._alerts)
+        if not self._alerts:
+            return 0
+        return min(len(self._alerts), max(1, self._burning))
+
+    def add(self, cells: Iterable[Cell]) -> None:
+        alerts, inside, near = self._alerts, self._inside, self._near
+        erode = len(self._reach) > 1
+        for cell in cells:
+            if cell in alerts:
+                continue
+            alerts.add(cell)
+            if not erode:
+                continue
+            if cell not in inside:
+                self._enter(cell)
+            x, y = cell
+            for dx, dy in _EIGHT:
+                n = (x + dx, y + dy)
+                if n in alerts:
+                    continue
+                k = near.get(n, 0) + 1
+                near[n] = k
+                if k == _FILL_NEIGHBOURS and n not in inside:
+                    self._enter(n)
+
+    def _enter(self, cell: Cell) -> None:
+        self._inside.add(cell)
+        count, full = self._count, len(self._reach)
+        x, y = cell
+        for dx, dy in self._reach:  # the reach is symmetric: these are the cells it reaches
+            c = (x + dx, y + dy)
+            k = count.get(c, 0) + 1
+            count[c] = k
+            if k == full:  # every cell of c's reach is in: c itself among them
+                self._burning += 1
+
+
+def burning_cells(alert_cells: Iterable[Cell], *, join_cells: int) -> int:
+    """The burning area of a fire, in cells, estimated from its alert area.
+
+    A node alerts to a burning cell within :func:`alert_reach` of it, so the alert area is the
+    fire grown by that reach (its dilation); the fire is then the alert area eroded by the
+    reach: the cells whose whole reach alerted. An erosion of a dilation is the shape's
+    closing (R. C. Gonzalez, R. E. Woods, *Digital Image Processing*, ch. 9, opening and
+    closing): the fire itself, with any gap narrower than the reach filled in. A cell that
+    did not alert inside the area (seven of its eight neighbours did) counts as alerting, so a
+    failed node does not cut a hole in the fire. At least 1 for a non-empty area (a fire that
+    has just started alerts before all its reach has), never more than the alert area; with
+    ``join_cells`` 1 the reach is the cell alone and this is the alert area.
+
+    Parameters
+    ----------
+    alert_cells : cells
+        The cells whose nodes alerted (the incident's ``cells``).
+    join_cells : int
+        How far from a fire a node may report it (``GcsConfig.join_cells``).
+
+    Returns
+    -------
+    int
+        The estimated burning cells.
+
+    Examples
+    --------
+    The 21 nodes one burning cell raises, and a 5 x 5 fire's alert area (it grown by that
+    reach: 9 x 9 without the corners):
+
+    >>> one = alert_reach(3)
+    >>> block = {(x + dx, y + dy) for x in range(5) for y in range(5) for dx, dy in one}
+    >>> burning_cells(one, join_cells=3), len(block), burning_cells(block, join_cells=3)
+    (1, 77, 25)
+    >>> burning_cells(block, join_cells=1), burning_cells([], join_cells=3)
+    (77, 0)
+    """
+    area = BurningArea(join_cells=join_cells)
+    area.add(alert_cells)
+    return area.cells
+
+
 class IncidentBook:
     """Every incident of this run, keyed by id (``F1``, ``F2``... in order of first alert).
 
@@ -183,6 +336,10 @@ class IncidentBook:
         if join_cells < 1:
             raise ValueError(f"join_cells must be at least 1, not {join_cells}")
         self._near = _offsets(join_cells)
+        self._join = join_cells
+        # incident -> its burning area, fed its cells in order: valid while the incident's
+        # cells tuple only grew at its end (an alert, a merge); dropped when it is replaced.
+        self._areas: dict[str, BurningArea] = {}
         self._incidents: dict[str, Incident] = {}
         self._by_cell: dict[Cell, str] = {}  # live incidents only
         # incident -> (its reported_by tuple, the same as a set), kept while the tuple is that one
@@ -208,6 +365,29 @@ class IncidentBook:
         """The live incident a cell burns in, if any."""
         incident_id = self._by_cell.get(cell)
         return None if incident_id is None else self._incidents[incident_id]
+
+    def size(self, incident: Incident) -> int:
+        """The fire's burning area, in cells: :func:`burning_cells` of its alert area (its
+        ``cells``), kept up to date alert by alert. What decides how many vehicles it takes.
+
+        >>> from gcs._alerts import Alert
+        >>> book = IncidentBook(join_cells=2)
+        >>> for x in range(4):
+        ...     for y in range(4):
+        ...         added = book.add(Alert(cell=(x, y), seq=0, stamp_ns=1, sim_s=0.0,
+        ...             temperature_c=90.0, rule="threshold", via="direct", received_ns=1))
+        >>> len(added.incident.cells), book.size(added.incident)
+        (16, 4)
+        """
+        if self._incidents.get(incident.id) is not incident:  # not (or no longer) the book's
+            return burning_cells(incident.cells, join_cells=self._join)
+        area = self._areas.get(incident.id)
+        if area is None:
+            area = self._areas[incident.id] = BurningArea(join_cells=self._join)
+        cells = incident.cells
+        if area.alerting < len(cells):
+            area.add(cells[area.alerting :])
+        return area.cells
 
     def burning(self) -> set[Cell]:
         """Every cell of every live incident (not the cells still being checked)."""
@@ -258,6 +438,7 @@ class IncidentBook:
         absorbed = tuple(self._incidents.pop(i) for i in touching if i != keep.id)
         for other in absorbed:
             self._reporters.pop(other.id, None)
+            self._areas.pop(other.id, None)
         cells = list(keep.cells)
         reporters = list(keep.reported_by)
         suspect = list(keep.suspect)
@@ -280,7 +461,7 @@ class IncidentBook:
             first_seen_ns=oldest.first_seen_ns,
             first_seen_sim_s=oldest.first_seen_sim_s,
         )
-        self._store(merged)
+        self._store(merged, grown=True)
         return Added(incident=merged, created=False, absorbed=absorbed)
 
     def _grow(self, incident: Incident, alert: Alert) -> Added:
@@ -400,10 +581,15 @@ class IncidentBook:
     def next_number(self) -> int:
         return self._next
 
-    def _store(self, incident: Incident) -> None:
+    def _store(self, incident: Incident, *, grown: bool = False) -> None:
+        """Keep ``incident``; ``grown``: its cells are the old ones with more at the end."""
         old = self._incidents.get(incident.id)
         self._incidents[incident.id] = incident
         self.revision += 1
+        if incident.state not in LIVE or not (
+            grown or (old is not None and old.cells is incident.cells)
+        ):
+            self._areas.pop(incident.id, None)
         cached = self._reporters.get(incident.id)
         if cached is not None and cached[0] is not incident.reported_by:
             del self._reporters[incident.id]
