@@ -58,7 +58,14 @@ from gcs._fire_mission import (
     fire_response_builder,
     turning_points,
 )
-from gcs._incidents import LIVE, WITH_VEHICLE, Incident, IncidentBook, IncidentState
+from gcs._incidents import (
+    ALERT_REACH_CELLS,
+    LIVE,
+    WITH_VEHICLE,
+    Incident,
+    IncidentBook,
+    IncidentState,
+)
 from gcs._replan import cell_ahead, path_cut, progress_index, reported_cell, reports_blocked
 from gcs._state import SavedState, load_state, save_state
 from gcs._vehicle import ItemReached, StateChanged, StatusText, VehicleControl, VehicleState
@@ -138,6 +145,10 @@ class GcsConfig:
     # about what a pump reaching 3.5 cells wets from the fire's edge (half a disc, pi r^2 / 2).
     cells_per_vehicle: int = 20
     join_cells: int = 1  # an alert this many cells from a live incident joins it
+    # A node alerts to a burning cell within this many cells (Euclidean) of it, so a fire's
+    # size is its alert area eroded by that much (gcs._incidents.burning_cells); 0: every
+    # alerting cell counts as burning.
+    alert_reach_cells: float = ALERT_REACH_CELLS
 
     def __post_init__(self) -> None:
         for name in ("extinguish_s", "max_alert_age_s", "max_alert_skew_s", "lost_grace_s"):
@@ -151,6 +162,13 @@ class GcsConfig:
             raise ValueError(f"near_fire_cost must be >= 1, got {self.near_fire_cost}")
         if not (isinstance(self.join_cells, int) and self.join_cells >= 1):
             raise ValueError(f"join_cells must be an integer >= 1, got {self.join_cells!r}")
+        if not (
+            isinstance(self.alert_reach_cells, int | float)
+            and math.isfinite(self.alert_reach_cells)
+            and self.alert_reach_cells >= 0
+        ):
+            raise ValueError(f"alert_reach_cells must be a number >= 0, got "
+                             f"{self.alert_reach_cells!r}")  # fmt: skip
         if not (isinstance(self.cells_per_vehicle, int) and self.cells_per_vehicle >= 1):
             raise ValueError(f"cells_per_vehicle must be an integer >= 1, got "
                              f"{self.cells_per_vehicle!r}")  # fmt: skip
@@ -322,7 +340,7 @@ class GroundControl:
             max_skew_s=config.max_alert_skew_s,
             verify=verify,
         )
-        self.book = IncidentBook(join_cells=config.join_cells)
+        self.book = IncidentBook(join_cells=config.join_cells, reach_cells=config.alert_reach_cells)
         self.obstacles: set[Cell] = set()
         self.vehicles: dict[int, _Tracked] = {}
         # The latest dispatches, timed (bounded: a drill of hours must not grow without end).

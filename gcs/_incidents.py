@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import StrEnum
@@ -179,26 +180,29 @@ _FILL_NEIGHBOURS = 7
 _EIGHT = _offsets(1)[1:]
 
 
-def alert_reach(join_cells: int) -> tuple[Cell, ...]:
-    """The cells around one burning cell whose nodes alert to it, as offsets: those nearer
-    than ``join_cells - 1/2`` (Euclidean), the centre first.
+# How far (cells between centres, Euclidean) from a burning cell the sensor nodes alert to it:
+# ground control's default, measured on the bundled sensor network (sitl_bridge._sensors, heat
+# radius 3): one burning cell raises the 21 nodes within sqrt 5 cells, those within 3 only where
+# several burning cells add up (tests/gcs/test_incident_size_sensors.py). A figure about the
+# sensors ground control is told, as ``cells_per_vehicle`` is one about the pumps.
+ALERT_REACH_CELLS = 2.5
 
-    ``join_cells`` is how far from a fire a node may report it (ground control is told the
-    sensors' heat radius); the nodes at that rim feel the least of a fire's heat, and one
-    burning cell's heat does not carry them over their alert rules there. Measured on the
-    bundled sensor model (heat radius 3, ``sitl_bridge._sensors``): a burning cell raises the
-    21 nodes within sqrt 5 cells, the 21 cells nearer than 2.5; those within 3 (29) only where
-    several burning cells add up. A Euclidean disc, not a Chebyshev square: the heat falls off
-    with the distance between cell centres, so the corners of the square (2, 2) stay quiet.
 
-    >>> len(alert_reach(1)), len(alert_reach(2)), len(alert_reach(3)), alert_reach(3)[0]
+def alert_reach(reach_cells: float) -> tuple[Cell, ...]:
+    """The cells around a burning cell whose nodes alert to it, as offsets: those whose centre
+    is within ``reach_cells`` (Euclidean) of its centre, the centre first.
+
+    A Euclidean disc, not a Chebyshev square: the sensors' heat falls off with the distance
+    between cell centres, so around one burning cell the corners of the 5 x 5 square, (2, 2),
+    stay quiet while (2, 1) alerts.
+
+    >>> len(alert_reach(0.0)), len(alert_reach(1.5)), len(alert_reach(2.5)), alert_reach(2.5)[0]
     (1, 9, 21, (0, 0))
     """
-    if join_cells < 1:
-        raise ValueError(f"join_cells must be at least 1, not {join_cells}")
-    # d^2 < (j - 1/2)^2 = j^2 - j + 1/4, for an integer d^2: d^2 <= j^2 - j.
-    limit = join_cells * join_cells - join_cells
-    return tuple(o for o in _offsets(join_cells) if o[0] * o[0] + o[1] * o[1] <= limit)
+    if not (math.isfinite(reach_cells) and reach_cells >= 0):
+        raise ValueError(f"the alert reach must be a number of cells >= 0, not {reach_cells}")
+    limit = reach_cells * reach_cells
+    return tuple(o for o in _offsets(int(reach_cells)) if o[0] * o[0] + o[1] * o[1] <= limit)
 
 
 class BurningArea:
@@ -210,7 +214,7 @@ class BurningArea:
     lie in the reach around ``c``; ``c`` is burning when that is the whole reach (which
     includes ``c`` itself). The area only grows, so a count only rises.
 
-    >>> area = BurningArea(join_cells=2)
+    >>> area = BurningArea(reach_cells=1.5)
     >>> area.add((x, y) for x in range(5) for y in range(5))
     >>> area.alerting, area.cells
     (25, 9)
@@ -218,8 +222,8 @@ class BurningArea:
 
     __slots__ = ("_alerts", "_burning", "_count", "_inside", "_near", "_reach")
 
-    def __init__(self, *, join_cells: int) -> None:
-        self._reach = alert_reach(join_cells)
+    def __init__(self, *, reach_cells: float = ALERT_REACH_CELLS) -> None:
+        self._reach = alert_reach(reach_cells)
         self._alerts: set[Cell] = set()
         self._inside: set[Cell] = set()  # the alerts and the cells filled in between
         self._near: dict[Cell, int] = {}  # alerting eight-neighbours of a cell not alerting
@@ -274,7 +278,7 @@ class BurningArea:
                 self._burning += 1
 
 
-def burning_cells(alert_cells: Iterable[Cell], *, join_cells: int) -> int:
+def burning_cells(alert_cells: Iterable[Cell], *, reach_cells: float = ALERT_REACH_CELLS) -> int:
     """The burning area of a fire, in cells, estimated from its alert area.
 
     A node alerts to a burning cell within :func:`alert_reach` of it, so the alert area is the
@@ -284,15 +288,15 @@ def burning_cells(alert_cells: Iterable[Cell], *, join_cells: int) -> int:
     closing): the fire itself, with any gap narrower than the reach filled in. A cell that
     did not alert inside the area (seven of its eight neighbours did) counts as alerting, so a
     failed node does not cut a hole in the fire. At least 1 for a non-empty area (a fire that
-    has just started alerts before all its reach has), never more than the alert area; with
-    ``join_cells`` 1 the reach is the cell alone and this is the alert area.
+    has just started alerts before all its reach has), never more than the alert area; with a
+    reach under 1 it is the cell alone and this is the alert area.
 
     Parameters
     ----------
     alert_cells : cells
         The cells whose nodes alerted (the incident's ``cells``).
-    join_cells : int
-        How far from a fire a node may report it (``GcsConfig.join_cells``).
+    reach_cells : float
+        How far from a burning cell the nodes alert to it (``GcsConfig.alert_reach_cells``).
 
     Returns
     -------
@@ -304,14 +308,14 @@ def burning_cells(alert_cells: Iterable[Cell], *, join_cells: int) -> int:
     The 21 nodes one burning cell raises, and a 5 x 5 fire's alert area (it grown by that
     reach: 9 x 9 without the corners):
 
-    >>> one = alert_reach(3)
+    >>> one = alert_reach(2.5)
     >>> block = {(x + dx, y + dy) for x in range(5) for y in range(5) for dx, dy in one}
-    >>> burning_cells(one, join_cells=3), len(block), burning_cells(block, join_cells=3)
+    >>> burning_cells(one), len(block), burning_cells(block)
     (1, 77, 25)
-    >>> burning_cells(block, join_cells=1), burning_cells([], join_cells=3)
+    >>> burning_cells(block, reach_cells=0.0), burning_cells([])
     (77, 0)
     """
-    area = BurningArea(join_cells=join_cells)
+    area = BurningArea(reach_cells=reach_cells)
     area.add(alert_cells)
     return area.cells
 
@@ -332,11 +336,12 @@ class IncidentBook:
     'F2'
     """
 
-    def __init__(self, *, join_cells: int = 1) -> None:
+    def __init__(self, *, join_cells: int = 1, reach_cells: float = ALERT_REACH_CELLS) -> None:
         if join_cells < 1:
             raise ValueError(f"join_cells must be at least 1, not {join_cells}")
         self._near = _offsets(join_cells)
-        self._join = join_cells
+        alert_reach(reach_cells)  # a bad reach fails here, not at the first fire's size
+        self._reach = reach_cells
         # incident -> its burning area, fed its cells in order: valid while the incident's
         # cells tuple only grew at its end (an alert, a merge); dropped when it is replaced.
         self._areas: dict[str, BurningArea] = {}
@@ -371,7 +376,7 @@ class IncidentBook:
         ``cells``), kept up to date alert by alert. What decides how many vehicles it takes.
 
         >>> from gcs._alerts import Alert
-        >>> book = IncidentBook(join_cells=2)
+        >>> book = IncidentBook(reach_cells=1.5)
         >>> for x in range(4):
         ...     for y in range(4):
         ...         added = book.add(Alert(cell=(x, y), seq=0, stamp_ns=1, sim_s=0.0,
@@ -380,10 +385,10 @@ class IncidentBook:
         (16, 4)
         """
         if self._incidents.get(incident.id) is not incident:  # not (or no longer) the book's
-            return burning_cells(incident.cells, join_cells=self._join)
+            return burning_cells(incident.cells, reach_cells=self._reach)
         area = self._areas.get(incident.id)
         if area is None:
-            area = self._areas[incident.id] = BurningArea(join_cells=self._join)
+            area = self._areas[incident.id] = BurningArea(reach_cells=self._reach)
         cells = incident.cells
         if area.alerting < len(cells):
             area.add(cells[area.alerting :])

@@ -5,20 +5,21 @@ ONE; a large fire still gets both. Real ground control, real Zenoh alerts, in-te
 from __future__ import annotations
 
 import asyncio
+from typing import Any
 
 import numpy as np
+import pytest
 
 from gcs._app import GcsConfig, GroundControl
 from gcs._incidents import Incident
 from planners import Georef, Grid
-from sitl_bridge import SensorNetwork, SensorParams
+from sitl_bridge import SensorNetwork
 from tests.gcs._gcscore_harness import fire_missions, running_gcs
 from tests.gcs._gcscore_rover import FakeRover
 
 GEO = Georef(origin_lat_deg=-35.36, origin_lon_deg=149.16, cell_size_m=4.0)
 W, H = 44, 19
 GRID = Grid.from_ascii("\n".join(["." * W] * H), georef=GEO)
-JOIN = SensorParams().heat_radius_cells  # what `fireline drill` passes as --join-cells
 
 
 def alerted(burning: list[tuple[int, int]]) -> list[tuple[int, int]]:
@@ -49,13 +50,12 @@ def test_a_one_cell_fire_gets_one_vehicle_of_two_idle() -> None:
 
     async def scenario() -> None:
         rovers = two_rovers()
-        async with running_gcs(rovers, GRID, extinguish_s=1.0, cells_per_vehicle=20,
-                               join_cells=JOIN) as h:  # fmt: skip
+        # Ground control's defaults (--join-cells 1, as `fireline gcs` and the outcome lab).
+        async with running_gcs(rovers, GRID, extinguish_s=1.0, cells_per_vehicle=20) as h:
             await h.file_fire(ONE)
             sent = await h.until(lambda: (i := h.incident("F1")) and i["vehicles"] and i)
             assert len(sent["vehicles"]) == 1
-            await h.until(lambda: h.incident("F1")["state"] == "out", 30)
-            out = h.incident("F1")
+            out = await h.until(lambda: (i := h.incident("F1")) and i["state"] == "out" and i, 30)
             assert len(out["fought_by"]) == 1
             # The other rover never had a mission to it, at any time.
             assert sorted(len(fire_missions(r)) for r in rovers.values())[0] == 0
@@ -67,8 +67,9 @@ def test_a_one_cell_fire_gets_one_vehicle_of_two_idle() -> None:
 def test_a_large_fire_still_gets_both() -> None:
     async def scenario() -> None:
         rovers = two_rovers()
+        # --join-cells 3, as `fireline drill` starts it.
         async with running_gcs(rovers, GRID, extinguish_s=1.0, cells_per_vehicle=20,
-                               join_cells=JOIN) as h:  # fmt: skip
+                               join_cells=3) as h:  # fmt: skip
             await h.file_fire(LARGE)
             both = await h.until(lambda: (i := h.incident("F1")) and len(i["vehicles"]) == 2 and i)
             assert sorted(both["vehicles"]) == [1, 2]
@@ -77,20 +78,20 @@ def test_a_large_fire_still_gets_both() -> None:
 
 
 def test_wanted_counts_the_burning_area() -> None:
-    gcs = GroundControl(
-        GcsConfig(grid=GRID, connections=("fake:1",), join_cells=JOIN, cells_per_vehicle=20),
-        session=None,
-    )
-
-    def fire(cells: list[tuple[int, int]]) -> Incident:
-        return Incident(id="F9", cells=tuple(cells), reported_by=tuple(cells), first_seen_ns=1,
-                        first_seen_sim_s=0.0)  # fmt: skip
+    def wanted(cells: list[tuple[int, int]], **config: Any) -> int:
+        gcs = GroundControl(GcsConfig(grid=GRID, connections=("fake:1",), cells_per_vehicle=20,
+                                      **config), session=None)  # fmt: skip
+        return gcs.wanted(Incident(id="F9", cells=tuple(cells), reported_by=tuple(cells),
+                                   first_seen_ns=1, first_seen_sim_s=0.0))  # fmt: skip
 
     # The 8 x 8 fire's alert area is over 130 cells (7 vehicles by the old count); it burns 64.
     assert len(LARGE) > 130
-    assert gcs.wanted(fire(ONE)) == 1
-    assert gcs.wanted(fire(LARGE)) == 4
-    # With the default --join-cells 1 nothing is eroded (ground control is not told the reach).
-    plain = GroundControl(GcsConfig(grid=GRID, connections=("fake:1",), cells_per_vehicle=20),
-                          session=None)  # fmt: skip
-    assert plain.wanted(fire(ONE)) == 2
+    assert wanted(ONE) == 1 and wanted(LARGE) == 4
+    # The same whatever the join radius (which alerts are one fire is another question).
+    assert wanted(ONE, join_cells=3) == 1 and wanted(LARGE, join_cells=3) == 4
+    # A reach of 0 (sensors that alert only at a burning cell) counts every alerting cell.
+    assert wanted(ONE, alert_reach_cells=0.0) == 2
+    assert wanted(LARGE, alert_reach_cells=0.0) == 7
+    for bad in (-1.0, float("nan"), "2"):
+        with pytest.raises(ValueError, match="alert_reach_cells"):
+            GcsConfig(grid=GRID, connections=("fake:1",), alert_reach_cells=bad)

@@ -13,7 +13,8 @@ from tests.gcs._gcscore_rover import FakeRover
 
 GEO = Georef(origin_lat_deg=-35.36, origin_lon_deg=149.16, cell_size_m=4.0)
 GRID = Grid.from_ascii("\n".join(["." * 40] * 7), georef=GEO)
-# A 3 x 3 fire in the middle: with 4 cells per vehicle it takes three; two are there.
+# A 3 x 3 fire in the middle: with 4 cells per vehicle it takes three; two are there. Its
+# alerts are its burning cells (no sensors around it): ``alert_reach_cells=0``.
 FIRE = [(x, y) for x in range(19, 22) for y in range(2, 5)]
 SECOND = (3, 6)  # a small fire near the west rover's base, lit once both have left
 
@@ -33,7 +34,8 @@ def test_a_fire_lit_after_every_vehicle_left_gets_one_re_pointed() -> None:
         west = FakeRover(sysid=1, grid=GRID, cell=(0, 3), speedup=2.0)
         east = FakeRover(sysid=2, grid=GRID, cell=(39, 3), speedup=2.0)
         rovers = {"fake:1": west, "fake:2": east}
-        async with running_gcs(rovers, GRID, extinguish_s=1.0, cells_per_vehicle=4) as h:
+        async with running_gcs(rovers, GRID, extinguish_s=1.0, cells_per_vehicle=4,
+                               alert_reach_cells=0.0) as h:  # fmt: skip
             await _both_on_their_way(h)
             assert sorted(h.gcs.book.get("F1").vehicles) == [1, 2]
             assert not any(h.gcs._available(s) for s in (1, 2))  # nobody idle
@@ -64,7 +66,8 @@ def test_the_last_vehicle_on_a_fire_is_not_re_pointed() -> None:
     async def scenario() -> None:
         west = FakeRover(sysid=1, grid=GRID, cell=(0, 3), speedup=2.0)
         rovers = {"fake:1": west}
-        async with running_gcs(rovers, GRID, extinguish_s=1.0, cells_per_vehicle=4) as h:
+        async with running_gcs(rovers, GRID, extinguish_s=1.0, cells_per_vehicle=4,
+                               alert_reach_cells=0.0) as h:  # fmt: skip
             await h.query("hold")
             for x, y in FIRE:
                 h.alert(x, y)

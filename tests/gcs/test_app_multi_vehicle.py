@@ -17,7 +17,9 @@ from tests.gcs._gcscore_rover import FakeRover
 
 GEO = Georef(origin_lat_deg=-35.36, origin_lon_deg=149.16, cell_size_m=4.0)
 GRID = Grid.from_ascii("\n".join(["." * 40] * 7), georef=GEO)
-# A 3 x 3 fire in the middle: with 4 cells per vehicle it takes three; two are there.
+# A 3 x 3 fire in the middle: with 4 cells per vehicle it takes three; two are there. Its
+# alerts are its burning cells (no sensors around it), so the tests say the sensors reach no
+# further than their own cell (``alert_reach_cells=0``: the size is the alert area).
 FIRE = [(x, y) for x in range(19, 22) for y in range(2, 5)]
 
 
@@ -32,7 +34,8 @@ def test_two_vehicles_fight_one_large_fire_and_both_pump() -> None:
         west = FakeRover(sysid=1, grid=GRID, cell=(0, 3), speedup=20.0)
         east = FakeRover(sysid=2, grid=GRID, cell=(39, 3), speedup=20.0)
         rovers = {"fake:1": west, "fake:2": east}
-        async with running_gcs(rovers, GRID, extinguish_s=1.0, cells_per_vehicle=4) as h:
+        async with running_gcs(rovers, GRID, extinguish_s=1.0, cells_per_vehicle=4,
+                               alert_reach_cells=0.0) as h:  # fmt: skip
             await h.file_fire(FIRE)
             both = await h.until(lambda: (i := h.incident("F1")) and len(i["vehicles"]) == 2 and i)
             assert sorted(both["vehicles"]) == [1, 2]
@@ -93,7 +96,7 @@ def test_a_restart_mid_fight_follows_both_vehicles_again(tmp_path: Path) -> None
         east = FakeRover(sysid=2, grid=GRID, cell=(39, 3), speedup=3.0)
         rovers = {"fake:1": west, "fake:2": east}
         common = {"own_rovers": False, "state_file": state, "extinguish_s": 1.0,
-                  "cells_per_vehicle": 4}  # fmt: skip
+                  "cells_per_vehicle": 4, "alert_reach_cells": 0.0}  # fmt: skip
         try:
             async with running_gcs(rovers, GRID, **common) as h:
                 await h.file_fire(FIRE)
@@ -129,7 +132,8 @@ def test_the_operator_adds_a_vehicle_to_a_large_fire_and_replaces_it_on_a_small_
         west = FakeRover(sysid=1, grid=GRID, cell=(0, 3), speedup=2.0)
         east = FakeRover(sysid=2, grid=GRID, cell=(39, 3), speedup=2.0)
         rovers = {"fake:1": west, "fake:2": east}
-        async with running_gcs(rovers, GRID, extinguish_s=1.0, cells_per_vehicle=4) as h:
+        async with running_gcs(rovers, GRID, extinguish_s=1.0, cells_per_vehicle=4,
+                               alert_reach_cells=0.0) as h:  # fmt: skip
             await h.query("hold")  # no automatic dispatch: the operator decides
             for x, y in FIRE:
                 h.alert(x, y)

@@ -65,8 +65,10 @@ def test_a_vehicle_walled_into_a_pocket_is_told_so_and_the_other_goes() -> None:
 
 
 def _ground_control(grid: Grid, vehicles: dict[int, tuple[int, int]]) -> GroundControl:
+    # The tests' alerts are the burning cells themselves (no sensors around them): a reach of
+    # 0, the size is the alert area.
     config = GcsConfig(grid=grid, connections=tuple(f"fake:{s}" for s in vehicles),
-                       cells_per_vehicle=4)  # fmt: skip
+                       cells_per_vehicle=4, alert_reach_cells=0.0)  # fmt: skip
     gcs = GroundControl(config, session=None)
     for sysid, cell in vehicles.items():
         rover = FakeRover(sysid=sysid, grid=grid, cell=cell)

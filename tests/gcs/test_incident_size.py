@@ -10,7 +10,7 @@ from gcs._alerts import Alert
 from gcs._incidents import BurningArea, IncidentBook, alert_reach, burning_cells
 
 Cell = tuple[int, int]
-REACH = alert_reach(3)
+REACH = alert_reach(2.5)
 
 
 def grown(burning: list[Cell], reach: tuple[Cell, ...] = REACH) -> set[Cell]:
@@ -27,17 +27,21 @@ def alert(cell: Cell) -> Alert:
                  via="direct", received_ns=1)  # fmt: skip
 
 
-def test_the_reach_is_a_euclidean_disc_inside_the_join_radius() -> None:
-    assert alert_reach(1) == ((0, 0),)
-    assert set(alert_reach(2)) == {(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)}
-    disc = set(alert_reach(3))
+def test_the_reach_is_a_euclidean_disc() -> None:
+    assert alert_reach(0.0) == ((0, 0),) == alert_reach(0.9)
+    assert set(alert_reach(1.5)) == {(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)}
+    disc = set(alert_reach(2.5))
     assert len(disc) == 21 and (2, 1) in disc and (2, 2) not in disc and (3, 0) not in disc
+    assert len(alert_reach(3.0)) == 29
     # Symmetric (the incremental erosion relies on it) and the centre first.
-    for j in range(1, 7):
-        r = alert_reach(j)
-        assert r[0] == (0, 0) and set(r) == {(-x, -y) for x, y in r}
-    with pytest.raises(ValueError, match="join_cells"):
-        alert_reach(0)
+    for r in (0.5, 1.0, 1.5, 2.0, 2.5, 3.2, 4.7):
+        offsets = alert_reach(r)
+        assert offsets[0] == (0, 0) and set(offsets) == {(-x, -y) for x, y in offsets}
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="alert reach"):
+            alert_reach(bad)
+    with pytest.raises(ValueError, match="alert reach"):
+        IncidentBook(reach_cells=-0.5)
 
 
 @pytest.mark.parametrize(
@@ -55,43 +59,43 @@ def test_the_reach_is_a_euclidean_disc_inside_the_join_radius() -> None:
 def test_an_alert_area_is_sized_at_the_fire_that_raised_it(name: str, burning: list[Cell]) -> None:
     area = grown(burning)
     assert len(area) > 1.6 * len(burning)
-    assert burning_cells(area, join_cells=3) == len(burning)
-    assert burning_cells(sorted(area, reverse=True), join_cells=3) == len(burning)
+    assert burning_cells(area) == len(burning)
+    assert burning_cells(sorted(area, reverse=True)) == len(burning)
 
 
 def test_a_gap_narrower_than_the_reach_counts_as_burning() -> None:
     """The erosion of a dilation is the fire's closing: two fires a cell apart read as one
     fire with the cell between them (the sensors cannot tell), never as more than the area."""
     area = grown([(0, 0), (2, 0)])
-    assert burning_cells(area, join_cells=3) == 3
+    assert burning_cells(area) == 3
 
 
 def test_bounds_empty_partial_and_no_erosion() -> None:
-    assert burning_cells([], join_cells=3) == 0
+    assert burning_cells([]) == 0
     # A fire whose alerts have only begun to arrive: at least one cell, at most the alerts.
     for n in (1, 2, 7, 20):
-        assert burning_cells(sorted(REACH)[:n], join_cells=3) == 1
-    # With --join-cells 1 nothing is eroded: the size is the alert area, as before.
+        assert burning_cells(sorted(REACH)[:n]) == 1
+    # With a reach of 0 nothing is eroded: the size is the alert area, as before.
     area = grown(block(0, 0, 4, 4))
-    assert burning_cells(area, join_cells=1) == len(area)
+    assert burning_cells(area, reach_cells=0.0) == len(area)
     # Duplicates are one cell.
-    assert burning_cells([(0, 0), (0, 0)], join_cells=3) == 1
+    assert burning_cells([(0, 0), (0, 0)]) == 1
 
 
 def test_a_failed_node_inside_the_fire_does_not_cut_a_hole() -> None:
     burning = block(0, 0, 10, 10)
     area = grown(burning)
     for hole in [(4, 4), (0, 9), (-1, 5)]:  # inside, at the fire's corner, in the reach
-        assert burning_cells(area - {hole}, join_cells=3) == len(burning)
+        assert burning_cells(area - {hole}) == len(burning)
     # A node missing on the alert area's outline is a notch, not a hole (five neighbours): the
     # fire cells that reach it are not counted, a few of them.
-    assert len(burning) - 3 <= burning_cells(area - {(-2, 5)}, join_cells=3) < len(burning)
+    assert len(burning) - 3 <= burning_cells(area - {(-2, 5)}) < len(burning)
     # Two side by side: each still has 7 of its 8 neighbours alerting.
-    assert burning_cells(area - {(4, 4), (5, 4)}, join_cells=3) == len(burning)
+    assert burning_cells(area - {(4, 4), (5, 4)}) == len(burning)
     # A 2 x 2 block of silent nodes (5 of 8 each) is not filled: the fire cells whose reach
     # holds one of them are not counted (a 6 x 6 square without its corners, 32 cells).
     square = {(4, 4), (5, 4), (4, 5), (5, 5)}
-    assert burning_cells(area - square, join_cells=3) == len(burning) - 32
+    assert burning_cells(area - square) == len(burning) - 32
 
 
 def test_a_growing_area_never_shrinks_and_agrees_with_the_whole() -> None:
@@ -103,15 +107,15 @@ def test_a_growing_area_never_shrinks_and_agrees_with_the_whole() -> None:
             (int(x), int(y)) for x, y in rng.integers(0, 12, size=(int(rng.integers(1, 40)), 2))
         }
         cells = sorted(grown(sorted(burning)))
-        rng.shuffle(cells)  # type: ignore[arg-type]
-        area = BurningArea(join_cells=3)
+        rng.shuffle(cells)
+        area = BurningArea()
         last = 0
         for start in range(0, len(cells), 7):
             area.add(cells[start : start + 7])
             assert 1 <= area.cells <= area.alerting
             assert area.cells >= last, trial
             last = area.cells
-        assert area.cells == burning_cells(cells, join_cells=3)
+        assert area.cells == burning_cells(cells)
         # The closing of the fire: at least the fire itself.
         assert area.cells >= len(burning)
 
@@ -133,7 +137,7 @@ def test_the_book_keeps_the_size_through_growth_merge_and_check() -> None:
         added = book.add(alert(cell))
     merged = book.get("F1")
     assert merged is not None and book.get("F2") is None
-    assert book.size(merged) == burning_cells(merged.cells, join_cells=3)
+    assert book.size(merged) == burning_cells(merged.cells)
     assert book.size(merged) >= 9 + 9 + 9
     # Pumped and checked: the cells move to the suspects, the size starts over.
     checked = book.start_check("F1", now_ns=5)

@@ -1,7 +1,7 @@
 """The size estimate against the simulator's own sensor network and fire: what the nodes of
 ``sitl_bridge`` actually raise around a fire, and how close ``burning_cells`` of that alert area
-comes to the cells that really burn (ground control knows only ``--join-cells``, the sensors'
-heat radius).
+comes to the cells that really burn. Ground control knows nothing of the simulator: its
+default reach (``ALERT_REACH_CELLS``) is the figure these tests check.
 
 The alert area is what ground control's incident holds: every cell whose node alerted since
 the fire started (alerts latch, and ground control keeps a cell once reported).
@@ -12,14 +12,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gcs._incidents import alert_reach, burning_cells
+from gcs._incidents import ALERT_REACH_CELLS, alert_reach, burning_cells
 from planners import Grid
-from sitl_bridge import BURNING, BURNT, Fire, FireParams, SensorNetwork, SensorParams, Terrain, Wind
+from sitl_bridge import BURNING, BURNT, Fire, FireParams, SensorNetwork, Terrain, Wind
 
 Cell = tuple[int, int]
 SIZE = 60
 SENSE_S = 10.0  # the simulator's nodes sense every repeat period (10 s), fire step or not
-JOIN = SensorParams().heat_radius_cells  # what `fireline drill` passes as --join-cells
 
 
 def alert_area(burning: list[Cell], *, seed: int = 0, senses: int = 12) -> set[Cell]:
@@ -55,7 +54,7 @@ SHAPES = {
 def test_a_static_fire_is_sized_at_its_burning_cells(name: str) -> None:
     burning = SHAPES[name]
     area = alert_area(burning)
-    estimate = burning_cells(area, join_cells=JOIN)
+    estimate = burning_cells(area)
     # The alert area is several times the fire; the estimate is the fire, within a tenth or
     # 3 cells (the L: its inner corner, narrower than the reach, counts as burning).
     assert len(area) >= 1.7 * len(burning)
@@ -66,8 +65,8 @@ def test_one_burning_cell_raises_the_disc_of_its_reach() -> None:
     """The shape the erosion assumes is the shape the sensors produce: a Euclidean disc of 21
     cells (not the 5 x 5 square, not the 29 within the heat radius)."""
     area = alert_area([(30, 30)])
-    assert area == {(30 + dx, 30 + dy) for dx, dy in alert_reach(JOIN)}
-    assert burning_cells(area, join_cells=JOIN) == 1
+    assert area == {(30 + dx, 30 + dy) for dx, dy in alert_reach(ALERT_REACH_CELLS)}
+    assert burning_cells(area) == 1
 
 
 def test_the_first_look_at_a_fire_is_never_zero() -> None:
@@ -78,15 +77,15 @@ def test_the_first_look_at_a_fire_is_never_zero() -> None:
     full = alert_area(burning)
     rng = np.random.default_rng(3)
     order = sorted(full)
-    rng.shuffle(order)  # type: ignore[arg-type]
+    rng.shuffle(order)
     last = 0
     for n in (1, 2, 5, 20, 40, len(order)):
         seen = order[:n]
-        size = burning_cells(seen, join_cells=JOIN)
+        size = burning_cells(seen)
         assert 1 <= size <= n
         assert size >= last  # more alerts never make the fire smaller
         last = size
-    assert 1 <= burning_cells(first, join_cells=JOIN) <= len(first)
+    assert 1 <= burning_cells(first) <= len(first)
 
 
 def spreading(
@@ -113,7 +112,7 @@ def spreading(
             net.sense(burning=fire.burning_flat(), now_s=now_s, dt_s=SENSE_S)
             area |= {net.cell_of(int(i)) for i in np.flatnonzero(net.alerting & net.alive)}
         truth = int(((fire.state == BURNING) | (fire.state == BURNT)).sum())
-        out.append((truth, len(area), burning_cells(area, join_cells=JOIN)))
+        out.append((truth, len(area), burning_cells(area)))
         fire.step()
     return out
 
