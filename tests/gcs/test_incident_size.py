@@ -146,3 +146,36 @@ def test_the_book_keeps_the_size_through_growth_merge_and_check() -> None:
     assert again.id == "F1" and book.size(again) == 1
     # An incident that is not the book's (a stale copy) is sized from its own cells.
     assert book.size(f1) == 9
+
+
+def reference(alert_cells: set[Cell], reach: tuple[Cell, ...]) -> int:
+    """The estimate written out plainly: fill, erode, count, bound."""
+    if not alert_cells:
+        return 0
+    eight = [(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy]
+    around = {(x + dx, y + dy) for x, y in alert_cells for dx, dy in eight} - alert_cells
+    filled = {
+        c for c in around if sum((c[0] + dx, c[1] + dy) in alert_cells for dx, dy in eight) >= 7
+    }
+    inside = alert_cells | filled
+    core = sum(all((x + dx, y + dy) in inside for dx, dy in reach) for x, y in inside)
+    return len(alert_cells) if len(reach) == 1 else min(len(alert_cells), max(1, core))
+
+
+def test_the_running_estimate_is_the_plain_one_on_random_areas() -> None:
+    """Random alert areas (scattered fires grown by the reach, with silent nodes knocked out),
+    fed in random order and pieces: the same number as filling, eroding and counting at once."""
+    rng = np.random.default_rng(12)
+    for reach_cells in (0.0, 1.0, 1.5, 2.5, 3.0):
+        reach = alert_reach(reach_cells)
+        for _ in range(15):
+            n = int(rng.integers(1, 30))
+            burning = [(int(x), int(y)) for x, y in rng.integers(0, 15, size=(n, 2))]
+            area = grown(burning, reach)
+            silent = {c for c in area if rng.random() < 0.08}
+            cells = sorted(area - silent)
+            rng.shuffle(cells)
+            running = BurningArea(reach_cells=reach_cells)
+            for start in range(0, len(cells), 11):
+                running.add(cells[start : start + 11])
+            assert running.cells == reference(set(cells), reach), (reach_cells, n)
