@@ -585,6 +585,11 @@ class GroundControl:
     def _file(self, alert: Alert, received_perf: int) -> Incident:
         added = self.book.add(alert)
         incident = added.incident
+        # The fire's size takes the new cell now (a few microseconds), not in the next
+        # decision: a vehicle leaving a large fire for a new one asked its size there and paid
+        # for every cell since the last round (0.3 ms of the `start` stage in
+        # benchmarks/decision_path.py).
+        self.book.size(incident)
         for other in added.absorbed:
             self._release_absorbed(other, incident)
         if added.created:
