@@ -175,7 +175,7 @@ def _offsets(reach: int) -> tuple[Cell, ...]:
 # counted as alerting: a failed, silent or not yet heard node inside a fire. Measured on the
 # sensor model with 5 % of the nodes failed (tests/gcs/test_incident_size_sensors.py): without
 # it, each such hole cut a disc of 21 cells out of the estimate and a 142-cell fire counted as
-# 66; with it, 139. A gap of the outline has at most five alerting neighbours, so no fire grows.
+# 66; with it, 146. A gap in the outline has at most five alerting neighbours: no fire grows.
 _FILL_NEIGHBOURS = 7
 _EIGHT = _offsets(1)[1:]
 
@@ -215,7 +215,7 @@ class BurningArea:
     includes ``c`` itself). The area only grows, so a count only rises, and a whole one is
     final (nothing in its reach is left to enter): it is dropped, as is a cell's count of
     alerting neighbours once it is in. What is kept is the area's edge and the set of its
-    cells (a 20,000-cell area: 2.4 MB, 120 bytes a cell; 8.9 MB with every count kept).
+    cells (a 20,000-cell area: about 2.5 MB, 125 bytes a cell; 8.9 MB with every count kept).
 
     >>> area = BurningArea(reach_cells=1.5)
     >>> area.add((x, y) for x in range(5) for y in range(5))
