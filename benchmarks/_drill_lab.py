@@ -37,10 +37,12 @@ from gcs._dispatch import (
     Assignment,
     AssignmentRule,
     DispatchProblem,
+    cells_per_pump,
     dispatch,
     nearest_by_path_cost,
     planning_grid,
 )
+from gcs.cli._drill import _heat_radius_cells
 from gcs.cli._supervisor import Supervisor
 from logs import SimClock, ZenohOptions, free_tcp_endpoint, key, open_session, suffix_of
 from missions import cell_to_latlon
@@ -77,10 +79,20 @@ class LabDrill:
     # Rectangles of blocked cells drawn over the generated forest, ((x0, y0), (x1, y1))
     # inclusive: walls with a gap, where straight-line distance misleads dispatch.
     walls: tuple[tuple[Cell, Cell], ...] = ()
-    # Ground control's --join-cells and --cells-per-vehicle (``fireline drill`` passes the
-    # sensors' heat radius and what the pump covers, ``cells_per_pump``).
-    join_cells: int = 1
-    cells_per_vehicle: int = 20
+    # Ground control's --join-cells and --cells-per-vehicle; None: as ``fireline drill`` sets
+    # them (the sensors' heat radius, and what the pump covers: ``cells_per_pump``).
+    join_cells: int | None = None
+    cells_per_vehicle: int | None = None
+
+    @property
+    def gcs_join_cells(self) -> int:
+        return _heat_radius_cells() if self.join_cells is None else self.join_cells
+
+    @property
+    def gcs_cells_per_vehicle(self) -> int:
+        if self.cells_per_vehicle is not None:
+            return self.cells_per_vehicle
+        return cells_per_pump(self.pump_reach_m, self.cell_size_m)
 
     @property
     def check_s(self) -> float:
@@ -363,8 +375,8 @@ async def _run(
             state_file=str(run_dir / "gcs-state.json"),
             extinguish_s=drill.pumping_s,
             check_s=drill.check_s,
-            join_cells=drill.join_cells,
-            cells_per_vehicle=drill.cells_per_vehicle,
+            join_cells=drill.gcs_join_cells,
+            cells_per_vehicle=drill.gcs_cells_per_vehicle,
         )
         ready: asyncio.Future[GroundControl] = asyncio.get_running_loop().create_future()
         gcs_task = asyncio.create_task(

@@ -259,9 +259,6 @@ def _name(pid: int) -> str:
 def lab_run(args: argparse.Namespace) -> dict[str, Any]:
     """The scenario through ``benchmarks/_drill_lab.py``: ground control in this process, so
     its intake's counts, its inbox and its own decision times can be read."""
-    from gcs._dispatch import cells_per_pump
-    from gcs.cli._drill import _heat_radius_cells
-
     lab = _sibling("_drill_lab")
     size, _, _, horizon = _sizes(args)
     vehicles, fires = layout(args)
@@ -270,8 +267,6 @@ def lab_run(args: argparse.Namespace) -> dict[str, Any]:
         ignitions=tuple(fires), seed=args.seed, speedup=args.speedup, horizon_s=horizon,
         fire_step_s=10.0, burn_time_s=60.0, pump_reach_m=40.0, extinguish_time_s=5.0,
         pumping_s=30.0, obstacle_density=DENSITY,
-        # Ground control as `fireline drill` starts it for this scenario.
-        join_cells=_heat_radius_cells(), cells_per_vehicle=cells_per_pump(40.0, 10.0),
     )  # fmt: skip
     with tempfile.TemporaryDirectory(prefix="fireline-forest-lab-") as tmp:
         r = lab.run_lab(drill, Path(tmp), ready_timeout_s=600.0)

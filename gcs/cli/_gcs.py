@@ -60,6 +60,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--join-cells", type=int, default=1, metavar="N",
                    help="an alert within N cells of a live incident joins it (default 1: the "
                    "eight neighbours; the drill passes its sensors' heat radius)")  # fmt: skip
+    p.add_argument("--alert-reach-cells", type=float, metavar="R",
+                   help="a node alerts to a burning cell within R cells of it: a fire's size "
+                   "is its alert area eroded by R (default: the bundled sensors' reach, "
+                   "gcs._incidents.ALERT_REACH_CELLS; 0: every alerting cell burns)")  # fmt: skip
     p.add_argument("--max-alert-age", type=float, default=300.0, metavar="S",
                    help="refuse alerts sensed longer ago than this (default 300)")  # fmt: skip
     p.add_argument("--signing-key", metavar="FILE",
@@ -75,6 +79,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def run_gcs(args: argparse.Namespace) -> int:
     from gcs._app import GcsConfig, GroundControl, run_ground_control
     from gcs._errors import GcsError
+    from gcs._incidents import ALERT_REACH_CELLS
     from logs import DEFAULT_ENDPOINT, LogError, options_from_args
     from planners import PLANNERS, Georef, Grid, PlanningError
 
@@ -100,6 +105,9 @@ def run_gcs(args: argparse.Namespace) -> int:
             max_alert_age_s=args.max_alert_age,
             cells_per_vehicle=args.cells_per_vehicle,
             join_cells=args.join_cells,
+            alert_reach_cells=(
+                ALERT_REACH_CELLS if args.alert_reach_cells is None else args.alert_reach_cells
+            ),
         )
     except (ValueError, OSError, PlanningError) as exc:
         return fail(str(exc))

@@ -42,6 +42,10 @@ def test_help_has_an_example(capsys: pytest.CaptureFixture[str]) -> None:
         (["--map", MAP, "--vehicle", "tcp:127.0.0.1:5760", "--site", "a/b"], "site name"),
         (["--map", MAP, "--vehicle", "tcp:127.0.0.1:5760", "--extinguish-s", "-1"],
          "extinguish_s must be"),
+        (["--map", MAP, "--vehicle", "tcp:127.0.0.1:5760", "--alert-reach-cells", "-1"],
+         "alert_reach_cells must be a number >= 0, got -1.0"),
+        (["--map", MAP, "--vehicle", "tcp:127.0.0.1:5760", "--alert-reach-cells", "nan"],
+         "alert_reach_cells must be a number >= 0, got nan"),
     ],
 )  # fmt: skip
 def test_bad_arguments(capsys: pytest.CaptureFixture[str], argv: list[str], says: str) -> None:
