@@ -11,9 +11,9 @@ each time:
 - ``straight_line``: greedy on straight-line distance instead of path cost (planner ``auto``).
 
 The drill is ``benchmarks/_drill_lab.py`` (the drill's processes, ground control in this one,
-so that its assignment rule can be swapped), with the bundled drill's fire, pump and check, and ground control started as ``fireline
-drill`` starts it (alerts within the sensors' heat radius join one fire; a vehicle per what
-its pump covers).
+so that its assignment rule can be swapped), with the bundled drill's fire, pump and check,
+and ground control started as ``fireline drill`` starts it (alerts within the sensors' heat
+radius join one fire; a vehicle per what its pump covers).
 A drill runs until every fire is out (the simulator's ground truth shows nothing burning after
 the last ignition); ``--horizon`` is only a safety stop, and a run that reaches it says so.
 The burnt area is the cells that ever burnt, from the world's own counters (extinguished
