@@ -23,7 +23,7 @@ import numpy as np
 
 from planners import _kernels as kn
 from planners._errors import InvalidPathError, NoPathError, UnsupportedGridError
-from planners._fast import workspace
+from planners._fast import scratch, workspace
 from planners._grid import Cell, Grid
 from planners._moves import Metric, Moves
 from planners._path import Path, polyline_length_m
@@ -138,14 +138,14 @@ def thetastar(
     ws = workspace(grid)
     off, ox, oy = ws.moves_table(moves)
     s, t = ws.index(start), ws.index(goal)
-    with ws.lock:
+    with scratch(ws) as sc:
         found, expanded = kn.theta_kernel(
             ws.blocked, ws.W, s, t, off, ox, oy, len(off), moves.corner_cutting,
-            ws.g, ws.seen, ws.closed, ws.parent, ws.next_gen(),
+            sc.g, sc.seen, sc.closed, sc.parent, sc.next_gen(),
         )  # fmt: skip
         if not found:
             raise NoPathError(start=start, goal=goal, planner="thetastar", expanded=int(expanded))
-        flat = kn.trace(ws.parent, s, t)
+        flat = kn.trace(sc.parent, s, t)
     cells = ws.cells(flat)
     validate_any_angle(grid, cells, start, goal, moves, "thetastar")
     d = np.diff(np.stack([flat % ws.W, flat // ws.W]), axis=1).astype(np.float64)

@@ -8,18 +8,24 @@ exact when every free cell costs the same and the metric is octile, so it refuse
 with :class:`UnsupportedGridError`; ``auto`` picks JPS where it is exact and the compiled A*
 (which honours traversal costs) everywhere else.
 
-A grid is padded and flattened once and kept, with its search arrays, for the next query on
-the same grid (the two most recent grids are kept; a Grid is frozen, so the copy cannot go
-stale). The first call in a process compiles the kernels, or loads them from numba's disk
-cache when an earlier process compiled them.
+A grid is padded and flattened once and kept for the next query on the same grid (the two
+most recent grids are kept; a Grid is frozen, so the copy cannot go stale). The per-query
+search arrays (a :class:`Scratch`: g, parent, the generation stamps, the open list) are not
+the grid's: each query takes one from a pool of its size and gives it back, so two threads
+planning on the same grid never share one, and a new grid of the same size (ground control's
+planning grid, rebuilt as a fire grows) reuses arrays whose pages are faulted in and whose open
+list has grown already. The searches release the GIL (``_kernels``). The first call in a
+process compiles the kernels, or loads them from numba's disk cache when an earlier process
+compiled them.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 import threading
 from collections import OrderedDict
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,13 +74,16 @@ class ManyPaths:
 
 
 class Workspace:
-    """A padded, flattened grid and the reusable per-query arrays of the kernels."""
+    """A padded, flattened grid and what is derived from it once (move tables, JPS+ jumps).
+
+    Shared by every thread planning on the grid: after construction only ``lock`` guards the
+    parts built on first use. A query's own arrays are a :class:`Scratch` (:func:`scratch`).
+    """
 
     def __init__(self, grid: Grid) -> None:
         self.grid = grid
         self.W = grid.width + 2
         self.blocked = np.pad(grid.blocked, 1, constant_values=True).astype(np.uint8).ravel()
-        n = self.blocked.shape[0]
         self.weighted = not grid.uniform
         # The kernels read ``enter`` only on a weighted grid: a uniform one (a 4096 x 4096
         # map: 128 MiB) gets a single cell of it.
@@ -84,6 +93,60 @@ class Workspace:
             ).ravel()
         else:
             self.enter = np.ones(1, dtype=np.float64)
+        self.lock = threading.Lock()
+        self.tables: dict[tuple[int, bool], tuple[IntArray, IntArray, IntArray]] = {}
+        self.jump_table: npt.NDArray[np.int32] | None = None
+        self.auto_queries = 0
+
+    def index(self, cell: Cell) -> int:
+        return (cell[1] + 1) * self.W + cell[0] + 1
+
+    def moves_table(self, moves: Moves) -> tuple[IntArray, IntArray, IntArray]:
+        """Flat offsets of the moves, and of the two orthogonal cells beside each diagonal."""
+        key = (moves.connectivity, moves.corner_cutting)
+        with self.lock:
+            table = self.tables.get(key)
+            if table is None:
+                offsets = moves.offsets
+                W = self.W
+                off = np.array([dx + dy * W for dx, dy in offsets], dtype=np.int64)
+                ox = np.array([dx if dx and dy else 0 for dx, dy in offsets], dtype=np.int64)
+                oy = np.array([dy * W if dx and dy else 0 for dx, dy in offsets], dtype=np.int64)
+                table = (off, ox, oy)
+                self.tables[key] = table
+            return table
+
+    def jumps(self) -> npt.NDArray[np.int32]:
+        """The JPS+ jump distances, built on first use (the build releases the GIL; a second
+        thread that wants them meanwhile waits for this one's)."""
+        with self.lock:
+            if self.jump_table is None:
+                self.jump_table = kn.jps_plus_table(self.blocked, self.W, self.grid.height + 2)
+            return self.jump_table
+
+    def base(self, moves: Moves, metric: Metric) -> npt.NDArray[np.float64]:
+        diagonal = 1.0 if metric == "hops" else SQRT2
+        return np.array(
+            [diagonal if dx and dy else 1.0 for dx, dy in moves.offsets], dtype=np.float64
+        )
+
+    def cells(self, flat: IntArray) -> tuple[Cell, ...]:
+        xs = (flat % self.W - 1).tolist()
+        ys = (flat // self.W - 1).tolist()
+        return tuple(zip(xs, ys, strict=True))
+
+
+class Scratch:
+    """One query's search arrays over ``n`` padded cells, reused query after query.
+
+    Nothing is cleared between queries: each takes a new generation (:meth:`next_gen`) and
+    the kernels read ``g`` and ``parent`` only where a stamp holds it (``_kernels``); the
+    callers set ``goalmark`` and clear it again. The open list and the path buffer keep the
+    size they grew to. Any grid with ``n`` padded cells can use it, one query at a time.
+    """
+
+    def __init__(self, n: int) -> None:
+        self.n = n
         self.g = np.empty(n, dtype=np.float64)
         self.seen = np.zeros(n, dtype=np.int32)
         self.closed = np.zeros(n, dtype=np.int32)
@@ -94,10 +157,6 @@ class Workspace:
         # kernels' seen and closed are zeros, never touched by JPS.
         self.stamp = np.zeros(n, dtype=np.int32)
         self.gen = 0
-        self.lock = threading.Lock()
-        self.tables: dict[tuple[int, bool], tuple[IntArray, IntArray, IntArray]] = {}
-        self.jump_table: npt.NDArray[np.int32] | None = None
-        self.auto_queries = 0
         # The open list and buffers of kn.jps_kernel, which allocates nothing itself.
         self.heap_f = np.empty(1024, dtype=np.float64)
         self.heap_g = np.empty(1024, dtype=np.float64)
@@ -123,33 +182,35 @@ class Workspace:
             self.gen = 1
         return self.gen
 
-    def index(self, cell: Cell) -> int:
-        return (cell[1] + 1) * self.W + cell[0] + 1
 
-    def moves_table(self, moves: Moves) -> tuple[IntArray, IntArray, IntArray]:
-        """Flat offsets of the moves, and of the two orthogonal cells beside each diagonal."""
-        key = (moves.connectivity, moves.corner_cutting)
-        table = self.tables.get(key)
-        if table is None:
-            offsets = moves.offsets
-            W = self.W
-            off = np.array([dx + dy * W for dx, dy in offsets], dtype=np.int64)
-            ox = np.array([dx if dx and dy else 0 for dx, dy in offsets], dtype=np.int64)
-            oy = np.array([dy * W if dx and dy else 0 for dx, dy in offsets], dtype=np.int64)
-            table = (off, ox, oy)
-            self.tables[key] = table
-        return table
+# Free scratches by cell count, for the two sizes used last (as the workspace cache), at most
+# two of a size: one per planning thread on this 2-core machine; a query beyond that gets a
+# new one, dropped afterwards.
+_POOL: OrderedDict[int, list[Scratch]] = OrderedDict()
+_POOL_LOCK = threading.Lock()
+_POOL_SIZES = 2
+_POOL_PER_SIZE = 2
 
-    def base(self, moves: Moves, metric: Metric) -> npt.NDArray[np.float64]:
-        diagonal = 1.0 if metric == "hops" else SQRT2
-        return np.array(
-            [diagonal if dx and dy else 1.0 for dx, dy in moves.offsets], dtype=np.float64
-        )
 
-    def cells(self, flat: IntArray) -> tuple[Cell, ...]:
-        xs = (flat % self.W - 1).tolist()
-        ys = (flat // self.W - 1).tolist()
-        return tuple(zip(xs, ys, strict=True))
+@contextlib.contextmanager
+def scratch(ws: Workspace) -> Iterator[Scratch]:
+    """A scratch for one query on ``ws``'s grid, this thread's alone until the block ends."""
+    n = ws.blocked.shape[0]
+    with _POOL_LOCK:
+        free = _POOL.get(n)
+        sc = free.pop() if free else None
+    if sc is None:
+        sc = Scratch(n)
+    try:
+        yield sc
+    finally:
+        with _POOL_LOCK:
+            free = _POOL.setdefault(n, [])
+            _POOL.move_to_end(n)
+            if len(free) < _POOL_PER_SIZE:
+                free.append(sc)
+            while len(_POOL) > _POOL_SIZES:
+                _POOL.popitem(last=False)
 
 
 _CACHE: OrderedDict[int, Workspace] = OrderedDict()
@@ -273,20 +334,20 @@ def _astar(grid: Grid, start: Cell, goal: Cell, moves: Moves, metric: Metric, na
     off, ox, oy = ws.moves_table(moves)
     base = ws.base(moves, metric)
     s, t = ws.index(start), ws.index(goal)
-    with ws.lock:
-        targets = np.array([t], dtype=np.int64)
-        ws.goalmark[t] = 1
+    targets = np.array([t], dtype=np.int64)
+    with scratch(ws) as sc:
+        sc.goalmark[t] = 1
         try:
             found, expanded = kn.astar_kernel(
                 ws.blocked, ws.enter, ws.weighted and metric != "hops", False, ws.W, s, targets,
-                ws.goalmark, off, ox, oy, base, len(off), moves.corner_cutting,
-                heuristic_mode(moves, metric), ws.g, ws.seen, ws.closed, ws.parent, ws.next_gen(),
+                sc.goalmark, off, ox, oy, base, len(off), moves.corner_cutting,
+                heuristic_mode(moves, metric), sc.g, sc.seen, sc.closed, sc.parent, sc.next_gen(),
             )  # fmt: skip
         finally:
-            ws.goalmark[t] = 0
+            sc.goalmark[t] = 0
         if not found:
             raise NoPathError(start=start, goal=goal, planner=name, expanded=int(expanded))
-        flat = kn.trace(ws.parent, s, t)
+        flat = kn.trace(sc.parent, s, t)
     return build_path(
         ws, flat, start=start, goal=goal, moves=moves, metric=metric, planner=name,
         expanded=expanded,
@@ -346,18 +407,16 @@ def _jps_plus(grid: Grid, start: Cell, goal: Cell, moves: Moves, name: str) -> P
     grid.check_endpoint("goal", goal)
     ws = workspace(grid)
     s, t = ws.index(start), ws.index(goal)
-    with ws.lock:
-        if ws.jump_table is None:
-            ws.jump_table = kn.jps_plus_table(ws.blocked, ws.W, grid.height + 2)
-        table = ws.jump_table
+    table = ws.jumps()
+    with scratch(ws) as sc:
 
         def run(gen: int, n: int, expanded: int) -> tuple[int, int, int, int]:
             return kn.jps_plus_kernel(  # type: ignore[no-any-return]
-                ws.blocked, table, ws.W, s, t, ws.g, ws.stamp, ws.parent, gen, ws.heap_f,
-                ws.heap_g, ws.heap_n, n, expanded, ws.dirs, ws.path_buf,
+                ws.blocked, table, ws.W, s, t, sc.g, sc.stamp, sc.parent, gen, sc.heap_f,
+                sc.heap_g, sc.heap_n, n, expanded, sc.dirs, sc.path_buf,
             )  # fmt: skip
 
-        flat, expanded = _resumed(ws, run, s, start, goal)
+        flat, expanded = _resumed(sc, run, s, start, goal)
     if flat is None:
         raise NoPathError(start=start, goal=goal, planner=name, expanded=expanded)
     return build_path(
@@ -367,7 +426,7 @@ def _jps_plus(grid: Grid, start: Cell, goal: Cell, moves: Moves, name: str) -> P
 
 
 def _resumed(
-    ws: Workspace,
+    sc: Scratch,
     run: Callable[[int, int, int], tuple[int, int, int, int]],
     s: int,
     start: Cell,
@@ -375,23 +434,23 @@ def _resumed(
 ) -> tuple[IntArray | None, int]:
     """Run a JPS kernel (``run(gen, n, expanded)``) from ``s``, growing its buffers when it
     asks and resuming it; the path's cells (None when there is none) and the count expanded.
-    The caller holds the workspace's lock."""
-    gen = ws.next_gen()
-    ws.stamp[s] = 2 * gen
-    ws.g[s] = 0.0
-    ws.parent[s] = s
-    ws.heap_f[0] = octile_cells(start, goal)
-    ws.heap_g[0] = 0.0
-    ws.heap_n[0] = s
+    ``run`` reads the buffers from ``sc`` at each call, so a grown one is passed on."""
+    gen = sc.next_gen()
+    sc.stamp[s] = 2 * gen
+    sc.g[s] = 0.0
+    sc.parent[s] = s
+    sc.heap_f[0] = octile_cells(start, goal)
+    sc.heap_g[0] = 0.0
+    sc.heap_n[0] = s
     n, expanded = 1, 0
     while True:
         status, n, expanded, m = run(gen, n, expanded)
         if status == kn.JPS_HEAP_FULL:
-            ws.grow_heap(n)
+            sc.grow_heap(n)
         elif status == kn.JPS_PATH_FULL:
-            ws.path_buf = np.empty(max(m, 2 * ws.path_buf.shape[0]), dtype=np.int64)
+            sc.path_buf = np.empty(max(m, 2 * sc.path_buf.shape[0]), dtype=np.int64)
         elif status == kn.JPS_FOUND:
-            return ws.path_buf[:m].copy(), int(expanded)
+            return sc.path_buf[:m].copy(), int(expanded)
         else:
             return None, int(expanded)
 
@@ -466,15 +525,15 @@ def _jps(grid: Grid, start: Cell, goal: Cell, moves: Moves, name: str) -> Path:
     ws = workspace(grid)
     s, t = ws.index(start), ws.index(goal)
     cut = moves.corner_cutting
-    with ws.lock:
+    with scratch(ws) as sc:
 
         def run(gen: int, n: int, expanded: int) -> tuple[int, int, int, int]:
             return kn.jps_kernel(  # type: ignore[no-any-return]
-                ws.blocked, ws.W, s, t, cut, ws.g, ws.stamp, ws.parent, gen, ws.heap_f,
-                ws.heap_g, ws.heap_n, n, expanded, ws.dirs, ws.path_buf,
+                ws.blocked, ws.W, s, t, cut, sc.g, sc.stamp, sc.parent, gen, sc.heap_f,
+                sc.heap_g, sc.heap_n, n, expanded, sc.dirs, sc.path_buf,
             )  # fmt: skip
 
-        flat, expanded = _resumed(ws, run, s, start, goal)
+        flat, expanded = _resumed(sc, run, s, start, goal)
     if flat is None:
         raise NoPathError(start=start, goal=goal, planner=name, expanded=expanded)
     return build_path(
@@ -586,30 +645,30 @@ def one_to_many(
     s = ws.index(source)
     flat_targets = np.array([ws.index(c) for c in cells], dtype=np.int64)
     use_jps = not toward_source and jps_refusal(grid, moves, metric) is None
-    with ws.lock:
-        gen = ws.next_gen()
-        ws.goalmark[flat_targets] = 1
+    with scratch(ws) as sc:
+        gen = sc.next_gen()
+        sc.goalmark[flat_targets] = 1
         try:
             if use_jps:
                 _settled, expanded = kn.jps_many_kernel(
-                    ws.blocked, ws.W, s, flat_targets, ws.goalmark, moves.corner_cutting,
-                    ws.g, ws.seen, ws.closed, ws.parent, gen,
+                    ws.blocked, ws.W, s, flat_targets, sc.goalmark, moves.corner_cutting,
+                    sc.g, sc.seen, sc.closed, sc.parent, gen,
                 )  # fmt: skip
             else:
                 _settled, expanded = kn.astar_kernel(
                     ws.blocked, ws.enter, ws.weighted and metric != "hops", toward_source, ws.W,
-                    s, flat_targets, ws.goalmark, off, ox, oy, base, len(off),
-                    moves.corner_cutting, heuristic_mode(moves, metric), ws.g, ws.seen,
-                    ws.closed, ws.parent, gen,
+                    s, flat_targets, sc.goalmark, off, ox, oy, base, len(off),
+                    moves.corner_cutting, heuristic_mode(moves, metric), sc.g, sc.seen,
+                    sc.closed, sc.parent, gen,
                 )  # fmt: skip
         finally:
-            ws.goalmark[flat_targets] = 0
+            sc.goalmark[flat_targets] = 0
         costs: list[float] = []
         flats: list[IntArray | None] = []
         for t in flat_targets.tolist():
-            if ws.closed[t] == gen:
-                costs.append(float(ws.g[t]))
-                flat = kn.trace(ws.parent, s, t)
+            if sc.closed[t] == gen:
+                costs.append(float(sc.g[t]))
+                flat = kn.trace(sc.parent, s, t)
                 flats.append(kn.fill_segments(flat, ws.W) if use_jps else flat)
             else:
                 costs.append(math.inf)

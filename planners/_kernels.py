@@ -14,6 +14,15 @@ search, with the no-corner-cutting rules of the latter); Nash, Daniel, Koenig an
 "Theta*: Any-Angle Path Planning on Grids", AAAI 2007; Koenig and Likhachev, "D* Lite", AAAI
 2002 (figure 3, the optimised version). The kernels only search; the Python wrappers in
 ``_fast.py``, ``_anyangle.py`` and ``_dstarlite.py`` validate inputs and build the Path.
+
+The searches (and the JPS+ table) are compiled ``nogil=True``: they touch only the arrays they
+are given, so while one runs, ground control's event loop (or a second planning thread) runs
+Python on the other core. Each search writes to its caller's per-query arrays (a
+``_fast.Scratch`` taken from a pool, one query at a time), never to arrays another query may
+hold. The short kernels (``check_path``, ``trace``, ``fill_segments``: microseconds over a
+path) keep the GIL: a thread that lets it go must take it back, and when another thread is
+busy in Python that wait is up to the interpreter's switch interval (5 ms), far more than
+they run.
 """
 
 from __future__ import annotations
@@ -188,7 +197,7 @@ def _rekey(hf, hg, hn, n, closed, gen, mode, W, txs, tys, live):  # type: ignore
 # -- A* / Dijkstra toward one or many targets -----------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def astar_kernel(  # type: ignore[no-untyped-def]
     blocked, enter, weighted, reverse, W, s, targets, goalmark, off, ox, oy, base, nmoves, cut,
     hmode, g, seen, closed, parent, gen,
@@ -399,7 +408,7 @@ def _successor_dirs(blocked, W, x, y, dx, dy, cut, out):  # type: ignore[no-unty
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def jps_many_kernel(  # type: ignore[no-untyped-def]
     blocked, W, s, targets, goalmark, cut, g, seen, closed, parent, gen
 ):
@@ -516,7 +525,7 @@ def _trace_into(parent, s, t, W, out, n, expanded):  # type: ignore[no-untyped-d
     return JPS_FOUND, n, expanded, m
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def jps_kernel(  # type: ignore[no-untyped-def]
     blocked, W, s, t, cut, g, stamp, parent, gen, hf, hg, hn, n, expanded, dirs, out
 ):
@@ -818,7 +827,7 @@ def _euclid(W, a, b):  # type: ignore[no-untyped-def]
     return math.sqrt(dx * dx + dy * dy)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def theta_kernel(  # type: ignore[no-untyped-def]
     blocked, W, s, t, off, ox, oy, nmoves, cut, g, seen, closed, parent, gen
 ):
@@ -985,7 +994,7 @@ def dstar_update_vertex(  # type: ignore[no-untyped-def]
         _kremove(heap, pos, k1, k2, size, u)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def dstar_compute_shortest_path(  # type: ignore[no-untyped-def]
     blocked, enter, W, off, ox, oy, base, nmoves, cut, hmode,
     g, rhs, heap, pos, k1, k2, size, s_start, s_goal, km,
@@ -1093,7 +1102,7 @@ def _forced(blocked, v, st, sd):  # type: ignore[no-untyped-def]
     )
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def jps_plus_table(blocked, W, H):  # type: ignore[no-untyped-def]
     """The jump distances of every cell in the 8 directions (``int32[W * H, 8]``: a cell's
     eight in one cache line, which is what an expansion reads)."""
@@ -1140,7 +1149,7 @@ def jps_plus_table(blocked, W, H):  # type: ignore[no-untyped-def]
     return dist
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def jps_plus_kernel(  # type: ignore[no-untyped-def]
     blocked, dist, W, s, t, g, stamp, parent, gen, hf, hg, hn, n, expanded, dirs, out
 ):

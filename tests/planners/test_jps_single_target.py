@@ -11,8 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planners import Grid, Moves, NoPathError, astar, jps, one_to_many
-from planners._fast import workspace
+from planners import Grid, Moves, NoPathError, _fast, astar, jps, one_to_many
 
 
 def _free_pair(rng: np.random.Generator, occupied: np.ndarray) -> tuple[tuple[int, int], ...]:
@@ -48,19 +47,23 @@ def test_single_goal_jps_matches_the_many_target_kernel_and_the_reference(cut: b
     assert compared > 60
 
 
-def test_a_search_that_outgrows_its_open_list_resumes_exactly() -> None:
+def test_a_search_that_outgrows_its_open_list_resumes_exactly(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     rng = np.random.default_rng(5)
     occupied = rng.random((220, 220)) < 0.3
     occupied[0, 0] = occupied[-1, -1] = False
     grid = Grid.from_occupancy(occupied)
     start, goal = (0, 0), (219, 219)
-    # Searches this size keep under the first 1024 entries, so the open list starts small.
-    ws = workspace(grid)
-    ws.heap_f = np.empty(16, dtype=np.float64)
-    ws.heap_g = np.empty(16, dtype=np.float64)
-    ws.heap_n = np.empty(16, dtype=np.int64)
+    # Searches this size keep under the first 1024 entries, so the open list starts small: in
+    # the one scratch of an empty pool, which the next query takes again.
+    monkeypatch.setattr(_fast, "_POOL", type(_fast._POOL)())
+    with _fast.scratch(_fast.workspace(grid)) as sc:
+        sc.heap_f = np.empty(16, dtype=np.float64)
+        sc.heap_g = np.empty(16, dtype=np.float64)
+        sc.heap_n = np.empty(16, dtype=np.int64)
     one = jps(grid, start, goal)
-    assert ws.heap_f.shape[0] >= 128  # grown (and the search resumed) at least three times
+    assert sc.heap_f.shape[0] >= 128  # grown (and the search resumed) at least three times
     many = one_to_many(grid, start, [goal])
     assert many.paths[0] is not None
     assert one.cells == many.paths[0].cells and one.expanded == many.expanded
