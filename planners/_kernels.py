@@ -259,10 +259,15 @@ def astar_kernel(  # type: ignore[no-untyped-def]
 
 @njit(cache=True, inline="always")
 def trace(parent, s, t):  # type: ignore[no-untyped-def]
-    """The node ids from ``s`` to ``t`` along ``parent`` pointers."""
+    """The node ids from ``s`` to ``t`` along ``parent`` pointers.
+
+    Parents that never reach ``s`` (a cycle: arrays another query wrote to) give the chain cut
+    at one entry per cell, which the caller's check rejects, rather than a loop that holds the
+    GIL for ever.
+    """
     n = 1
     v = t
-    while v != s:
+    while v != s and n <= parent.shape[0]:
         v = parent[v]
         n += 1
     out = np.empty(n, dtype=np.int64)
