@@ -14,9 +14,11 @@ fires take re-pointed ones (initial attack).
 
 Cheap enough to iterate with (a few seconds after the map is built), unlike the drill; the
 alert intake and the loop's other work (the rovers' telemetry) are the drill's
-(``forest_scale.py --lab``).
+(``forest_scale.py --lab``). ``--loop-load`` stands in for that other work: a task on the
+loop spends that fraction of every 10 ms in Python bytecode, as parsing 8 links' MAVLink
+would, so that the planning thread and the loop contend for the GIL as in the drill.
 
-    PYTHONPATH=$PWD .venv/bin/python benchmarks/decision_path.py [--rounds 3]
+    PYTHONPATH=$PWD .venv/bin/python benchmarks/decision_path.py [--rounds 3] [--loop-load 0.5]
 """
 
 from __future__ import annotations
@@ -72,14 +74,25 @@ def _alert(cell: tuple[int, int], seq: int) -> Alert:
                  rule="threshold", via="bench", received_ns=now)  # fmt: skip
 
 
+async def _busy(load: float) -> None:
+    """Keep the loop busy in Python for ``load`` of every 10 ms (the drill's MAVLink)."""
+    period_s = 0.010
+    while True:
+        end = time.perf_counter() + load * period_s
+        while time.perf_counter() < end:
+            pass
+        await asyncio.sleep((1.0 - load) * period_s)
+
+
 async def _one_drill(grid: Grid, bases: list[tuple[int, int]], fires: list[tuple[int, int]],
-                     big: int, verbose: bool) -> list[DecisionTiming]:  # fmt: skip
+                     big: int, verbose: bool, load: float) -> list[DecisionTiming]:  # fmt: skip
     connections = tuple(f"fake:{i + 1}" for i in range(len(bases)))
     config = GcsConfig(grid=grid, connections=connections, planner="auto", join_cells=3)
     gcs = GroundControl(config, session=None)
     gcs.warm_map()  # as GroundControl.run does before it serves
     async with asyncio.TaskGroup() as tg:
         gcs._tg = tg
+        busy = tg.create_task(_busy(load)) if load > 0 else None
         for i, cell in enumerate(bases):
             rover = FakeRover(sysid=i + 1, grid=grid, cell=cell)
             gcs.vehicles[i + 1] = _Tracked(control=rover, connection=connections[i])
@@ -129,6 +142,8 @@ async def _one_drill(grid: Grid, bases: list[tuple[int, int]], fires: list[tuple
         for t in gcs.vehicles.values():
             if t.task is not None:
                 t.task.cancel()
+        if busy is not None:
+            busy.cancel()
     return out
 
 
@@ -137,7 +152,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--rounds", type=int, default=3, help="drills (each with fresh state)")
     p.add_argument("--big", type=int, default=80, help="the first fire's radius, cells")
     p.add_argument("--verbose", action="store_true", help="print every decision's stages")
+    p.add_argument("--loop-load", type=float, default=0.0,
+                   help="fraction (0-1) of the loop's time spent in other Python work")  # fmt: skip
     args = p.parse_args(argv)
+    if not 0.0 <= args.loop_load < 1.0:
+        p.error("--loop-load is a fraction of the loop's time, from 0 up to (not including) 1")
     forest = _sibling("forest_scale")
     lab = _sibling("_drill_lab")
     fs = argparse.Namespace(size=1000, vehicles=8, ignitions=20, horizon=900.0, every=30.0,
@@ -154,7 +173,9 @@ def main(argv: list[str] | None = None) -> int:
     lab._warm_up(grid, drill)  # the compiled planners' first load, as the drill lab does
     timings: list[DecisionTiming] = []
     for _ in range(args.rounds):
-        timings += asyncio.run(_one_drill(grid, bases, fires, args.big, args.verbose))
+        timings += asyncio.run(
+            _one_drill(grid, bases, fires, args.big, args.verbose, args.loop_load)
+        )
     names = ("prepare", "plan", "build", "start")
     rows: dict[str, list[tuple[float, ...]]] = {"idle": [], "re-pointed": []}
     for t in timings:
