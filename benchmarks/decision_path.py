@@ -18,7 +18,15 @@ alert intake and the loop's other work (the rovers' telemetry) are the drill's
 loop spends that fraction of every 10 ms in Python bytecode, as parsing 8 links' MAVLink
 would, so that the planning thread and the loop contend for the GIL as in the drill.
 
+``--lag`` then times the loop itself while the planning thread plans: every base to every
+fire on the drill's map, once on the uniform map (``auto``: JPS, JPS+) and once on the
+planning grid with the first fire burning (its edge costly: compiled A*), each batch one
+``asyncio.to_thread`` call as ground control makes it, while a task on the loop sleeps 1 ms
+at a time and records how late it wakes. A search that holds the GIL holds the loop for as
+long as it runs.
+
     PYTHONPATH=$PWD .venv/bin/python benchmarks/decision_path.py [--rounds 3] [--loop-load 0.5]
+        [--lag]
 """
 
 from __future__ import annotations
@@ -40,7 +48,8 @@ sys.path.insert(0, str(_HERE.parent))
 
 from gcs._alerts import Alert  # noqa: E402
 from gcs._app import DecisionTiming, GcsConfig, GroundControl, _Tracked  # noqa: E402
-from planners import Georef, Grid  # noqa: E402
+from gcs._dispatch import planning_grid  # noqa: E402
+from planners import Georef, Grid, PlanningError, plan  # noqa: E402
 from tests.gcs._gcscore_rover import FakeRover  # noqa: E402
 
 
@@ -147,11 +156,57 @@ async def _one_drill(grid: Grid, bases: list[tuple[int, int]], fires: list[tuple
     return out
 
 
+def _plan_all(grid: Grid, pairs: list[tuple[tuple[int, int], tuple[int, int]]]) -> int:
+    found = 0
+    for start, goal in pairs:
+        try:
+            plan(grid, start, goal, planner="auto")
+            found += 1
+        except PlanningError:
+            pass  # a walled-in base: searched all the same
+    return found
+
+
+async def _loop_lag(grid: Grid, pairs: list[tuple[tuple[int, int], tuple[int, int]]]) -> str:
+    """One batch of plans on the planning thread, and how late the loop's 1 ms sleeps woke."""
+    late_ms: list[float] = []
+    done = asyncio.Event()
+
+    async def ticker() -> None:
+        while not done.is_set():
+            t = time.perf_counter()
+            await asyncio.sleep(0.001)
+            late_ms.append((time.perf_counter() - t) * 1e3 - 1.0)
+
+    task = asyncio.create_task(ticker())
+    began = time.perf_counter()
+    found = await asyncio.to_thread(_plan_all, grid, pairs)
+    took_ms = (time.perf_counter() - began) * 1e3
+    done.set()
+    await task
+    a = np.asarray(late_ms)
+    return (f"{found} of {len(pairs)} found | {took_ms:.0f} | {len(a)} | {np.median(a):.1f} / "
+            f"{np.percentile(a, 99):.1f} / {a.max():.1f}")  # fmt: skip
+
+
+def _lag_table(grid: Grid, bases: list[tuple[int, int]], fires: list[tuple[int, int]],
+               big: int) -> None:  # fmt: skip
+    pairs = [(b, f) for b in bases for f in fires[2:8]]
+    burning = planning_grid(grid, set(_disc(grid, fires[0], big)))
+    print("\n| plans on the thread | paths | thread ms | loop ticks | loop late, median / p99 / "
+          "max ms |\n|---|---|---|---|---|")  # fmt: skip
+    for name, g in (("uniform map (auto: JPS, JPS+)", grid), ("planning grid (auto: A*)", burning)):
+        _plan_all(g, pairs[:2])  # the grid's workspace and JPS+ table, as a second query has
+        print(f"| {name} | " + asyncio.run(_loop_lag(g, pairs)) + " |")
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--rounds", type=int, default=3, help="drills (each with fresh state)")
     p.add_argument("--big", type=int, default=80, help="the first fire's radius, cells")
     p.add_argument("--verbose", action="store_true", help="print every decision's stages")
+    p.add_argument("--lag", action="store_true",
+                   help="also time the loop while the planning thread plans")  # fmt: skip
     p.add_argument("--loop-load", type=float, default=0.0,
                    help="fraction (0-1) of the loop's time spent in other Python work")  # fmt: skip
     args = p.parse_args(argv)
@@ -195,6 +250,8 @@ def main(argv: list[str] | None = None) -> int:
         cells = [f"{np.median(a[:, k]):.1f} / {np.percentile(a[:, k], 99):.1f}"
                  for k in range(a.shape[1])]  # fmt: skip
         print(f"| {kind} (median / p99 ms) | {len(values)} | " + " | ".join(cells) + " |")
+    if args.lag:
+        _lag_table(grid, bases, fires, args.big)
     return 0
 
 
