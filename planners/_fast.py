@@ -21,18 +21,17 @@ compiled them.
 
 from __future__ import annotations
 
-import contextlib
 import math
 import threading
 from collections import OrderedDict
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from planners import _kernels as kn
-from planners._errors import InvalidPathError, NoPathError, UnsupportedGridError
+from planners._errors import InvalidPathError, NoPathError, PlanningError, UnsupportedGridError
 from planners._grid import Cell, Grid
 from planners._moves import SQRT2, Metric, Moves
 from planners._path import Path
@@ -76,8 +75,9 @@ class ManyPaths:
 class Workspace:
     """A padded, flattened grid and what is derived from it once (move tables, JPS+ jumps).
 
-    Shared by every thread planning on the grid: after construction only ``lock`` guards the
-    parts built on first use. A query's own arrays are a :class:`Scratch` (:func:`scratch`).
+    Shared by every thread planning on the grid: after construction only ``lock`` and
+    ``jump_lock`` guard the parts built on first use. A query's own arrays are a
+    :class:`Scratch` (:func:`scratch`).
     """
 
     def __init__(self, grid: Grid) -> None:
@@ -94,6 +94,9 @@ class Workspace:
         else:
             self.enter = np.ones(1, dtype=np.float64)
         self.lock = threading.Lock()
+        # The JPS+ table's own: a thread building it (tens of ms at a million cells) does not
+        # hold up another's move tables.
+        self.jump_lock = threading.Lock()
         self.tables: dict[tuple[int, bool], tuple[IntArray, IntArray, IntArray]] = {}
         self.jump_table: npt.NDArray[np.int32] | None = None
         self.auto_queries = 0
@@ -119,7 +122,7 @@ class Workspace:
     def jumps(self) -> npt.NDArray[np.int32]:
         """The JPS+ jump distances, built on first use (the build releases the GIL; a second
         thread that wants them meanwhile waits for this one's)."""
-        with self.lock:
+        with self.jump_lock:
             if self.jump_table is None:
                 self.jump_table = kn.jps_plus_table(self.blocked, self.W, self.grid.height + 2)
             return self.jump_table
@@ -192,21 +195,36 @@ _POOL_SIZES = 2
 _POOL_PER_SIZE = 2
 
 
-@contextlib.contextmanager
-def scratch(ws: Workspace) -> Iterator[Scratch]:
-    """A scratch for one query on ``ws``'s grid, this thread's alone until the block ends."""
-    n = ws.blocked.shape[0]
-    with _POOL_LOCK:
-        free = _POOL.get(n)
-        sc = free.pop() if free else None
-    if sc is None:
-        sc = Scratch(n)
-    try:
-        yield sc
-    finally:
+class scratch:  # noqa: N801 (used as a function: ``with scratch(ws) as sc``)
+    """A scratch for one query on ``ws``'s grid, this thread's alone until the block ends.
+
+    A class rather than a generator-based context manager: it is entered on every query, and
+    this costs a third of the time.
+    """
+
+    __slots__ = ("_n", "_sc")
+
+    def __init__(self, ws: Workspace) -> None:
+        self._n = ws.blocked.shape[0]
+        self._sc: Scratch | None = None
+
+    def __enter__(self) -> Scratch:
         with _POOL_LOCK:
-            free = _POOL.setdefault(n, [])
-            _POOL.move_to_end(n)
+            free = _POOL.get(self._n)
+            sc = free.pop() if free else None
+        self._sc = sc = sc if sc is not None else Scratch(self._n)
+        return sc
+
+    def __exit__(self, kind: type[BaseException] | None, *_: object) -> None:
+        # A planner's own error is raised once its search is over (no path): the scratch is
+        # sound. Anything else (an interrupt while a buffer grew, say) drops it: the kernels
+        # do not check bounds, so a half-grown open list must not be used again.
+        sc = self._sc
+        if sc is None or (kind is not None and not issubclass(kind, PlanningError)):
+            return
+        with _POOL_LOCK:
+            free = _POOL.setdefault(self._n, [])
+            _POOL.move_to_end(self._n)
             if len(free) < _POOL_PER_SIZE:
                 free.append(sc)
             while len(_POOL) > _POOL_SIZES:
