@@ -14,9 +14,19 @@ fires take re-pointed ones (initial attack).
 
 Cheap enough to iterate with (a few seconds after the map is built), unlike the drill; the
 alert intake and the loop's other work (the rovers' telemetry) are the drill's
-(``forest_scale.py --lab``).
+(``forest_scale.py --lab``). ``--loop-load`` stands in for that other work: a task on the
+loop spends that fraction of every 10 ms in Python bytecode, as parsing 8 links' MAVLink
+would, so that the planning thread and the loop contend for the GIL as in the drill.
 
-    PYTHONPATH=$PWD .venv/bin/python benchmarks/decision_path.py [--rounds 3]
+``--lag`` then times the loop itself while the planning thread plans: every base to every
+fire on the drill's map, once on the uniform map (``auto``: JPS, JPS+) and once on the
+planning grid with the first fire burning (its edge costly: compiled A*), each batch one
+``asyncio.to_thread`` call as ground control makes it, while a task on the loop sleeps 1 ms
+at a time and records how late it wakes. A search that holds the GIL holds the loop for as
+long as it runs.
+
+    PYTHONPATH=$PWD .venv/bin/python benchmarks/decision_path.py [--rounds 3] [--loop-load 0.5]
+        [--lag]
 """
 
 from __future__ import annotations
@@ -38,7 +48,8 @@ sys.path.insert(0, str(_HERE.parent))
 
 from gcs._alerts import Alert  # noqa: E402
 from gcs._app import DecisionTiming, GcsConfig, GroundControl, _Tracked  # noqa: E402
-from planners import Georef, Grid  # noqa: E402
+from gcs._dispatch import planning_grid  # noqa: E402
+from planners import Georef, Grid, PlanningError, plan  # noqa: E402
 from tests.gcs._gcscore_rover import FakeRover  # noqa: E402
 
 
@@ -72,14 +83,25 @@ def _alert(cell: tuple[int, int], seq: int) -> Alert:
                  rule="threshold", via="bench", received_ns=now)  # fmt: skip
 
 
+async def _busy(load: float) -> None:
+    """Keep the loop busy in Python for ``load`` of every 10 ms (the drill's MAVLink)."""
+    period_s = 0.010
+    while True:
+        end = time.perf_counter() + load * period_s
+        while time.perf_counter() < end:
+            pass
+        await asyncio.sleep((1.0 - load) * period_s)
+
+
 async def _one_drill(grid: Grid, bases: list[tuple[int, int]], fires: list[tuple[int, int]],
-                     big: int, verbose: bool) -> list[DecisionTiming]:  # fmt: skip
+                     big: int, verbose: bool, load: float) -> list[DecisionTiming]:  # fmt: skip
     connections = tuple(f"fake:{i + 1}" for i in range(len(bases)))
     config = GcsConfig(grid=grid, connections=connections, planner="auto", join_cells=3)
     gcs = GroundControl(config, session=None)
     gcs.warm_map()  # as GroundControl.run does before it serves
     async with asyncio.TaskGroup() as tg:
         gcs._tg = tg
+        busy = tg.create_task(_busy(load)) if load > 0 else None
         for i, cell in enumerate(bases):
             rover = FakeRover(sysid=i + 1, grid=grid, cell=cell)
             gcs.vehicles[i + 1] = _Tracked(control=rover, connection=connections[i])
@@ -129,7 +151,53 @@ async def _one_drill(grid: Grid, bases: list[tuple[int, int]], fires: list[tuple
         for t in gcs.vehicles.values():
             if t.task is not None:
                 t.task.cancel()
+        if busy is not None:
+            busy.cancel()
     return out
+
+
+def _plan_all(grid: Grid, pairs: list[tuple[tuple[int, int], tuple[int, int]]]) -> int:
+    found = 0
+    for start, goal in pairs:
+        try:
+            plan(grid, start, goal, planner="auto")
+            found += 1
+        except PlanningError:
+            pass  # a walled-in base: searched all the same
+    return found
+
+
+async def _loop_lag(grid: Grid, pairs: list[tuple[tuple[int, int], tuple[int, int]]]) -> str:
+    """One batch of plans on the planning thread, and how late the loop's 1 ms sleeps woke."""
+    late_ms: list[float] = []
+    done = asyncio.Event()
+
+    async def ticker() -> None:
+        while not done.is_set():
+            t = time.perf_counter()
+            await asyncio.sleep(0.001)
+            late_ms.append((time.perf_counter() - t) * 1e3 - 1.0)
+
+    task = asyncio.create_task(ticker())
+    began = time.perf_counter()
+    found = await asyncio.to_thread(_plan_all, grid, pairs)
+    took_ms = (time.perf_counter() - began) * 1e3
+    done.set()
+    await task
+    a = np.asarray(late_ms)
+    return (f"{found} of {len(pairs)} found | {took_ms:.0f} | {len(a)} | {np.median(a):.1f} / "
+            f"{np.percentile(a, 99):.1f} / {a.max():.1f}")  # fmt: skip
+
+
+def _lag_table(grid: Grid, bases: list[tuple[int, int]], fires: list[tuple[int, int]],
+               big: int) -> None:  # fmt: skip
+    pairs = [(b, f) for b in bases for f in fires[2:8]]
+    burning = planning_grid(grid, set(_disc(grid, fires[0], big)))
+    print("\n| plans on the thread | paths | thread ms | loop ticks | loop late, median / p99 / "
+          "max ms |\n|---|---|---|---|---|")  # fmt: skip
+    for name, g in (("uniform map (auto: JPS, JPS+)", grid), ("planning grid (auto: A*)", burning)):
+        _plan_all(g, pairs[:2])  # the grid's workspace and JPS+ table, as a second query has
+        print(f"| {name} | " + asyncio.run(_loop_lag(g, pairs)) + " |")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -137,7 +205,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--rounds", type=int, default=3, help="drills (each with fresh state)")
     p.add_argument("--big", type=int, default=80, help="the first fire's radius, cells")
     p.add_argument("--verbose", action="store_true", help="print every decision's stages")
+    p.add_argument("--lag", action="store_true",
+                   help="also time the loop while the planning thread plans")  # fmt: skip
+    p.add_argument("--loop-load", type=float, default=0.0,
+                   help="fraction (0-1) of the loop's time spent in other Python work")  # fmt: skip
     args = p.parse_args(argv)
+    if not 0.0 <= args.loop_load < 1.0:
+        p.error("--loop-load is a fraction of the loop's time, from 0 up to (not including) 1")
     forest = _sibling("forest_scale")
     lab = _sibling("_drill_lab")
     fs = argparse.Namespace(size=1000, vehicles=8, ignitions=20, horizon=900.0, every=30.0,
@@ -154,7 +228,9 @@ def main(argv: list[str] | None = None) -> int:
     lab._warm_up(grid, drill)  # the compiled planners' first load, as the drill lab does
     timings: list[DecisionTiming] = []
     for _ in range(args.rounds):
-        timings += asyncio.run(_one_drill(grid, bases, fires, args.big, args.verbose))
+        timings += asyncio.run(
+            _one_drill(grid, bases, fires, args.big, args.verbose, args.loop_load)
+        )
     names = ("prepare", "plan", "build", "start")
     rows: dict[str, list[tuple[float, ...]]] = {"idle": [], "re-pointed": []}
     for t in timings:
@@ -174,6 +250,8 @@ def main(argv: list[str] | None = None) -> int:
         cells = [f"{np.median(a[:, k]):.1f} / {np.percentile(a[:, k], 99):.1f}"
                  for k in range(a.shape[1])]  # fmt: skip
         print(f"| {kind} (median / p99 ms) | {len(values)} | " + " | ".join(cells) + " |")
+    if args.lag:
+        _lag_table(grid, bases, fires, args.big)
     return 0
 
 
