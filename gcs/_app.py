@@ -48,6 +48,7 @@ from gcs._dispatch import (
     approach_or_reason,
     dispatch,
     nearest_by_path_cost,
+    region_labels,
     spacing_cells,
     vehicles_wanted,
 )
@@ -464,7 +465,9 @@ class GroundControl:
         """Build the planning map's grids for the map as it is now (they are kept until the
         fire changes, and the escape grid until an obstacle is reported)."""
         self._sync_fire_map()
-        self.fire_map.escape()
+        # The escape map's regions too: every decision asks them (a fire or a vehicle walled
+        # off), about 20 ms at a million cells.
+        region_labels(self.fire_map.escape())
         self.fire_map.uniform()
         self.fire_map.passable()
 

@@ -142,13 +142,17 @@ def _free_ring(grid: Grid, fire: Sequence[Cell], start: Cell) -> list[Cell]:
     return [(int(a), int(b)) for a, b in xy[order].tolist()]
 
 
-def _labels(grid: Grid) -> npt.NDArray[np.int32]:
-    """The 4-connected regions of ``grid``'s free cells (0 where blocked), kept for its last
-    few grids: one pass in C over a million cells (about 20 ms) where flooding the vehicle's
-    region in Python took seconds."""
+def region_labels(grid: Grid) -> npt.NDArray[np.int32]:
+    """The 4-connected regions of ``grid``'s free cells (0 where blocked), kept for the grids
+    asked last (the one asked again moves to the front: the escape map, asked by every
+    decision, stays while each decision's short-lived grids come and go): one pass in C over a
+    million cells (about 20 ms) where flooding the vehicle's region in Python took seconds."""
     with _LABELS_LOCK:
-        for kept, labels in _LABELS:
+        for i, (kept, labels) in enumerate(_LABELS):
             if kept is grid:
+                if i:
+                    del _LABELS[i]
+                    _LABELS.appendleft((kept, labels))
                 return labels
     found, _count = ndimage.label(~grid.blocked)  # scipy's default structure: 4-connected
     made: npt.NDArray[np.int32] = np.asarray(found, dtype=np.int32)
@@ -651,7 +655,7 @@ def approach(
             return plan(grid, start, cell, planner=planner)
         except NoPathError:
             break  # a second large region: settle it by flooding the vehicle's
-    labels = _labels(grid)
+    labels = region_labels(grid)
     home_label = labels[start[1], start[0]]
     inside = [c for c in ring if labels[c[1], c[0]] == home_label]
     return _plan_or_fail(grid, start, inside[0], planner) if inside else walled
@@ -1065,24 +1069,26 @@ def dispatch(
         return None if found is None else found[0]
 
     rings: dict[str, npt.NDArray[np.int64]] = {}
-    pockets: dict[Cell, set[Cell] | None] = {}
+    shores: dict[str, set[int]] = {}  # incident -> the escape map's regions its edge touches
 
     def walled_off(start: Cell, incident: str) -> bool:
-        # A vehicle in a pocket of the map without the fire (``escape``: at most POCKET_CELLS
-        # cells, walled in by obstacles) reaches only a fire with an edge cell in it; the fire
-        # can only take cells away. Said here before any grid is opened or planned on: such a
-        # vehicle took a round 100 ms at forest scale, every round it was idle (the drill's
-        # eighth rover; the decision-path benchmark).
+        # A vehicle reaches a fire only through an edge cell in its own region of the map
+        # without the fire (``escape``: obstacles only); every planning grid blocks at least
+        # those cells, so the fire can only take cells away. Said here, from one labelling of
+        # the escape map (kept until an obstacle is reported), before any grid is opened or
+        # planned on: a vehicle walled into a pocket took a round 100 ms at forest scale, and
+        # a fire in a pocket (a stand of trees) 30-90 ms a decision, every vehicle failing on
+        # the uniform grid and then again on the costly one (the decision-path benchmark).
         if escape is None or planner not in COMPLETE or not escape.is_free(start):
             return False
-        if start not in pockets:
-            pockets[start] = region(escape, start, limit=POCKET_CELLS)
-        pocket = pockets[start]
-        if pocket is None:
-            return False
-        if incident not in rings:
-            rings[incident] = ring_array(incidents[incident])
-        return not any((x, y) in pocket for x, y in rings[incident].tolist())
+        labels = region_labels(escape)
+        if incident not in shores:
+            if incident not in rings:
+                rings[incident] = ring_array(incidents[incident])
+            x, y = rings[incident][:, 0], rings[incident][:, 1]
+            inside = (x >= 0) & (x < escape.width) & (y >= 0) & (y < escape.height)
+            shores[incident] = set(labels[y[inside], x[inside]].tolist()) - {0}
+        return int(labels[start[1], start[0]]) not in shores[incident]
 
     opened: dict[str, Grid] = {}  # incident -> ``uniform`` with its edge open
     freed: dict[Cell, Grid] = {}  # a vehicle's cell -> the costly grid it can leave
@@ -1127,7 +1133,7 @@ def dispatch(
 
     def in_reach(incident: str) -> bool:
         free = passable or weighted()  # the same blocked cells
-        labels = _labels(free)
+        labels = region_labels(free)
         if incident not in rings:
             rings[incident] = ring_array(incidents[incident])
         x, y = rings[incident][:, 0], rings[incident][:, 1]

@@ -1,5 +1,6 @@
 """The decision path's shortcuts give the answers of the long way: a fire's ring kept per
-tuple, a vehicle walled into a pocket answered before any grid is opened, the aim cell looked
+tuple, a vehicle walled into a pocket or a fire in one answered before any grid is opened (or
+the costly grid built), the aim cell looked
 up around the approach cell; and a new fire's mission starts before the extra places of a
 large fire are planned (DecisionTiming's stages)."""
 
@@ -62,6 +63,41 @@ def test_a_vehicle_walled_into_a_pocket_is_told_so_and_the_other_goes() -> None:
     inside = dispatch(fm.grid_later(), {1: (1, 1)}, {"F2": ((3, 3),)}, planner="auto",
                       escape=fm.escape())  # fmt: skip
     assert [a.sysid for a, _ in inside.assignments] == [1]
+
+
+def test_a_fire_in_a_pocket_is_walled_off_from_every_vehicle_before_any_costly_grid() -> None:
+    # The fire burns in a 3 x 3 pocket walled by obstacles (a stand of trees around it); the
+    # vehicles are in the open. Each is told so from the map's regions: the costly grid,
+    # which a vehicle that fails on the uniform grid falls back to, is never built.
+    # The open map is larger than a pocket (POCKET_CELLS), so no flood settles it.
+    rows = [["."] * 70 for _ in range(20)]
+    for i in range(5):
+        rows[2][20 + i] = rows[6][20 + i] = rows[2 + i][20] = rows[2 + i][24] = "#"
+    base = Grid.from_ascii("\n".join("".join(r) for r in reversed(rows)))
+    fm = FireMap(base)
+    fire = ((22, 4),)
+    fm.update(set(fire), set())
+    built = []
+
+    def costly() -> Grid:
+        built.append(1)
+        return fm.grid()
+
+    decision = dispatch(costly, {1: (1, 1), 2: (68, 18)}, {"F1": fire}, planner="auto",
+                        escape=fm.escape(), uniform=fm.uniform(), passable=fm.passable())  # fmt: skip
+    assert decision.assignments == ()
+    reasons = sorted(decision.unreachable["F1"].split("; "))
+    assert reasons == [f"vehicle {s}: no path from {x},{y}: the fire is walled off from it"
+                       for s, (x, y) in ((1, (1, 1)), (2, (68, 18)))]  # fmt: skip
+    assert built == []
+    # The same fire with a gap in its pocket's wall is reached.
+    rows[6][22] = "."
+    opened = FireMap(Grid.from_ascii("\n".join("".join(r) for r in reversed(rows))))
+    opened.update(set(fire), set())
+    reached = dispatch(opened.grid_later(), {1: (1, 1), 2: (68, 18)}, {"F1": fire},
+                       planner="auto", escape=opened.escape(), uniform=opened.uniform(),
+                       passable=opened.passable())  # fmt: skip
+    assert [a.sysid for a, _ in reached.assignments] in ([1], [2])
 
 
 def _ground_control(grid: Grid, vehicles: dict[int, tuple[int, int]]) -> GroundControl:
