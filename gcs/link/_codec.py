@@ -8,10 +8,12 @@ process-wide global under every other user of pymavlink in the process.
 from __future__ import annotations
 
 import math
+import struct
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from gcs.link._frames import frame_crc
 from gcs.link._messages import (
     GotAck,
     GotCount,
@@ -43,6 +45,84 @@ def new_mavlink(*, system: int = GCS_SYSTEM_ID, component: int = GCS_COMPONENT_I
     mav = mavlink2.MAVLink(None, srcSystem=system, srcComponent=component)
     mav.robust_parsing = True  # skip garbage between frames instead of raising
     return mav
+
+
+_V2_HEADER = struct.Struct("<BBBBBBBHB")  # magic, len, incompat, compat, seq, sys, comp, id
+_ITEM_INT = mavlink2.MAVLink_mission_item_int_message
+
+
+class PackedItem:
+    """A MISSION_ITEM_INT whose payload is packed once, for every time it is sent.
+
+    pymavlink packs a message afresh at each send: the payload (one ``struct`` call, then its
+    trailing zeros cut off, as MAVLink 2 allows), a new header object, the CRC through two
+    small objects, the frame copied twice. An upload sends each item at least once and
+    answers every repeated request with the same item, so the payload is packed here, at the
+    upload's start, and :meth:`pack` only writes the 10-byte header (the sequence number
+    changes with every frame) and the CRC. The bytes are pymavlink's own (a test compares
+    them); a signed link, or a MAVLink 1 frame, is packed by pymavlink's message, since the
+    signature carries the time.
+
+    >>> from missions import MissionItem, to_item_int
+    >>> mav = new_mavlink()
+    >>> item = to_item_int(MissionItem(command=16, lat_deg=-35.36, lon_deg=149.16, alt_m=5.0), 3)
+    >>> packed = PackedItem(item, 1, 1)
+    >>> packed.pack(mav) == bytes(encode(SendItem(item=item), 1, 1).pack(mav))
+    True
+    """
+
+    __slots__ = ("_frame_tail", "_item", "_length", "_message", "_payload", "_target")
+
+    def __init__(self, item: ItemInt, target_system: int, target_component: int) -> None:
+        self._item = item
+        self._target = (target_system, target_component)
+        self._message: Message | None = None
+        payload = _ITEM_INT.unpacker.pack(
+            item.param1,
+            item.param2,
+            item.param3,
+            item.param4,
+            item.x,
+            item.y,
+            item.z,
+            item.seq,
+            item.command,
+            target_system,
+            target_component,
+            item.frame,
+            item.current,
+            item.autocontinue,
+            item.mission_type,
+        )
+        self._payload = payload.rstrip(b"\0") or payload[:1]  # MAVLink 2: at least one byte
+        self._length = len(self._payload)
+
+    @property
+    def item(self) -> ItemInt:
+        return self._item
+
+    @property
+    def message(self) -> Message:
+        """The same item as a pymavlink message (built on first use)."""
+        if self._message is None:
+            self._message = encode(SendItem(item=self._item), *self._target)
+        return self._message
+
+    def get_type(self) -> str:
+        return "MISSION_ITEM_INT"
+
+    def pack(self, mav: Any, force_mavlink1: bool = False) -> bytes:
+        """The frame, with ``mav``'s sequence number and ids (pymavlink's ``pack``)."""
+        if force_mavlink1 or mav.signing.sign_outgoing:
+            return bytes(self.message.pack(mav, force_mavlink1=force_mavlink1))
+        head = _V2_HEADER.pack(
+            253, self._length, 0, 0, mav.seq, mav.srcSystem, mav.srcComponent, _ITEM_INT.id, 0
+        )
+        body: bytes = head + self._payload
+        return body + frame_crc(body[1:], _ITEM_CRC_EXTRA).to_bytes(2, "little")
+
+
+_ITEM_CRC_EXTRA = bytes((_ITEM_INT.crc_extra,))
 
 
 def encode(out: Outgoing, target_system: int, target_component: int) -> Message:

@@ -53,7 +53,7 @@ _PLAIN: dict[int, tuple[Any, tuple[int, ...], struct.Struct]] = {
 _fast_crc = mavcrc.mcrf4xx  # fastcrc's CRC-16/MCRF4XX when installed, as pymavlink uses
 
 
-def _crc(body: Any, extra: bytes) -> int:
+def frame_crc(body: Any, extra: bytes) -> int:
     """The frame's CRC: over ``body`` (a bytes-like view), then the CRC_EXTRA byte."""
     if _fast_crc is not None:
         return int(_fast_crc(extra, _fast_crc(body)))
@@ -163,7 +163,7 @@ class FrameReader:
                 extra = _EXTRA.get(msgid)
                 if extra is not None:
                     crc_at = i + header + length
-                    crc = _crc(view[i + 1 : crc_at], extra)
+                    crc = frame_crc(view[i + 1 : crc_at], extra)
                     if crc != buf[crc_at] | buf[crc_at + 1] << 8:
                         i += 1  # not a frame after all: look for the next one
                         continue

@@ -207,7 +207,6 @@ class MavlinkLink:
         self._reconnecting: asyncio.Task[None] | None = None
         self._peer: tuple[str | Any, int] | None = None  # where UDP frames go
         self._batch: list[bytes] | None = None  # TCP frames sent while one read is handled
-        self._prepared: tuple[Message, int, bytes] | None = None  # see prepare()
         # Serial only: the reader thread and its stop flag.
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -355,25 +354,10 @@ class MavlinkLink:
 
     # -- the loop side -------------------------------------------------------------------------
 
-    def prepare(self, msg: Message) -> None:
-        """Pack ``msg`` now as the next frame, to be sent as it is if it is the next one sent.
-
-        A mission upload prepares the item the vehicle will ask for next while the vehicle is
-        still busy with the one before, so the reply is ready when the request comes. A frame
-        sent first (a HEARTBEAT, say) takes its sequence number and the next ``send`` packs
-        afresh. A signed link packs at the send: the signature carries the time.
-        """
-        if not self._signed:
-            self._prepared = (msg, self._mav.seq, bytes(msg.pack(self._mav)))
-
     def send(self, msg: Message) -> bytes:
-        prepared, self._prepared = self._prepared, None
-        if prepared is not None and prepared[0] is msg and prepared[1] == self._mav.seq:
-            buf = prepared[2]
-        else:
-            if self._signed:
-                refresh_signing_clock(self._mav)
-            buf = bytes(msg.pack(self._mav))
+        if self._signed:
+            refresh_signing_clock(self._mav)
+        buf = bytes(msg.pack(self._mav))
         self._mav.seq = (self._mav.seq + 1) % 256
         if self._serial is not None:
             try:

@@ -515,29 +515,20 @@ class MavlinkVehicle:
         done: asyncio.Future[None] = loop.create_future()
         timer: asyncio.TimerHandle | None = None
         armed_for: float | None = None
-        # An upload's items, each built once; the next one is packed ahead (MavlinkLink.prepare)
-        # while the vehicle handles the one before, off the request-to-reply path.
-        items: dict[int, Message] = {}
-        prepare = getattr(self.link, "prepare", None) if isinstance(machine, Upload) else None
-
-        def item_message(seq: int) -> Message:
-            msg = items.get(seq)
-            if msg is None:
-                assert isinstance(machine, Upload)
-                msg = items[seq] = _codec.encode(SendItem(item=machine.items[seq]), *target)
-            return msg
+        # An upload's items, each packed once (PackedItem): a send writes only header and CRC.
+        packed = (
+            [_codec.PackedItem(item, *target) for item in machine.items]
+            if isinstance(machine, Upload)
+            else []
+        )
 
         def send_and_rearm(outs: list[Outgoing]) -> None:
             nonlocal timer, armed_for
             for out in outs:
-                if isinstance(out, SendItem) and prepare is not None:
-                    self._send(item_message(out.item.seq))
+                if isinstance(out, SendItem) and packed:
+                    self._send(packed[out.item.seq])
                 else:
                     self._send(_codec.encode(out, *target))
-            if prepare is not None and isinstance(machine, Upload):
-                following = machine.next_request
-                if following is not None:
-                    prepare(item_message(following))
             if machine.finished:
                 if not done.done():
                     done.set_result(None)
