@@ -190,6 +190,7 @@ class MavlinkLink:
         decode: Collection[str] | None = None,
     ) -> None:
         self.connection: Connection = parse_connection(connection)
+        self._tcp = self.connection.kind == "tcp"
         self._mav = new_mavlink(system=system, component=component)
         self._parser = new_mavlink(system=system, component=component)
         self._signed = signing_key is not None
@@ -303,7 +304,7 @@ class MavlinkLink:
     def _received(self, data: bytes) -> None:
         self.bytes_received += len(data)
         msgs = self._parse(data)
-        if len(msgs) < 2 or self.connection.kind != "tcp":
+        if len(msgs) < 2 or not self._tcp:
             for msg in msgs:
                 self._inbox.put(msg)
             return
@@ -359,7 +360,13 @@ class MavlinkLink:
             refresh_signing_clock(self._mav)
         buf = bytes(msg.pack(self._mav))
         self._mav.seq = (self._mav.seq + 1) % 256
-        if self._serial is not None:
+        if self._tcp:
+            # Sent whole, or dropped and counted by _write (the batch's write, for a batch).
+            if self._batch is not None:
+                self._batch.append(buf)
+            elif not self._write(buf):
+                return buf
+        elif self._serial is not None:
             try:
                 self._serial.write(buf)
             except (OSError, ValueError):
@@ -367,21 +374,11 @@ class MavlinkLink:
                 return buf
         else:
             transport = self._transport
-            if (
-                transport is None
-                or transport.is_closing()
-                or (self.connection.kind != "tcp" and self._peer is None)
-            ):
+            if transport is None or transport.is_closing() or self._peer is None:
                 self.frames_dropped += 1
                 return buf
-            if self.connection.kind == "tcp":
-                if self._batch is not None:
-                    self._batch.append(buf)
-                elif not self._write(buf):
-                    return buf
-            else:
-                # asyncio's datagram transport is not a DatagramTransport subclass in 3.11.
-                transport.sendto(buf, self._peer)  # type: ignore[attr-defined]
+            # asyncio's datagram transport is not a DatagramTransport subclass in 3.11.
+            transport.sendto(buf, self._peer)  # type: ignore[attr-defined]
         self.bytes_sent += len(buf)
         return buf
 

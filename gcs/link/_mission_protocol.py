@@ -73,6 +73,10 @@ class Phase(enum.Enum):
     DONE = "done"
     FAILED = "failed"
 
+    # Members are singletons: hash them by identity, in C. Enum's own __hash__ is a Python
+    # function, and every move of a machine hashes its phase twice (_TRANSITIONS).
+    __hash__ = object.__hash__
+
 
 _TRANSITIONS: dict[Phase, frozenset[Phase]] = {
     Phase.IDLE: frozenset(
@@ -118,6 +122,8 @@ class _Transfer:
         self.max_retries = max_retries
         self.stale_until = stale_until
         self.phase = Phase.IDLE
+        # DONE or FAILED (kept by _go: the driver asks after every message, so no property).
+        self.finished = False
         self.deadline: float | None = None
         self.error: MissionTransferError | None = None
         self.retries = 0  # consecutive timeouts without progress
@@ -126,10 +132,6 @@ class _Transfer:
         self._probe: tuple[object, float, bool] | None = None  # (awaited key, sent at, resent)
 
     # -- the driver's view ---------------------------------------------------------------------
-
-    @property
-    def finished(self) -> bool:
-        return self.phase in (Phase.DONE, Phase.FAILED)
 
     def on_message(self, msg: Incoming, now: float) -> list[Outgoing]:
         """Feed one mission message from the vehicle; returns what to send."""
@@ -180,7 +182,8 @@ class _Transfer:
                 f"{self.operation}: cannot go from {self.phase.name} to {phase.name}"
             )
         self.phase = phase
-        if self.finished:
+        if phase is Phase.DONE or phase is Phase.FAILED:
+            self.finished = True
             self.deadline = None
 
     def _check_running(self, what: str) -> None:
@@ -260,6 +263,8 @@ class Upload(_Transfer):
                     f"not {self.mission_type.name}"
                 )
         self.items = tuple(items)
+        # What each item's answer is, made once here rather than once per request.
+        self._answers = tuple(SendItem(item=item) for item in self.items)
         self.confirmed = False  # the vehicle's ACCEPTED arrived
         self.requests = 0
         self._highest = -1  # highest seq requested so far
@@ -310,17 +315,18 @@ class Upload(_Transfer):
         self._await(("request", msg.seq + 1) if msg.seq + 1 < len(self.items) else "ack", now)
         # A stale, reordered request for an earlier item does not move us back: the vehicle
         # decides what it still needs, so answer it and wait for the next.
-        return self._out(self._send([msg.seq]), now)
+        return self._out(self._send(msg.seq, msg.seq + 1), now)
 
-    def _send(self, seqs: list[int]) -> list[Outgoing]:
-        last = len(self.items) - 1
+    def _send(self, first: int, end: int) -> list[Outgoing]:
+        """Items ``first`` to ``end - 1``, in order."""
         if self._last_out:
             self._repeated_last = True
-        if last in seqs:
+        if end == len(self.items):
             self._last_out = True
-        self._furthest = max(self._furthest, *seqs)
+        if end - 1 > self._furthest:
+            self._furthest = end - 1
         self._go(Phase.AWAIT_ACK if self._last_out else Phase.SENDING_ITEMS)
-        return [SendItem(item=self.items[seq]) for seq in seqs]
+        return list(self._answers[first:end])
 
     def _on_ack(self, msg: GotAck, now: float) -> list[Outgoing]:
         if msg.result == MissionResult.INVALID_SEQUENCE:
@@ -343,7 +349,7 @@ class Upload(_Transfer):
         if self._highest < 0:
             return [SendCount(count=len(self.items), mission_type=self.mission_type)]
         end = min(self._furthest + 2, len(self.items))
-        return self._send(list(range(self._highest, end)))
+        return self._send(self._highest, end)
 
 
 class Download(_Transfer):

@@ -227,7 +227,8 @@ class MavlinkVehicle:
         self._flush_due = False
         self._loop: asyncio.AbstractEventLoop | None = None
         self._subs: set[asyncio.Queue[Message]] = set()
-        self._handlers: set[Callable[[Message], None]] = set()  # running transfers
+        # The running transfers' handlers, called with each message and the time it came.
+        self._handlers: tuple[Callable[[Message, float], None], ...] = ()
         self._event_subs: set[asyncio.Queue[VehicleEvent]] = set()
         self._heard = asyncio.Event()
         self._mission_lock = asyncio.Lock()
@@ -338,9 +339,8 @@ class MavlinkVehicle:
         if src != self._sysid:
             return
         # A running transfer first: its reply goes out before the bookkeeping is done.
-        if self._handlers:
-            for handler in list(self._handlers):
-                handler(msg)
+        for handler in self._handlers:
+            handler(msg, now)
         self._track(msg, now)
         for queue in self._subs:
             queue.put_nowait(msg)
@@ -550,19 +550,19 @@ class MavlinkVehicle:
             if not machine.finished:
                 send_and_rearm(machine.on_timeout(loop.time()))
 
-        def on_message(msg: Message) -> None:
+        def on_message(msg: Message, now: float) -> None:
             if machine.finished:
                 return
             incoming = _codec.decode(msg)
             if incoming is not None:
-                send_and_rearm(machine.on_message(incoming, loop.time()))
+                send_and_rearm(machine.on_message(incoming, now))
 
-        self._handlers.add(on_message)
+        self._handlers += (on_message,)
         try:
             send_and_rearm(machine.start(loop.time()))
             await done
         finally:
-            self._handlers.discard(on_message)
+            self._handlers = tuple(h for h in self._handlers if h is not on_message)
             if timer is not None:
                 timer.cancel()
         if machine.error is not None:
