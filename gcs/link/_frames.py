@@ -24,8 +24,9 @@ mirrored, whatever its type.
 from __future__ import annotations
 
 import contextlib
+import operator
 import struct
-from collections.abc import Collection
+from collections.abc import Callable, Collection
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
@@ -44,9 +45,20 @@ _V1_HEADER = struct.Struct("<BBBBBB")  # magic, len, seq, sys, comp, id
 # Each known message's CRC_EXTRA, as the byte the CRC ends with.
 _EXTRA: dict[int, bytes] = {i: bytes((cls.crc_extra,)) for i, cls in _MAP.items()}
 # Messages without arrays or chars decode in one unpack (most of what ground control reads:
-# the mission protocol, HEARTBEAT, GLOBAL_POSITION_INT ...): (class, field order, unpacker).
-_PLAIN: dict[int, tuple[Any, tuple[int, ...], struct.Struct]] = {
-    i: (cls, tuple(cls.orders), cls.unpacker)
+# the mission protocol, HEARTBEAT, GLOBAL_POSITION_INT ...): (class, the unpacked values in
+# the constructor's order, unpacker).
+
+
+def _arrange(orders: list[int]) -> Callable[[tuple[Any, ...]], tuple[Any, ...]]:
+    """The wire-ordered values in the constructor's order, by one C call (itemgetter)."""
+    if len(orders) == 1:
+        (only,) = orders
+        return lambda values: (values[only],)
+    return operator.itemgetter(*orders)
+
+
+_PLAIN: dict[int, tuple[Any, Callable[[tuple[Any, ...]], tuple[Any, ...]], struct.Struct]] = {
+    i: (cls, _arrange(cls.orders), cls.unpacker)
     for i, cls in _MAP.items()
     if sum(cls.lengths) == len(cls.lengths) and not any("char" in t for t in cls.fieldtypes)
 }
@@ -136,76 +148,75 @@ class FrameReader:
         i = 0
         unsigned = self._parser.signing.secret_key is None
         wanted = self._decode if unsigned else None
-        with memoryview(buf) as view:
-            while i < end:
-                magic = buf[i]
-                if magic == _V2:
-                    if end - i < 10:
-                        break
-                    _, length, flags, compat, seq, system, component, low, high = (
-                        _V2_HEADER.unpack_from(buf, i)
-                    )
-                    msgid = low | high << 16
-                    header = 10
-                    size = 12 + length + (_SIGNATURE_LEN if flags & _SIGNED else 0)
-                elif magic == _V1:
-                    if end - i < 6:
-                        break
-                    _, length, seq, system, component, msgid = _V1_HEADER.unpack_from(buf, i)
-                    flags = compat = 0
-                    header = 6
-                    size = 8 + length
-                else:
-                    i = _next_magic(buf, i + 1, end)
-                    continue
-                if end - i < size:
+        while i < end:
+            magic = buf[i]
+            if magic == _V2:
+                if end - i < 10:
                     break
-                extra = _EXTRA.get(msgid)
-                if extra is not None:
-                    crc_at = i + header + length
-                    crc = frame_crc(view[i + 1 : crc_at], extra)
-                    if crc != buf[crc_at] | buf[crc_at + 1] << 8:
-                        i += 1  # not a frame after all: look for the next one
-                        continue
-                start, i = i, i + size
-                if extra is None:
-                    name = f"UNKNOWN_{msgid}"
-                elif wanted is None or msgid in wanted:
-                    plain = _PLAIN.get(msgid) if unsigned else None
-                    if plain is not None:
-                        out.append(
-                            _decode_plain(
-                                plain,
-                                buf[start:i],
-                                header,
-                                length,
-                                crc,
-                                (msgid, flags, compat, length, seq, system, component),
-                            )
-                        )
-                        continue
-                    # pymavlink raises its bare MAVError for a refused signature, say.
-                    with contextlib.suppress(Exception):
-                        out.append(self._parser.decode(buf[start:i]))
-                    continue
-                else:
-                    name = _MAP[msgid].msgname
-                out.append(
-                    RawFrame(
-                        bytes(view[start:i]),
-                        msgid=msgid,
-                        name=name,
-                        system=system,
-                        component=component,
-                        seq=seq,
-                    )
+                _, length, flags, compat, seq, system, component, low, high = (
+                    _V2_HEADER.unpack_from(buf, i)
                 )
+                msgid = low | high << 16
+                header = 10
+                size = 12 + length + (_SIGNATURE_LEN if flags & _SIGNED else 0)
+            elif magic == _V1:
+                if end - i < 6:
+                    break
+                _, length, seq, system, component, msgid = _V1_HEADER.unpack_from(buf, i)
+                flags = compat = 0
+                header = 6
+                size = 8 + length
+            else:
+                i = _next_magic(buf, i + 1, end)
+                continue
+            if end - i < size:
+                break
+            extra = _EXTRA.get(msgid)
+            if extra is not None:
+                crc_at = i + header + length
+                crc = frame_crc(buf[i + 1 : crc_at], extra)
+                if crc != buf[crc_at] | buf[crc_at + 1] << 8:
+                    i += 1  # not a frame after all: look for the next one
+                    continue
+            start, i = i, i + size
+            if extra is None:
+                name = f"UNKNOWN_{msgid}"
+            elif wanted is None or msgid in wanted:
+                plain = _PLAIN.get(msgid) if unsigned else None
+                if plain is not None:
+                    out.append(
+                        _decode_plain(
+                            plain,
+                            buf[start:i],
+                            header,
+                            length,
+                            crc,
+                            (msgid, flags, compat, length, seq, system, component),
+                        )
+                    )
+                    continue
+                # pymavlink raises its bare MAVError for a refused signature, say.
+                with contextlib.suppress(Exception):
+                    out.append(self._parser.decode(buf[start:i]))
+                continue
+            else:
+                name = _MAP[msgid].msgname
+            out.append(
+                RawFrame(
+                    bytes(buf[start:i]),
+                    msgid=msgid,
+                    name=name,
+                    system=system,
+                    component=component,
+                    seq=seq,
+                )
+            )
         del buf[:i]
         return out
 
 
 def _decode_plain(
-    plain: tuple[Any, tuple[int, ...], struct.Struct],
+    plain: tuple[Any, Callable[[tuple[Any, ...]], tuple[Any, ...]], struct.Struct],
     frame: bytearray,
     header: int,
     length: int,
@@ -214,12 +225,11 @@ def _decode_plain(
 ) -> Message:
     """What pymavlink's ``MAVLink.decode`` makes of a checked, unsigned frame, without its
     second header parse, second CRC and signing checks."""
-    cls, orders, unpacker = plain
+    cls, arrange, unpacker = plain
     payload = bytes(frame[header : header + length])
     if len(payload) != unpacker.size:  # MAVLink 2 drops trailing zeros; extensions may be new
         payload = payload[: unpacker.size].ljust(unpacker.size, b"\0")
-    values = unpacker.unpack(payload)
-    msg = cls(*[values[o] for o in orders])
+    msg = cls(*arrange(unpacker.unpack(payload)))
     signature = len(frame) - header - length - 2
     msg._signed = False
     msg._msgbuf = frame
