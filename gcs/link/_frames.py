@@ -139,7 +139,7 @@ class FrameReader:
             names = frozenset(decode)
             self._decode = frozenset(i for i, cls in _MAP.items() if cls.msgname in names)
 
-    def feed(self, data: bytes) -> list[Message]:
+    def feed(self, data: bytes | memoryview) -> list[Message]:
         """The messages completed by ``data``, in order; a partial frame waits for more."""
         buf = self._buf
         buf += data

@@ -147,7 +147,8 @@ class _Stream(asyncio.BufferedProtocol):
         return self._view
 
     def buffer_updated(self, nbytes: int) -> None:
-        self._link._received(bytes(self._view[:nbytes]))
+        # FrameReader copies what it keeps: a view of the buffer is enough (no bytes made).
+        self._link._received(self._view[:nbytes])
 
     def connection_lost(self, exc: Exception | None) -> None:
         self._link._lost(self)
@@ -301,7 +302,7 @@ class MavlinkLink:
             except (OSError, TimeoutError):
                 continue
 
-    def _received(self, data: bytes) -> None:
+    def _received(self, data: bytes | memoryview) -> None:
         self.bytes_received += len(data)
         msgs = self._parse(data)
         if len(msgs) < 2 or not self._tcp:
@@ -320,7 +321,7 @@ class MavlinkLink:
                 self.frames_dropped += len(batch) - 1  # _write counted one
                 self.bytes_sent -= sum(len(frame) for frame in batch)
 
-    def _parse(self, data: bytes) -> list[Message]:
+    def _parse(self, data: bytes | memoryview) -> list[Message]:
         return self._reader.feed(data)
 
     # -- serial: the reader thread -------------------------------------------------------------

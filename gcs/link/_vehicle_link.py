@@ -220,6 +220,7 @@ class MavlinkVehicle:
         self._heartbeat_period_s = heartbeat_period_s
         self._state = VehicleState(sysid=sysid or 0)
         self._last_heard_s: float | None = None
+        self._tracked = False  # the state shows link "ok" and the sysid (see _track)
         # State changes not yet folded into _state, and whether _state holds changes no
         # StateChanged has announced yet (see _set).
         self._pending: dict[str, object] = {}
@@ -384,6 +385,7 @@ class MavlinkVehicle:
                 and loop.time() - heard > self._lost_after_s
             ):
                 self._set("link", "lost")
+                self._tracked = False
 
     # -- tracking ------------------------------------------------------------------------------
 
@@ -392,8 +394,10 @@ class MavlinkVehicle:
         # read), and a field is touched only when its message says something new.
         self._last_heard_s = now
         set_ = self._set
-        set_("link", "ok")
-        set_("sysid", self._sysid)
+        if not self._tracked:  # once, not per message: only the watchdog changes them back
+            self._tracked = True
+            set_("link", "ok")
+            set_("sysid", self._sysid)
         kind = msg.get_type()
         if kind == "HEARTBEAT" and msg.get_srcComponent() == self._compid:
             set_("mode", mode_name(msg.custom_mode))
