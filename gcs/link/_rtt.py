@@ -52,11 +52,12 @@ class RttEstimator:
     ) -> None:
         if not 0 < min_rto_s <= max_rto_s:
             raise ValueError(f"need 0 < min_rto_s <= max_rto_s, got {min_rto_s}, {max_rto_s}")
-        self._initial_rto_s = initial_rto_s
         self._min_rto_s, self._max_rto_s = min_rto_s, max_rto_s
         self.srtt_s: float | None = None
         self.rttvar_s: float | None = None
         self.samples = 0
+        # Kept up to date by sample(): an upload asks for it once per item.
+        self._rto_s = initial_rto_s
 
     def sample(self, rtt_s: float) -> None:
         """Fold one measured round trip (seconds) into the estimate."""
@@ -68,14 +69,13 @@ class RttEstimator:
             self.rttvar_s = (1 - BETA) * self.rttvar_s + BETA * abs(self.srtt_s - rtt_s)
             self.srtt_s = (1 - ALPHA) * self.srtt_s + ALPHA * rtt_s
         self.samples += 1
+        rto = self.srtt_s + K * self.rttvar_s
+        self._rto_s = min(max(rto, self._min_rto_s), self._max_rto_s)
 
     @property
     def rto_s(self) -> float:
         """The retransmission timeout to use for the next request."""
-        if self.srtt_s is None or self.rttvar_s is None:
-            return self._initial_rto_s
-        rto = self.srtt_s + K * self.rttvar_s
-        return min(max(rto, self._min_rto_s), self._max_rto_s)
+        return self._rto_s
 
     def stats(self) -> RttStats:
         return RttStats(
