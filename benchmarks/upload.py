@@ -94,6 +94,10 @@ class Trial:
     reaction_us: float = float("nan")
     reaction_p90_us: float = float("nan")
     rover_turn_us: float = float("nan")
+    # CPU time per item during the timed call: the client's process (every thread: MAVSDK
+    # works in its own C++ threads) and the rover's process, in us.
+    client_cpu_us: float = float("nan")
+    rover_cpu_us: float = float("nan")
 
 
 @contextlib.contextmanager
@@ -104,9 +108,9 @@ def rover_process(
     loop_hz: float = 0.0,
     trace: str | None = None,
     cpu: int | None = None,
-) -> Iterator[int]:
-    """``fireline sitl`` on a free loopback port; yields the port, ends the process by PID
-    (which writes the trace, if asked for)."""
+) -> Iterator[tuple[int, int]]:
+    """``fireline sitl`` on a free loopback port; yields the port and the process's PID, ends
+    the process by PID (which writes the trace, if asked for)."""
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
@@ -143,7 +147,7 @@ def rover_process(
                     err = proc.stderr.read().decode() if proc.stderr else ""
                     raise RuntimeError(f"fireline sitl did not start: {err}") from None
                 time.sleep(0.05)
-        yield port
+        yield port, proc.pid
     finally:
         proc.terminate()
         try:
@@ -153,6 +157,43 @@ def rover_process(
             proc.wait()
         if proc.stderr:
             proc.stderr.close()
+
+
+def process_cpu_ns(pid: int) -> int:
+    """CPU time a process has used so far, every thread, in ns (``/proc/PID/task/*/schedstat``:
+    the kernel's own count, not rounded to clock ticks as ``/proc/PID/stat`` is)."""
+    total = 0
+    for task in os.listdir(f"/proc/{pid}/task"):
+        path = f"/proc/{pid}/task/{task}/schedstat"
+        with contextlib.suppress(OSError), open(path, encoding="ascii") as f:  # thread ended?
+            total += int(f.read().split()[0])
+    return total
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Timed:
+    """One timed call: wall time, and the CPU both processes used meanwhile."""
+
+    seconds: float
+    client_cpu_s: float
+    rover_cpu_s: float
+
+
+@contextlib.asynccontextmanager
+async def timed(rover_pid: int) -> Any:
+    """Times the body: wall clock, the client process's CPU (``time.process_time``, every
+    thread) and the rover's; the result is put in the yielded list."""
+    out: list[Timed] = []
+    rover, cpu, began = process_cpu_ns(rover_pid), time.process_time(), time.perf_counter()
+    yield out
+    seconds = time.perf_counter() - began
+    out.append(
+        Timed(
+            seconds=seconds,
+            client_cpu_s=time.process_time() - cpu,
+            rover_cpu_s=(process_cpu_ns(rover_pid) - rover) / 1e9,
+        )
+    )
 
 
 async def _read_back(port: int) -> list[ItemInt]:
@@ -167,20 +208,20 @@ def _matches(stored: list[ItemInt], sent: list[ItemInt]) -> bool:
     )
 
 
-async def _fireline(port: int, items: list[ItemInt], verify: bool) -> float:
+async def _fireline(port: int, pid: int, items: list[ItemInt], verify: bool) -> Timed:
     async with connect(f"tcp:127.0.0.1:{port}", timeout_s=20) as vehicle:
-        began = time.perf_counter()
-        await vehicle.upload_only(items)
-        if verify:
-            await vehicle.download_raw()
-        return time.perf_counter() - began
+        async with timed(pid) as result:
+            await vehicle.upload_only(items)
+            if verify:
+                await vehicle.download_raw()
+        return result[0]
 
 
-async def _mavsdk(port: int, items: list[ItemInt]) -> float:
+async def _mavsdk(port: int, pid: int, items: list[ItemInt]) -> Timed:
     async with MavsdkMissionRaw(f"tcp:127.0.0.1:{port}", timeout_s=20) as client:
-        began = time.perf_counter()
-        await client.upload(items, MissionType.MISSION)
-        return time.perf_counter() - began
+        async with timed(pid) as result:
+            await client.upload(items, MissionType.MISSION)
+        return result[0]
 
 
 def reaction(trace_lines: list[str]) -> tuple[float, float, float]:
@@ -247,16 +288,16 @@ def _run_trial(
     trace: str | None,
 ) -> Trial:
     items = wire(n)
-    with rover_process(loss, seed, loop_hz=loop_hz, trace=trace) as port:
+    with rover_process(loss, seed, loop_hz=loop_hz, trace=trace) as (port, pid):
         if client == "mavsdk":
-            job = _mavsdk(port, items)
+            job = _mavsdk(port, pid, items)
         else:
-            job = _fireline(port, items, verify=client == "fireline+verify")
+            job = _fireline(port, pid, items, verify=client == "fireline+verify")
         # A trial that hangs past its own timeouts (a client stuck in a blocking call) prints
         # where every thread is, instead of stalling the run in silence.
         faulthandler.dump_traceback_later(3 * timeout_s + 30)
         try:
-            seconds = asyncio.run(asyncio.wait_for(job, timeout_s))
+            result = asyncio.run(asyncio.wait_for(job, timeout_s))
         except Exception as exc:  # GcsError, TimeoutError, or MAVSDK's own errors
             faulthandler.cancel_dump_traceback_later()
             return Trial(
@@ -280,9 +321,11 @@ def _run_trial(
         loss=loss,
         seed=seed,
         ok=ok,
-        seconds=seconds,
+        seconds=result.seconds,
         error="" if ok else "reported success, but the rover holds other items",
         loop_hz=loop_hz,
+        client_cpu_us=result.client_cpu_s / n * 1e6,
+        rover_cpu_us=result.rover_cpu_s / n * 1e6,
     )
 
 
@@ -370,7 +413,10 @@ def where(n: int, uploads: int, pin: tuple[int, int] | None) -> str:
             os.sched_setaffinity(0, {pin[1]})
         with tempfile.TemporaryDirectory(prefix="fireline-upload-") as tmp:
             trace = os.path.join(tmp, "trace.jsonl")
-            with rover_process(0.0, 0, trace=trace, cpu=None if pin is None else pin[0]) as port:
+            with rover_process(0.0, 0, trace=trace, cpu=None if pin is None else pin[0]) as (
+                port,
+                _,
+            ):
                 cpu_us, per_item = asyncio.run(run(port))
             with open(trace, encoding="utf-8") as f:
                 answer, p90, turn = reaction(f.read().splitlines())
@@ -465,6 +511,7 @@ def main(argv: list[str] | None = None) -> int:
                     )
                     trials.append(t)
                     traced = f" reaction {t.reaction_us:7.1f} us" if args.trace else ""
+                    traced += f" cpu/item {t.client_cpu_us:5.0f} rover {t.rover_cpu_us:5.0f} us"
                     print(
                         f"{client:16} {n:4} items {loss:4.0%} seed {seed}: "
                         f"{'ok' if t.ok else 'FAIL'} {t.seconds:7.3f} s{traced} {t.error[:60]}",
@@ -480,6 +527,8 @@ def main(argv: list[str] | None = None) -> int:
         if "mavsdk" in args.clients:
             print()
             print(ratios(trials, [c for c in args.clients if c != "mavsdk"]))
+        print()
+        print(cpu_table(trials, args.clients))
         if args.trace:
             print()
             print(reactions(trials, args.clients))
@@ -512,6 +561,26 @@ def ratios(trials: list[Trial], clients: list[str]) -> str:
                 row.append("-")
             pairs = [mine[s] / theirs[s] for s in mine if s in theirs]
             row.append(f"{statistics.median(pairs):.2f}" if pairs else "-")
+        rows.append("| " + " | ".join(row) + " |")
+    return "\n".join(rows)
+
+
+def cpu_table(trials: list[Trial], clients: list[str]) -> str:
+    """Per cell and client, over the successful trials: the median CPU time per item of the
+    client's process and of the rover's process during the timed call."""
+    head = "| items | loss | " + " | ".join(
+        f"{c} client CPU us/item | {c}: rover CPU us/item" for c in clients
+    )
+    rows = [head + " |", "|---:|---:|" + "---:|---:|" * len(clients)]
+    for n, loss in sorted({(t.items, t.loss) for t in trials}):
+        row = [f"{n}", f"{loss:.0%}"]
+        for c in clients:
+            mine = [t for t in trials if (t.client, t.items, t.loss) == (c, n, loss) and t.ok]
+            if not mine:
+                row += ["-", "-"]
+                continue
+            row.append(f"{statistics.median(t.client_cpu_us for t in mine):.0f}")
+            row.append(f"{statistics.median(t.rover_cpu_us for t in mine):.0f}")
         rows.append("| " + " | ".join(row) + " |")
     return "\n".join(rows)
 
