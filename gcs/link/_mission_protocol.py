@@ -281,13 +281,6 @@ class Upload(_Transfer):
             return self.rtt.rto_s
         return INITIAL_ITEM_TIMEOUT_S if self._highest >= 0 else self.rtt.rto_s
 
-    @property
-    def next_request(self) -> int | None:
-        """The item a vehicle that loses nothing asks for next (``None``: no more)."""
-        if self.finished or self._highest + 1 >= len(self.items):
-            return None
-        return self._highest + 1
-
     def start(self, now: float) -> list[Outgoing]:
         # The count's reply is not timed: ArduPilot may answer it from its re-request timer.
         self._last_out = not self.items
