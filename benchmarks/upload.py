@@ -335,7 +335,7 @@ def where(n: int, uploads: int, pin: tuple[int, int] | None) -> str:
     Wraps, for the measurement only, the loop's ``select``, the TCP protocol's
     ``buffer_updated`` and ``MavlinkLink._write`` with ``perf_counter_ns`` stamps: select
     returned -> the bytes reach the link; -> the reply is handed to the socket; the ``send``
-    system call; -> the read's callback returns (the next item packed ahead, the tracking);
+    system call; -> the read's callback returns (the tracking);
     -> back in ``select``. Also the client thread's CPU time and the loop's iterations per
     item, and the rover's trace (its reaction and turn as in ``--trace``).
     """
@@ -347,7 +347,7 @@ def where(n: int, uploads: int, pin: tuple[int, int] | None) -> str:
         "select returned -> bytes reach the link": [],
         "-> reply handed to the socket": [],
         "send() system call": [],
-        "-> read callback returns (next item packed, tracking)": [],
+        "-> read callback returns (tracking)": [],
         "-> back in select()": [],
     }
     names = list(spans)
