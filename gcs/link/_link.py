@@ -147,7 +147,8 @@ class _Stream(asyncio.BufferedProtocol):
         return self._view
 
     def buffer_updated(self, nbytes: int) -> None:
-        self._link._received(bytes(self._view[:nbytes]))
+        # FrameReader copies what it keeps: a view of the buffer is enough (no bytes made).
+        self._link._received(self._view[:nbytes])
 
     def connection_lost(self, exc: Exception | None) -> None:
         self._link._lost(self)
@@ -190,6 +191,7 @@ class MavlinkLink:
         decode: Collection[str] | None = None,
     ) -> None:
         self.connection: Connection = parse_connection(connection)
+        self._tcp = self.connection.kind == "tcp"
         self._mav = new_mavlink(system=system, component=component)
         self._parser = new_mavlink(system=system, component=component)
         self._signed = signing_key is not None
@@ -207,7 +209,6 @@ class MavlinkLink:
         self._reconnecting: asyncio.Task[None] | None = None
         self._peer: tuple[str | Any, int] | None = None  # where UDP frames go
         self._batch: list[bytes] | None = None  # TCP frames sent while one read is handled
-        self._prepared: tuple[Message, int, bytes] | None = None  # see prepare()
         # Serial only: the reader thread and its stop flag.
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -301,10 +302,10 @@ class MavlinkLink:
             except (OSError, TimeoutError):
                 continue
 
-    def _received(self, data: bytes) -> None:
+    def _received(self, data: bytes | memoryview) -> None:
         self.bytes_received += len(data)
         msgs = self._parse(data)
-        if len(msgs) < 2 or self.connection.kind != "tcp":
+        if len(msgs) < 2 or not self._tcp:
             for msg in msgs:
                 self._inbox.put(msg)
             return
@@ -320,7 +321,7 @@ class MavlinkLink:
                 self.frames_dropped += len(batch) - 1  # _write counted one
                 self.bytes_sent -= sum(len(frame) for frame in batch)
 
-    def _parse(self, data: bytes) -> list[Message]:
+    def _parse(self, data: bytes | memoryview) -> list[Message]:
         return self._reader.feed(data)
 
     # -- serial: the reader thread -------------------------------------------------------------
@@ -355,27 +356,18 @@ class MavlinkLink:
 
     # -- the loop side -------------------------------------------------------------------------
 
-    def prepare(self, msg: Message) -> None:
-        """Pack ``msg`` now as the next frame, to be sent as it is if it is the next one sent.
-
-        A mission upload prepares the item the vehicle will ask for next while the vehicle is
-        still busy with the one before, so the reply is ready when the request comes. A frame
-        sent first (a HEARTBEAT, say) takes its sequence number and the next ``send`` packs
-        afresh. A signed link packs at the send: the signature carries the time.
-        """
-        if not self._signed:
-            self._prepared = (msg, self._mav.seq, bytes(msg.pack(self._mav)))
-
     def send(self, msg: Message) -> bytes:
-        prepared, self._prepared = self._prepared, None
-        if prepared is not None and prepared[0] is msg and prepared[1] == self._mav.seq:
-            buf = prepared[2]
-        else:
-            if self._signed:
-                refresh_signing_clock(self._mav)
-            buf = bytes(msg.pack(self._mav))
+        if self._signed:
+            refresh_signing_clock(self._mav)
+        buf = bytes(msg.pack(self._mav))
         self._mav.seq = (self._mav.seq + 1) % 256
-        if self._serial is not None:
+        if self._tcp:
+            # Sent whole, or dropped and counted by _write (the batch's write, for a batch).
+            if self._batch is not None:
+                self._batch.append(buf)
+            elif not self._write(buf):
+                return buf
+        elif self._serial is not None:
             try:
                 self._serial.write(buf)
             except (OSError, ValueError):
@@ -383,21 +375,11 @@ class MavlinkLink:
                 return buf
         else:
             transport = self._transport
-            if (
-                transport is None
-                or transport.is_closing()
-                or (self.connection.kind != "tcp" and self._peer is None)
-            ):
+            if transport is None or transport.is_closing() or self._peer is None:
                 self.frames_dropped += 1
                 return buf
-            if self.connection.kind == "tcp":
-                if self._batch is not None:
-                    self._batch.append(buf)
-                elif not self._write(buf):
-                    return buf
-            else:
-                # asyncio's datagram transport is not a DatagramTransport subclass in 3.11.
-                transport.sendto(buf, self._peer)  # type: ignore[attr-defined]
+            # asyncio's datagram transport is not a DatagramTransport subclass in 3.11.
+            transport.sendto(buf, self._peer)  # type: ignore[attr-defined]
         self.bytes_sent += len(buf)
         return buf
 

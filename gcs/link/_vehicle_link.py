@@ -220,6 +220,7 @@ class MavlinkVehicle:
         self._heartbeat_period_s = heartbeat_period_s
         self._state = VehicleState(sysid=sysid or 0)
         self._last_heard_s: float | None = None
+        self._tracked = False  # the state shows link "ok" and the sysid (see _track)
         # State changes not yet folded into _state, and whether _state holds changes no
         # StateChanged has announced yet (see _set).
         self._pending: dict[str, object] = {}
@@ -227,7 +228,8 @@ class MavlinkVehicle:
         self._flush_due = False
         self._loop: asyncio.AbstractEventLoop | None = None
         self._subs: set[asyncio.Queue[Message]] = set()
-        self._handlers: set[Callable[[Message], None]] = set()  # running transfers
+        # The running transfers' handlers, called with each message and the time it came.
+        self._handlers: tuple[Callable[[Message, float], None], ...] = ()
         self._event_subs: set[asyncio.Queue[VehicleEvent]] = set()
         self._heard = asyncio.Event()
         self._mission_lock = asyncio.Lock()
@@ -338,9 +340,8 @@ class MavlinkVehicle:
         if src != self._sysid:
             return
         # A running transfer first: its reply goes out before the bookkeeping is done.
-        if self._handlers:
-            for handler in list(self._handlers):
-                handler(msg)
+        for handler in self._handlers:
+            handler(msg, now)
         self._track(msg, now)
         for queue in self._subs:
             queue.put_nowait(msg)
@@ -384,6 +385,7 @@ class MavlinkVehicle:
                 and loop.time() - heard > self._lost_after_s
             ):
                 self._set("link", "lost")
+                self._tracked = False
 
     # -- tracking ------------------------------------------------------------------------------
 
@@ -392,8 +394,10 @@ class MavlinkVehicle:
         # read), and a field is touched only when its message says something new.
         self._last_heard_s = now
         set_ = self._set
-        set_("link", "ok")
-        set_("sysid", self._sysid)
+        if not self._tracked:  # once, not per message: only the watchdog changes them back
+            self._tracked = True
+            set_("link", "ok")
+            set_("sysid", self._sysid)
         kind = msg.get_type()
         if kind == "HEARTBEAT" and msg.get_srcComponent() == self._compid:
             set_("mode", mode_name(msg.custom_mode))
@@ -515,29 +519,20 @@ class MavlinkVehicle:
         done: asyncio.Future[None] = loop.create_future()
         timer: asyncio.TimerHandle | None = None
         armed_for: float | None = None
-        # An upload's items, each built once; the next one is packed ahead (MavlinkLink.prepare)
-        # while the vehicle handles the one before, off the request-to-reply path.
-        items: dict[int, Message] = {}
-        prepare = getattr(self.link, "prepare", None) if isinstance(machine, Upload) else None
-
-        def item_message(seq: int) -> Message:
-            msg = items.get(seq)
-            if msg is None:
-                assert isinstance(machine, Upload)
-                msg = items[seq] = _codec.encode(SendItem(item=machine.items[seq]), *target)
-            return msg
+        # An upload's items, each packed once (PackedItem): a send writes only header and CRC.
+        packed = (
+            [_codec.PackedItem(item, *target) for item in machine.items]
+            if isinstance(machine, Upload)
+            else []
+        )
 
         def send_and_rearm(outs: list[Outgoing]) -> None:
             nonlocal timer, armed_for
             for out in outs:
-                if isinstance(out, SendItem) and prepare is not None:
-                    self._send(item_message(out.item.seq))
+                if isinstance(out, SendItem) and packed:
+                    self._send(packed[out.item.seq])
                 else:
                     self._send(_codec.encode(out, *target))
-            if prepare is not None and isinstance(machine, Upload):
-                following = machine.next_request
-                if following is not None:
-                    prepare(item_message(following))
             if machine.finished:
                 if not done.done():
                     done.set_result(None)
@@ -559,19 +554,19 @@ class MavlinkVehicle:
             if not machine.finished:
                 send_and_rearm(machine.on_timeout(loop.time()))
 
-        def on_message(msg: Message) -> None:
+        def on_message(msg: Message, now: float) -> None:
             if machine.finished:
                 return
             incoming = _codec.decode(msg)
             if incoming is not None:
-                send_and_rearm(machine.on_message(incoming, loop.time()))
+                send_and_rearm(machine.on_message(incoming, now))
 
-        self._handlers.add(on_message)
+        self._handlers += (on_message,)
         try:
             send_and_rearm(machine.start(loop.time()))
             await done
         finally:
-            self._handlers.discard(on_message)
+            self._handlers = tuple(h for h in self._handlers if h is not on_message)
             if timer is not None:
                 timer.cancel()
         if machine.error is not None:
