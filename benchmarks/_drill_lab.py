@@ -25,6 +25,7 @@ import json
 import logging
 import math
 import os
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -32,7 +33,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from gcs._app import GcsConfig, GroundControl, run_ground_control
+from gcs._app import SWITCH_INTERVAL_S, GcsConfig, GroundControl, run_ground_control
 from gcs._dispatch import (
     Assignment,
     AssignmentRule,
@@ -262,11 +263,18 @@ def run_lab(
     for a run that is only asked whether it beats that number. ``warm``: plan once on the
     drill's map with its planner before the clock starts, so that no drill pays the compiled
     planners' first load (about 2.5 s of wall time on a loaded 2-core machine, which
-    ``fireline gcs`` pays at its first decision) -- the first drill in a process would.
+    ``fireline gcs`` pays at its first decision) -- the first drill in a process would. The
+    process takes ground control's GIL switch interval (``gcs._app.SWITCH_INTERVAL_S``), as
+    ``fireline gcs`` does, for the run.
     """
-    return asyncio.run(
-        _run(drill, run_dir, rule, progress, ready_timeout_s, stop_above_cells, warm)
-    )
+    previous = sys.getswitchinterval()
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
+    try:
+        return asyncio.run(
+            _run(drill, run_dir, rule, progress, ready_timeout_s, stop_above_cells, warm)
+        )
+    finally:
+        sys.setswitchinterval(previous)
 
 
 def _warm_up(grid: Grid, drill: LabDrill) -> None:

@@ -47,7 +47,13 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 sys.path.insert(0, str(_HERE.parent))
 
 from gcs._alerts import Alert  # noqa: E402
-from gcs._app import DecisionTiming, GcsConfig, GroundControl, _Tracked  # noqa: E402
+from gcs._app import (  # noqa: E402
+    SWITCH_INTERVAL_S,
+    DecisionTiming,
+    GcsConfig,
+    GroundControl,
+    _Tracked,
+)
 from gcs._dispatch import planning_grid  # noqa: E402
 from planners import Georef, Grid, PlanningError, plan  # noqa: E402
 from tests.gcs._gcscore_rover import FakeRover  # noqa: E402
@@ -209,7 +215,13 @@ def main(argv: list[str] | None = None) -> int:
                    help="also time the loop while the planning thread plans")  # fmt: skip
     p.add_argument("--loop-load", type=float, default=0.0,
                    help="fraction (0-1) of the loop's time spent in other Python work")  # fmt: skip
+    p.add_argument("--switch-interval", type=float, default=SWITCH_INTERVAL_S, metavar="S",
+                   help="the GIL switch interval (default ground control's, "
+                   f"{SWITCH_INTERVAL_S:g} s; Python's own is 0.005)")  # fmt: skip
     args = p.parse_args(argv)
+    if not args.switch_interval > 0:
+        p.error("--switch-interval is seconds, more than 0")
+    sys.setswitchinterval(args.switch_interval)
     if not 0.0 <= args.loop_load < 1.0:
         p.error("--loop-load is a fraction of the loop's time, from 0 up to (not including) 1")
     forest = _sibling("forest_scale")

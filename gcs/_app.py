@@ -103,6 +103,14 @@ INCIDENTS_BIG_BYTES = 64 * 1024
 # And a large one no faster than this many bytes a second: at 50,000 burning cells the list is a
 # megabyte, and each copy costs every receiver (simulator, drill, recorder) ~0.1 s to check.
 INCIDENTS_BYTES_PER_S = 1024 * 1024
+# The interpreter's GIL switch interval for a ground-control process (seconds; Python's default
+# is 0.005): the planning thread's searches release the GIL, and between two of them it waits
+# for the loop to hand the GIL back. At 1 ms a decision's round to upload went from 16.1-17.8 ms
+# to 13.6-14.8 at the median and 26.2-47.3 to 24.6-27.8 ms at p99 with the loop busy half the
+# time (benchmarks/decision_path.py --loop-load 0.5 --switch-interval S, three alternated
+# pairs). Set by the process that
+# runs ground control (``fireline gcs``, the drill lab), not by this module: it is global.
+SWITCH_INTERVAL_S = 0.001
 # A path cut more than this many cells ahead of the vehicle is replanned only once the vehicle
 # is that close: the fire that cut it is still spreading (at forest scale it cut the last cells
 # of every path to a growing fire with each alert burst, and each replan is a new mission

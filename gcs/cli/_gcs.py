@@ -77,7 +77,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run_gcs(args: argparse.Namespace) -> int:
-    from gcs._app import GcsConfig, GroundControl, run_ground_control
+    from gcs._app import SWITCH_INTERVAL_S, GcsConfig, GroundControl, run_ground_control
     from gcs._errors import GcsError
     from gcs._incidents import ALERT_REACH_CELLS
     from logs import DEFAULT_ENDPOINT, LogError, options_from_args
@@ -145,6 +145,7 @@ def run_gcs(args: argparse.Namespace) -> int:
         loop.add_signal_handler(signal.SIGTERM, task.cancel)
         await run_ground_control(config, factory, verify=verify, started=started, created=created)
 
+    sys.setswitchinterval(SWITCH_INTERVAL_S)  # this process is ground control's alone
     try:
         asyncio.run(main())
     except asyncio.CancelledError:
