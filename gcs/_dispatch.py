@@ -47,6 +47,7 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Generic, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -63,6 +64,8 @@ from planners import (
 )
 
 Cell = tuple[int, int]
+K = TypeVar("K")
+V = TypeVar("V")
 
 # Entering a cell next to a burning one costs this many times its normal cost: high enough
 # that a path skirts a fire by a cell where it can, low enough that the approach cell (always
@@ -104,11 +107,8 @@ def ring_array(cells: Sequence[Cell]) -> npt.NDArray[np.int64]:
     >>> ring_array([(0, 0)]).tolist()
     [[-1, -1], [-1, 0], [-1, 1], [0, -1], [0, 1], [1, -1], [1, 0], [1, 1]]
     """
-    if isinstance(cells, tuple):
-        with _RINGS_LOCK:
-            for kept, ring in _RINGS:
-                if kept is cells:
-                    return ring
+    if isinstance(cells, tuple) and (ring := _RINGS.get(cells)) is not None:
+        return ring
     fire = np.array(cells, dtype=np.int64).reshape(-1, 2) + _OFFSET
     own = fire[:, 0] * _SHIFT + fire[:, 1]
     around = np.concatenate([own + (dx * _SHIFT + dy) for dx, dy in _NEIGHBOURS])
@@ -116,13 +116,35 @@ def ring_array(cells: Sequence[Cell]) -> npt.NDArray[np.int64]:
     made = np.stack([keys // _SHIFT - _OFFSET, keys % _SHIFT - _OFFSET], axis=1)
     made.setflags(write=False)
     if isinstance(cells, tuple):
-        with _RINGS_LOCK:
-            _RINGS.appendleft((cells, made))
+        _RINGS.put(cells, made)
     return made
 
 
-_RINGS: deque[tuple[tuple[Cell, ...], npt.NDArray[np.int64]]] = deque(maxlen=64)
-_RINGS_LOCK = threading.Lock()
+class _Recent(Generic[K, V]):
+    """The values of the last ``size`` keys asked, found by the key's identity (a frozen grid,
+    a fire's cells tuple: equal ones may be different fires' or maps'), the one asked again
+    moved to the front; shared by ground control's loop and its planning thread."""
+
+    def __init__(self, size: int) -> None:
+        self._kept: deque[tuple[K, V]] = deque(maxlen=size)
+        self._lock = threading.Lock()
+
+    def get(self, key: K) -> V | None:
+        with self._lock:
+            for i, (kept, value) in enumerate(self._kept):
+                if kept is key:
+                    if i:
+                        del self._kept[i]
+                        self._kept.appendleft((kept, value))
+                    return value
+        return None
+
+    def put(self, key: K, value: V) -> None:
+        with self._lock:
+            self._kept.appendleft((key, value))
+
+
+_RINGS: _Recent[tuple[Cell, ...], npt.NDArray[np.int64]] = _Recent(64)
 
 
 def _octiles(start: Cell, xy: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
@@ -147,22 +169,15 @@ def region_labels(grid: Grid) -> npt.NDArray[np.int32]:
     asked last (the one asked again moves to the front: the escape map, asked by every
     decision, stays while each decision's short-lived grids come and go): one pass in C over a
     million cells (about 20 ms) where flooding the vehicle's region in Python took seconds."""
-    with _LABELS_LOCK:
-        for i, (kept, labels) in enumerate(_LABELS):
-            if kept is grid:
-                if i:
-                    del _LABELS[i]
-                    _LABELS.appendleft((kept, labels))
-                return labels
+    if (labels := _LABELS.get(grid)) is not None:
+        return labels
     found, _count = ndimage.label(~grid.blocked)  # scipy's default structure: 4-connected
     made: npt.NDArray[np.int32] = np.asarray(found, dtype=np.int32)
-    with _LABELS_LOCK:
-        _LABELS.appendleft((grid, made))
+    _LABELS.put(grid, made)
     return made
 
 
-_LABELS: deque[tuple[Grid, npt.NDArray[np.int32]]] = deque(maxlen=8)
-_LABELS_LOCK = threading.Lock()
+_LABELS: _Recent[Grid, npt.NDArray[np.int32]] = _Recent(8)
 
 # The planners a uniform grid with the fire's edge blocked is offered to (dispatch's first
 # try), and the one that plans on it: JPS, not JPS+ (``auto`` takes JPS+ from a grid's second
