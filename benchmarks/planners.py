@@ -574,17 +574,19 @@ c1 = time.process_time()
 plan(g, (0, 0), (63, 40))
 c2 = time.process_time()
 t2 = time.perf_counter()
+plan(g, (0, 0), (63, 40))  # the grid's second query: auto takes JPS+ (its table and kernel)
+t3 = time.perf_counter()
 names = sys.argv[1:]
 for name in names:
     plan(g, (0, 0), (63, 40), planner=name)
-t3 = time.perf_counter()
-print((t1 - t0) * 1e3, (t2 - t1) * 1e3, (c2 - c1) * 1e3, (t3 - t2) * 1e3)
+t4 = time.perf_counter()
+print((t1 - t0) * 1e3, (t2 - t1) * 1e3, (c2 - c1) * 1e3, (t3 - t2) * 1e3, (t4 - t3) * 1e3)
 """
 
 
 COLD_HEADER = (
     "process", "load", "import ms", "first plan() ms", "first plan() CPU ms",
-    "other planners' first calls ms",
+    "second plan() ms (JPS+)", "other planners' first calls ms",
 )  # fmt: skip
 
 
@@ -606,13 +608,14 @@ def bench_cold(log: Callable[[str], None], repeats: int = 3) -> str:
                 [sys.executable, "-c", _COLD, *others], env=env, capture_output=True, text=True,
                 check=True,
             )  # fmt: skip
-            imp, first, cpu, rest = (float(v) for v in out.stdout.split())
-            rows.append((label, f"{load:.1f}", imp, first, cpu, rest))
+            imp, first, cpu, second, rest = (float(v) for v in out.stdout.split())
+            rows.append((label, f"{load:.1f}", imp, first, cpu, second, rest))
     log("  cold start done")
     return (
         "Cold start, each in a fresh process with its own numba cache directory: import, the "
         "first `plan()` (the default: plain JPS on a grid's first query; wall and process CPU "
-        "time), then the first call of each other compiled planner "
+        "time), the grid's second `plan()` (JPS+: its jump table and kernel), then the first "
+        "call of each other compiled planner "
         f"({', '.join(others)}). Load is the 1-minute load average as the process started.\n\n"
         + table(COLD_HEADER, rows)
         + "\n"
