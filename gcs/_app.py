@@ -337,7 +337,6 @@ class GroundControl:
         self.site = config.zenoh.site
         self.grid = config.grid
         self.session = session
-        self._frame_publishers: dict[tuple[str, int], Any] = {}  # (direction, sysid)
         self.rule = rule
         self.builder = builder
         self.clock_ns = clock_ns
@@ -1599,18 +1598,6 @@ class GroundControl:
             else [list(t.mission.cells[i]) for i in dict.fromkeys(t.mission.waypoint_index)],
             "status_texts": list(t.texts),
         }
-
-    def publish_frame(self, direction: str, sysid: int, frame: bytes) -> None:
-        """Mirror one MAVLink frame on ``gcs/mavlink/<sysid>/{rx,tx}`` (any thread)."""
-        # Every frame of every rover comes through here: ``put`` on a publisher declared once
-        # took 15 us against 56 us for ``session.put`` on the key's string (the link's receive
-        # benchmark, BENCHMARKS.md "Receiving telemetry"). A race between two threads declares
-        # one publisher too many, which the session's close undeclares.
-        pub = self._frame_publishers.get((direction, sysid))
-        if pub is None:
-            pub = self.session.declare_publisher(key(self.site, f"gcs/mavlink/{sysid}/{direction}"))
-            self._frame_publishers[direction, sysid] = pub
-        pub.put(frame)
 
     def _publish_vehicle(self, sysid: int, state: VehicleState | None = None) -> None:
         # A rover's telemetry changes its state tens of times a second; each copy cost 0.7 ms

@@ -176,13 +176,18 @@ def _link_factory(args: argparse.Namespace) -> tuple[Any, Any]:
     from logs import read_key_file
 
     key = read_key_file(args.signing_key) if args.signing_key else None
-    holder: list[Any] = []
+    # The mirror needs ground control's session, which exists once ground control is created
+    # (before any vehicle link opens); the session's close undeclares its publishers.
+    mirror: list[Any] = []
 
     def on_frame(direction: str, sysid: int, frame: bytes) -> None:
-        if holder:
-            holder[0].publish_frame(direction, sysid, frame)
+        if mirror:
+            mirror[0](direction, sysid, frame)
 
     def factory(connection: str) -> Any:
         return link.connect(connection, signing_key=key, on_frame=on_frame)
 
-    return factory, holder.append
+    def created(gcs: Any) -> None:
+        mirror.append(link.ZenohMirror(gcs.session, site=gcs.site))
+
+    return factory, created

@@ -4,13 +4,10 @@ vehicle, the vehicle reaches the fire, pumps, the fire is out and the vehicle go
 from __future__ import annotations
 
 import asyncio
-import contextlib
-from typing import Any
 
-from logs import key
 from missions import Cmd, latlon_to_cell
 from planners import Georef, Grid
-from tests.gcs._gcscore_harness import SITE, running_gcs
+from tests.gcs._gcscore_harness import running_gcs
 from tests.gcs._gcscore_rover import FakeRover
 
 GEO = Georef(origin_lat_deg=-35.36, origin_lon_deg=149.16, cell_size_m=5.0)
@@ -44,31 +41,5 @@ def test_alert_becomes_mission_and_fire_goes_out() -> None:
             assert times == sorted(times)
             # Vehicle state went out on gcs/vehicles/1, valid against its schema.
             assert any(v["sysid"] == 1 and v["incident"] == "F1" for v in h.vehicles)
-
-    asyncio.run(scenario())
-
-
-def test_mavlink_frames_are_mirrored_for_the_recorder() -> None:
-    grid = Grid.from_ascii("\n".join(["." * 5] * 5), georef=GEO)
-
-    async def scenario() -> None:
-        rover = FakeRover(sysid=7, grid=grid, cell=(1, 1))
-        async with running_gcs({"fake:7": rover}, grid) as h:
-            got: list[tuple[str, bytes]] = []
-            loop = asyncio.get_running_loop()
-
-            def on_frame(sample: Any) -> None:
-                item = (str(sample.key_expr), sample.payload.to_bytes())
-                with contextlib.suppress(RuntimeError):
-                    loop.call_soon_threadsafe(got.append, item)
-
-            sub = h.client.declare_subscriber(key(SITE, "gcs/mavlink/**"), on_frame)
-            try:
-                await asyncio.sleep(0.3)
-                h.gcs.publish_frame("rx", 7, b"\xfd\x09\x00\x00")
-                await h.until(lambda: got)
-                assert got == [(key(SITE, "gcs/mavlink/7/rx"), b"\xfd\x09\x00\x00")]
-            finally:
-                sub.undeclare()
 
     asyncio.run(scenario())
