@@ -129,14 +129,12 @@ def _on_open_ground(bases: list[tuple[int, int]], size: int, seed: int) -> list[
     a base on the largest region of this forest (cleared around the bases alone) stays on it
     once the ignitions are cleared too.
     """
-    from scipy import ndimage
-
+    from gcs._dispatch import region_labels
+    from planners._mapfiles import parse_movingai
     from sitl_bridge._forest import generate_forest
 
     text = generate_forest(size, size, seed=seed, obstacle_density=DENSITY, clear=bases)
-    rows = text.splitlines()[4:]  # after the Moving AI header; the first row is the northern
-    open_ = np.array([[c == "." for c in row] for row in reversed(rows)])
-    labels, _ = ndimage.label(open_)  # 4-connected: without corner cutting, a vehicle's region
+    labels = region_labels(parse_movingai(text))  # a vehicle's region: 4-connected
     largest = int(np.argmax(np.bincount(labels.ravel())[1:])) + 1
     cells = np.argwhere(labels == largest)  # (y, x)
     moved = []

@@ -108,8 +108,8 @@ INCIDENTS_BYTES_PER_S = 1024 * 1024
 # for the loop to hand the GIL back. At 1 ms a decision's round to upload went from 16.1-17.8 ms
 # to 13.6-14.8 at the median and 26.2-47.3 to 24.6-27.8 ms at p99 with the loop busy half the
 # time (benchmarks/decision_path.py --loop-load 0.5 --switch-interval S, three alternated
-# pairs). Set by the process that
-# runs ground control (``fireline gcs``, the drill lab), not by this module: it is global.
+# pairs). Set by the process that runs ground control (``fireline gcs``, the drill lab), not by
+# this module: it is global.
 SWITCH_INTERVAL_S = 0.001
 # A path cut more than this many cells ahead of the vehicle is replanned only once the vehicle
 # is that close: the fire that cut it is still spreading (at forest scale it cut the last cells

@@ -1086,6 +1086,14 @@ def dispatch(
     rings: dict[str, npt.NDArray[np.int64]] = {}
     shores: dict[str, set[int]] = {}  # incident -> the escape map's regions its edge touches
 
+    def edge_regions(incident: str, on: Grid, labels: npt.NDArray[np.int32]) -> set[int]:
+        """The regions (``labels`` of ``on``) that the fire's free neighbours lie in."""
+        if incident not in rings:
+            rings[incident] = ring_array(incidents[incident])
+        x, y = rings[incident][:, 0], rings[incident][:, 1]
+        inside = (x >= 0) & (x < on.width) & (y >= 0) & (y < on.height)
+        return set(labels[y[inside], x[inside]].tolist()) - {0}
+
     def walled_off(start: Cell, incident: str) -> bool:
         # A vehicle reaches a fire only through an edge cell in its own region of the map
         # without the fire (``escape``: obstacles only); every planning grid blocks at least
@@ -1098,11 +1106,7 @@ def dispatch(
             return False
         labels = region_labels(escape)
         if incident not in shores:
-            if incident not in rings:
-                rings[incident] = ring_array(incidents[incident])
-            x, y = rings[incident][:, 0], rings[incident][:, 1]
-            inside = (x >= 0) & (x < escape.width) & (y >= 0) & (y < escape.height)
-            shores[incident] = set(labels[y[inside], x[inside]].tolist()) - {0}
+            shores[incident] = edge_regions(incident, escape, labels)
         return int(labels[start[1], start[0]]) not in shores[incident]
 
     opened: dict[str, Grid] = {}  # incident -> ``uniform`` with its edge open
@@ -1149,11 +1153,7 @@ def dispatch(
     def in_reach(incident: str) -> bool:
         free = passable or weighted()  # the same blocked cells
         labels = region_labels(free)
-        if incident not in rings:
-            rings[incident] = ring_array(incidents[incident])
-        x, y = rings[incident][:, 0], rings[incident][:, 1]
-        inside = (x >= 0) & (x < free.width) & (y >= 0) & (y < free.height)
-        around = set(labels[y[inside], x[inside]].tolist()) - {0}
+        around = edge_regions(incident, free, labels)
         return any(
             labels[c[1], c[0]] in around
             for s, c in vehicles.items()
