@@ -348,7 +348,8 @@ class GroundControl:
             max_skew_s=config.max_alert_skew_s,
             verify=verify,
         )
-        self.book = IncidentBook(join_cells=config.join_cells, reach_cells=config.alert_reach_cells)
+        self.book = IncidentBook(join_cells=config.join_cells, reach_cells=config.alert_reach_cells,
+                                 size=(self.grid.width, self.grid.height))  # fmt: skip
         self.obstacles: set[Cell] = set()
         self.vehicles: dict[int, _Tracked] = {}
         # The latest dispatches, timed (bounded: a drill of hours must not grow without end).
@@ -705,7 +706,9 @@ class GroundControl:
         # their count says whether they changed.
         seen = (self.book.revision, len(self.obstacles))
         if seen != self._fire_map_seen:
-            self.fire_map.update(self.book.burning(), self.obstacles)
+            # Blocked: the fire as its alerts show it (the alert area eroded by the sensors'
+            # reach); costly: the rest of the alert area, cells about to burn.
+            self.fire_map.update(self.book.burning(), self.obstacles, warm=self.book.alerting())
             self._fire_map_seen = seen
 
     def _escape_grid(self) -> Grid:
@@ -719,16 +722,11 @@ class GroundControl:
         self._sync_fire_map()
         return self.fire_map.grid(also_burning)
 
-    def _next_to(self, cell: Cell, incident_id: str) -> bool:
-        """Is ``cell`` next to a burning cell of ``incident_id``?"""
+    def _next_to(self, cell: Cell, incident: Incident) -> bool:
+        """Is ``cell`` next to a burning cell (:meth:`IncidentBook.fire`) of ``incident``?"""
         x, y = cell
-        burning = self.fire_map.burning
-        for n in ((x + dx, y + dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy):
-            if n in burning:
-                at = self.book.at(n)
-                if at is not None and at.id == incident_id:
-                    return True
-        return False
+        return any(self.book.burns(incident, (x + dx, y + dy))
+                   for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy)  # fmt: skip
 
     def vehicle_cell(self, sysid: int) -> Cell | None:
         t = self.vehicles[sysid]
@@ -917,7 +915,10 @@ class GroundControl:
         # planned on the uniform grid (gcs._dispatch.dispatch, ``uniform``).
         grid = self.fire_map.grid_later()
         fires = sorted(waiting + joinable, key=lambda i: (i.first_seen_ns, int(i.id[1:])))
-        cells = {i.id: i.cells for i in fires}
+        # Each fire's burning cells, where a vehicle goes next to; the rest of its alert area
+        # is the way in (gcs._dispatch.open_edge).
+        cells = {i.id: self.book.fire(i) for i in fires}
+        warm = {i.id: i.cells for i in fires}
         # A waiting fire's first place now; its others with the fires being fought.
         slots = {i.id: 1 for i in waiting}
         slots |= {i.id: self.wanted(i) - len(i.vehicles) for i in joinable}
@@ -947,6 +948,7 @@ class GroundControl:
             passable=self.fire_map.passable(),
             busy=busy,
             crews=crews,
+            warm=warm,
         )
         stages = (began, handed, time.perf_counter_ns())
         for a, path in decision.assignments:
@@ -1016,16 +1018,13 @@ class GroundControl:
         x, y = path.goal
 
         def burns(cell: Cell) -> bool:
-            at = self.book.at(cell)
-            # The book indexes suspect cells too: rare, and then looked up in the cells.
-            return (at is not None and at.id == incident.id
-                    and (not incident.suspect or cell in incident.cells))  # fmt: skip
+            return self.book.burns(incident, cell)
 
         if burns(path.goal):  # it caught fire since it was planned
             return path.goal
         near = [(x + dx, y + dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)
                 if (dx or dy) and burns((x + dx, y + dy))]  # fmt: skip
-        return min(near) if near else aim_cell(incident, path)
+        return min(near) if near else aim_cell(self.book.fire(incident), path)
 
     def _start_mission(
         self,
@@ -1295,7 +1294,7 @@ class GroundControl:
             cut = path_cut(passable, t.mission.cells, at, burning=burning)
             # Its approach cell no longer next to the fire (looked up around the cell, not
             # over the fire's cells: a large fire has tens of thousands).
-            moved_goal = not self._next_to(t.mission.cells[-1], incident.id)
+            moved_goal = not self._next_to(t.mission.cells[-1], incident)
             if cut is None and not moved_goal and sysid not in force:
                 continue
             if cut is not None and cut.index - at > REPLAN_AHEAD_CELLS and sysid not in force:
@@ -1306,7 +1305,7 @@ class GroundControl:
                 approach_or_reason,
                 self._planning_grid(),
                 start,
-                incident.cells,
+                self.book.fire(incident),
                 planner=self.planner,
                 escape=self._escape_grid(),
                 apart_from=self.held_cells(incident, but=sysid),
@@ -1767,10 +1766,10 @@ def warm_up(planner: str) -> float:
     return took
 
 
-def aim_cell(incident: Incident, path: Path) -> Cell:
+def aim_cell(fire: Sequence[Cell], path: Path) -> Cell:
     """The burning cell the pump aims at from the path's end: the nearest of the fire's."""
     end = path.goal
-    return min(incident.cells, key=lambda c: (max(abs(c[0] - end[0]), abs(c[1] - end[1])), c))
+    return min(fire, key=lambda c: (max(abs(c[0] - end[0]), abs(c[1] - end[1])), c))
 
 
 UPLOAD_TRIES = 3

@@ -211,13 +211,14 @@ async def _dispatch(gcs: GroundControl, request: dict[str, Any]) -> dict[str, An
     joining = _joins(gcs, incident, sysid)
     apart = gcs.held_cells(incident, but=sysid) if joining else ()
     grid = gcs._planning_grid()
+    fire = gcs.book.fire(incident)
     found = await asyncio.to_thread(
-        approach_or_reason, grid, start, incident.cells, planner=gcs.planner, apart_from=apart,
+        approach_or_reason, grid, start, fire, planner=gcs.planner, apart_from=apart,
         spacing=gcs.spacing(),
     )  # fmt: skip
     if isinstance(found, NoApproach) and apart:  # the operator insists: any other free cell
         found = await asyncio.to_thread(
-            approach_or_reason, grid, start, incident.cells, planner=gcs.planner,
+            approach_or_reason, grid, start, fire, planner=gcs.planner,
             apart_from=apart,
         )  # fmt: skip
     if isinstance(found, NoApproach):

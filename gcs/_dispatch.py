@@ -3,14 +3,15 @@
 Three steps, each a pure function over frozen values:
 
 1. :func:`planning_grid` -- the map as a UGV must see it now: burning cells blocked, cells next
-   to a fire (about to burn) ``near_fire_cost`` times as costly, obstacles learnt during the
-   run blocked.
+   to a fire and the rest of its sensors' alert area (about to burn: *warm*)
+   ``near_fire_cost`` times as costly, obstacles learnt during the run blocked.
 2. :func:`approach` -- the planned path from a vehicle to a fire. A UGV cannot drive into a
-   burning cell, so it drives to an *approach cell*: a free cell next to the fire, from which
-   its pump reaches it. The approach cell tried first is the one of the fire's free neighbours
-   nearest to the vehicle in octile distance; if the vehicle's region of the map does not hold
-   it (a wall between), the nearest one it does hold; when it holds none the fire is
-   unreachable from there.
+   burning cell, so it drives to an *approach cell*: a free cell next to the fire (its burning
+   cells as estimated from the alerts, not the alert area), from which its pump reaches it.
+   The approach cell tried first is the one of the fire's free neighbours nearest to the
+   vehicle in octile distance; if the vehicle's region of the map does not hold it (a wall
+   between), the nearest one it does hold; when it holds none the fire is unreachable from
+   there.
 3. The assignment rule, one replaceable function ``AssignmentRule(DispatchProblem) ->
    tuple[Assignment, ...]``. The default, :func:`nearest_by_path_cost`, is greedy on planned
    path cost: of all (idle vehicle, waiting fire) pairs it takes the cheapest, removes both,
@@ -218,10 +219,11 @@ def open_around(uniform: Grid, grid: Grid, cells: Sequence[Cell]) -> Grid:
     return uniform if occupied is None else Grid(occupied=occupied, georef=uniform.georef)
 
 
-def open_edge(uniform: Grid, grid: Grid, fire: Sequence[Cell]) -> Grid:
-    """``uniform`` (:meth:`FireMap.uniform`) with the edge of ``fire`` passable again where
-    ``grid`` (the planning grid) has it free: the approach cells of the fire a vehicle is sent
-    to, while the edges of every other fire stay blocked.
+def open_edge(uniform: Grid, grid: Grid, fire: Sequence[Cell], warm: Sequence[Cell] = ()) -> Grid:
+    """``uniform`` (:meth:`FireMap.uniform`) with the edge of ``fire`` and its ``warm`` cells
+    passable again where ``grid`` (the planning grid) has them free: the approach cells of the
+    fire a vehicle is sent to and the way to them through its alert area, while the edges of
+    every other fire stay blocked.
 
     >>> base = Grid.from_ascii(".....\\n.....\\n.....")
     >>> fm = FireMap(base)
@@ -234,6 +236,8 @@ def open_edge(uniform: Grid, grid: Grid, fire: Sequence[Cell]) -> Grid:
     (False, True, False, True)
     """
     xy = ring_array(fire)
+    if len(warm):
+        xy = np.concatenate([xy, np.array(warm, dtype=np.int64).reshape(-1, 2)])
     x, y = xy[:, 0], xy[:, 1]
     inside = (x >= 0) & (x < grid.width) & (y >= 0) & (y < grid.height)
     x, y = x[inside], y[inside]
@@ -249,20 +253,22 @@ def planning_grid(
     obstacles: frozenset[Cell] | set[Cell] = frozenset(),
     *,
     near_fire_cost: float = NEAR_FIRE_COST,
+    warm: set[Cell] | frozenset[Cell] = frozenset(),
 ) -> Grid:
-    """The map a UGV plans on: ``burning`` and ``obstacles`` blocked, the fire's edge costly.
+    """The map a UGV plans on: ``burning`` and ``obstacles`` blocked, the fire's edge and the
+    ``warm`` cells (about to burn: the alert area around a fire) costly.
 
     Examples
     --------
     >>> g = planning_grid(Grid.from_ascii('''
     ... ....
     ... ....
-    ... '''), {(0, 0)})
-    >>> g.is_free((0, 0)), g.cell_cost((1, 1)), g.cell_cost((3, 1))
-    (False, 10.0, 1.0)
+    ... '''), {(0, 0)}, warm={(3, 0)})
+    >>> g.is_free((0, 0)), g.cell_cost((1, 1)), g.cell_cost((3, 1)), g.cell_cost((3, 0))
+    (False, 10.0, 1.0, 10.0)
     """
     cost = np.ones(base.occupied.shape) if base.cost is None else np.array(base.cost)
-    for x, y in _ring(sorted(burning)):
+    for x, y in _ring(sorted(burning)) | (set(warm) - set(burning)):
         if base.in_bounds((x, y)):
             cost[y, x] *= near_fire_cost
     blocked = base.blocked.copy()  # obstacles and cells a cost of inf blocks
@@ -274,6 +280,10 @@ def planning_grid(
 
 class FireMap:
     """:func:`planning_grid` and the escape grid, kept up to date cell by cell.
+
+    Two layers of fire: the cells that burn (blocked) and the *warm* ones, the alert area
+    around them (costly, as the fire's edge is): ground control knows a fire from its sensors'
+    alerts, and a node alerts to a fire a few cells away (:class:`gcs._incidents.BurningArea`).
 
     At forest scale (a million cells, tens of thousands burning) building the planning grid
     from every burning cell took 0.1-0.4 s a decision, and every decision changes the fire.
@@ -307,15 +317,24 @@ class FireMap:
         padded = (shape[0] + 2, shape[1] + 2)
         self._burning = np.zeros(padded, dtype=np.bool_)
         self._near = np.zeros(padded, dtype=np.int8)  # burning neighbours, 0-8
+        self._warm = np.zeros(padded, dtype=np.bool_)
         self._burning_set: set[Cell] = set()
+        self._warm_set: set[Cell] = set()
         self._obstacle_set: set[Cell] = set()
         self._grid: Grid | None = None
         self._uniform: Grid | None = None
         self._passable: Grid | None = None
         self._escape: Grid | None = None
 
-    def update(self, burning: set[Cell] | frozenset[Cell], obstacles: Iterable[Cell]) -> bool:
-        """Make the map hold exactly these burning cells and obstacles; True when it changed."""
+    def update(
+        self,
+        burning: set[Cell] | frozenset[Cell],
+        obstacles: Iterable[Cell],
+        *,
+        warm: set[Cell] | frozenset[Cell] = frozenset(),
+    ) -> bool:
+        """Make the map hold exactly these burning cells, obstacles and warm cells; True when
+        it changed."""
         # Only the difference is looked at cell by cell: the sets are tens of thousands.
         obstacles = set(obstacles)
         changed = False
@@ -335,6 +354,14 @@ class FireMap:
             self._burn({c for c in removed if self._near_map(c)}, -1)
             self._burning_set = set(burning)
             changed = True
+        if warm != self._warm_set:
+            near = self._near_map
+            self._scatter(self._warm, {(x + 1, y + 1) for x, y in warm - self._warm_set
+                                       if near((x, y))}, True)  # fmt: skip
+            self._scatter(self._warm, {(x + 1, y + 1) for x, y in self._warm_set - warm
+                                       if near((x, y))}, False)  # fmt: skip
+            self._warm_set = set(warm)
+            changed = True
         if changed:
             self._grid = self._uniform = self._passable = None
         return changed
@@ -345,11 +372,12 @@ class FireMap:
         return self._burning_set
 
     def near_fire(self, cell: Cell) -> bool:
-        """Does ``cell`` burn, or a neighbour of it? False off the map."""
+        """Does ``cell`` burn, or a neighbour of it, or is it warm? False off the map."""
         x, y = cell
         if not self.base.in_bounds(cell):
             return False
-        return bool(self._burning[y + 1, x + 1] or self._near[y + 1, x + 1])
+        at = (y + 1, x + 1)
+        return bool(self._burning[at] or self._near[at] or self._warm[at])
 
     def grid(self, also_burning: Iterable[Cell] = ()) -> Grid:
         """The planning grid of the cells last given to :meth:`update` (and ``also_burning``,
@@ -357,13 +385,13 @@ class FireMap:
         extra = {c for c in set(also_burning) - self._burning_set if self._near_map(c)}
         if not extra:
             if self._grid is None:
-                self._grid = self._build(self._burning, self._near, self._obstacle)
+                self._grid = self._build(self._burning, self._near, self._warm, self._obstacle)
             return self._grid
         burning, near = self._burning.copy(), self._near.copy()
         xs, ys = _columns(extra)
         burning[ys + 1, xs + 1] = True
         _count_neighbours(near, xs + 1, ys + 1, +1)
-        return self._build(burning, near, self._obstacle)
+        return self._build(burning, near, self._warm, self._obstacle)
 
     def grid_later(self) -> Callable[[], Grid]:
         """A function that builds :meth:`grid` as it is now, from copies of the map's arrays
@@ -373,20 +401,23 @@ class FireMap:
             ready = self._grid
             return lambda: ready
         burning, near, obstacle = self._burning.copy(), self._near.copy(), self._obstacle.copy()
-        return lambda: self._build(burning, near, obstacle)
+        warm = self._warm.copy()
+        return lambda: self._build(burning, near, warm, obstacle)
 
     def _near_map(self, cell: Cell) -> bool:
         return -1 <= cell[0] <= self.base.width and -1 <= cell[1] <= self.base.height
 
     def uniform(self) -> Grid | None:
-        """The planning grid with the fire's edge **blocked** instead of costly (every free cell
-        costs 1), so that JPS runs on it; None when the map has terrain costs of its own (a
-        uniform grid would lose them). See :func:`open_edge` and :func:`dispatch`."""
+        """The planning grid with the fire's edge and warm cells **blocked** instead of costly
+        (every free cell costs 1), so that JPS runs on it; None when the map has terrain costs
+        of its own (a uniform grid would lose them). See :func:`open_edge` and
+        :func:`dispatch`."""
         if not self.base.uniform:
             return None
         if self._uniform is None:
             burning, near = self._burning[1:-1, 1:-1], self._near[1:-1, 1:-1]
-            blocked = self.base.blocked | burning | self._obstacle | (near > 0)
+            warm = self._warm[1:-1, 1:-1]
+            blocked = self.base.blocked | burning | self._obstacle | (near > 0) | warm
             self._uniform = Grid(occupied=blocked, georef=self.base.georef)
         return self._uniform
 
@@ -411,10 +442,11 @@ class FireMap:
         self,
         burning: npt.NDArray[np.bool_],
         near: npt.NDArray[np.int8],
+        warm: npt.NDArray[np.bool_],
         obstacle: npt.NDArray[np.bool_],
     ) -> Grid:
-        burning, near = burning[1:-1, 1:-1], near[1:-1, 1:-1]
-        ring = (near > 0) & ~burning
+        burning, near, warm = burning[1:-1, 1:-1], near[1:-1, 1:-1], warm[1:-1, 1:-1]
+        ring = ((near > 0) | warm) & ~burning
         cost = np.where(ring, self._cost * self.near_fire_cost, self._cost)
         blocked = self.base.blocked | burning | obstacle
         return Grid(occupied=blocked, cost=cost, georef=self.base.georef)
@@ -985,6 +1017,7 @@ def dispatch(
     passable: Grid | None = None,
     busy: Mapping[int, Busy] | None = None,
     crews: Mapping[str, int] | None = None,
+    warm: Mapping[str, tuple[Cell, ...]] | None = None,
 ) -> Decision:
     """Plan (vehicle, fire) pairs on ``grid`` as ``rule`` asks, and apply it.
 
@@ -1009,6 +1042,9 @@ def dispatch(
     ``passable`` any grid with the same blocked cells (the costs not needed) for
     :func:`open_edge`.
 
+    ``warm`` holds each fire's warm cells (:class:`FireMap`: its alert area), opened with its
+    edge on ``uniform``: the way in to a fire ground control knows by its sensors' alerts.
+
     ``busy`` and ``crews`` are the :class:`DispatchProblem`'s: vehicles on a fire the rule may
     re-point, planned from their :attr:`Busy.cell`. Whether a fire is unreachable is said from
     the idle ``vehicles`` only (a busy vehicle goes where it was sent).
@@ -1030,6 +1066,7 @@ def dispatch(
     slots = {} if slots is None else slots
     held = {} if held is None else held
     busy = {} if busy is None else busy
+    warm = {} if warm is None else warm
     starts = {**{s: b.cell for s, b in busy.items()}, **vehicles}  # where each one plans from
     paths: dict[tuple[int, str, tuple[Cell, ...]], Path] = {}
     reasons: dict[tuple[int, str, tuple[Cell, ...]], str] = {}
@@ -1055,7 +1092,8 @@ def dispatch(
             return None
         if uniform is not None and planner in UNIFORM_FIRST:
             if incident not in opened:
-                opened[incident] = open_edge(around(), passable or weighted(), incidents[incident])
+                opened[incident] = open_edge(around(), passable or weighted(), incidents[incident],
+                                             warm.get(incident, ()))  # fmt: skip
             found = approach_or_reason(opened[incident], start, incidents[incident],
                                        planner=UNIFORM_PLANNER, apart_from=apart,
                                        spacing=spacing)  # fmt: skip

@@ -214,24 +214,40 @@ class BurningArea:
     lie in the reach around ``c``; ``c`` is burning when that is the whole reach (which
     includes ``c`` itself). The area only grows, so a count only rises, and a whole one is
     final (nothing in its reach is left to enter): it is dropped, as is a cell's count of
-    alerting neighbours once it is in. What is kept is the area's edge and the set of its
-    cells (a 20,000-cell area: about 2.5 MB, 125 bytes a cell; 8.9 MB with every count kept).
+    alerting neighbours once it is in. What is kept is the area's edge, the set of its cells
+    and the burning cells (a 20,000-cell area: about 2.5 MB, 125 bytes a cell, and as much
+    again for what burns; 8.9 MB with every count kept).
+
+    ``size`` (width, height) is the map's: a cell off it has no node to alert, so it counts as
+    alerting, and a fire at the map's edge is not eroded away there; a cell off the map never
+    burns. None: no edge (every cell has a node).
 
     >>> area = BurningArea(reach_cells=1.5)
     >>> area.add((x, y) for x in range(5) for y in range(5))
-    >>> area.alerting, area.cells
-    (25, 9)
+    >>> area.alerting, area.cells, area.fire[:3]
+    (25, 9, ((1, 1), (1, 2), (1, 3)))
+    >>> edge = BurningArea(reach_cells=1.5, size=(5, 5))
+    >>> edge.add((x, y) for x in range(5) for y in range(5))
+    >>> edge.cells
+    25
     """
 
-    __slots__ = ("_alerts", "_burning", "_count", "_filled", "_near", "_reach")
+    __slots__ = ("_alerts", "_count", "_filled", "_fire", "_fire_set", "_fire_tuple", "_near",
+                 "_radius", "_reach", "_size")  # fmt: skip
 
-    def __init__(self, *, reach_cells: float = ALERT_REACH_CELLS) -> None:
+    def __init__(
+        self, *, reach_cells: float = ALERT_REACH_CELLS, size: tuple[int, int] | None = None
+    ) -> None:
         self._reach = alert_reach(reach_cells)
+        self._size = size
+        self._radius = max(max(abs(dx), abs(dy)) for dx, dy in self._reach)
         self._alerts: set[Cell] = set()
         self._filled: set[Cell] = set()  # cells not alerting, counted as alerting (a hole)
         self._near: dict[Cell, int] = {}  # alerting eight-neighbours of a cell not yet in
         self._count: dict[Cell, int] = {}
-        self._burning = 0
+        self._fire: list[Cell] = []  # the burning cells, in the order they were found
+        self._fire_set: set[Cell] = set()
+        self._fire_tuple: tuple[Cell, ...] = ()
 
     @property
     def alerting(self) -> int:
@@ -242,11 +258,21 @@ class BurningArea:
     def cells(self) -> int:
         """The estimated burning area, in cells: at least 1 while any cell alerts, at most the
         alert area."""
-        if len(self._reach) == 1:  # nothing to erode: every alerting cell burns
-            return len(self._alerts)
         if not self._alerts:
             return 0
-        return min(len(self._alerts), max(1, self._burning))
+        return min(len(self._alerts), max(1, len(self._fire)))
+
+    @property
+    def fire(self) -> tuple[Cell, ...]:
+        """The cells estimated burning, in the order they were found (every alerting cell
+        with a reach under 1); empty while no cell's whole reach has alerted."""
+        if len(self._fire_tuple) != len(self._fire):
+            self._fire_tuple = tuple(self._fire)
+        return self._fire_tuple
+
+    def burns(self, cell: Cell) -> bool:
+        """Is ``cell`` one of :attr:`fire`?"""
+        return cell in self._fire_set
 
     def add(self, cells: Iterable[Cell]) -> None:
         alerts, filled, near = self._alerts, self._filled, self._near
@@ -256,6 +282,8 @@ class BurningArea:
                 continue
             alerts.add(cell)
             if not erode:
+                self._fire.append(cell)
+                self._fire_set.add(cell)
                 continue
             if cell in filled:  # counted already; it is an alert now
                 filled.discard(cell)
@@ -281,12 +309,28 @@ class BurningArea:
         x, y = cell
         for dx, dy in self._reach:  # the reach is symmetric: these are the cells it reaches
             c = (x + dx, y + dy)
-            k = count.get(c, 0) + 1
+            k = count.get(c)
+            k = (self._off_map(c) if k is None else k) + 1
             if k < full:
                 count[c] = k
             else:  # every cell of c's reach is in, c itself among them: c burns, for good
-                del count[c]
-                self._burning += 1
+                count.pop(c, None)
+                self._fire.append(c)
+                self._fire_set.add(c)
+
+    def _off_map(self, cell: Cell) -> int:
+        """How many cells of ``cell``'s reach have no node (off the map), counted as in from the
+        start; a whole reach's worth less for a cell off the map itself, so that it never burns."""
+        if self._size is None:
+            return 0
+        w, h = self._size
+        x, y = cell
+        if not (0 <= x < w and 0 <= y < h):
+            return -len(self._reach)
+        r = self._radius
+        if r <= x < w - r and r <= y < h - r:
+            return 0
+        return sum(1 for dx, dy in self._reach if not (0 <= x + dx < w and 0 <= y + dy < h))
 
 
 def burning_cells(alert_cells: Iterable[Cell], *, reach_cells: float = ALERT_REACH_CELLS) -> int:
@@ -347,15 +391,23 @@ class IncidentBook:
     'F2'
     """
 
-    def __init__(self, *, join_cells: int = 1, reach_cells: float = ALERT_REACH_CELLS) -> None:
+    def __init__(
+        self,
+        *,
+        join_cells: int = 1,
+        reach_cells: float = ALERT_REACH_CELLS,
+        size: tuple[int, int] | None = None,
+    ) -> None:
         if join_cells < 1:
             raise ValueError(f"join_cells must be at least 1, not {join_cells}")
         self._near = _offsets(join_cells)
         alert_reach(reach_cells)  # a bad reach fails here, not at the first fire's size
         self._reach = reach_cells
+        self._size = size  # the map's (width, height): BurningArea
         # incident -> its burning area, fed its cells in order: valid while the incident's
         # cells tuple only grew at its end (an alert, a merge); dropped when it is replaced.
         self._areas: dict[str, BurningArea] = {}
+        self._loose: tuple[Incident, BurningArea] | None = None
         self._incidents: dict[str, Incident] = {}
         self._by_cell: dict[Cell, str] = {}  # live incidents only
         # incident -> (its reported_by tuple, the same as a set), kept while the tuple is that one
@@ -395,18 +447,59 @@ class IncidentBook:
         >>> len(added.incident.cells), book.size(added.incident)
         (16, 4)
         """
+        return self._area(incident).cells
+
+    def fire(self, incident: Incident) -> tuple[Cell, ...]:
+        """The fire's burning cells as estimated from its alert area (:class:`BurningArea`):
+        where a vehicle plans to stand next to and aims its pump at. While no cell's whole
+        reach has alerted yet (a fire just found, a reach under 1), its alert area itself.
+
+        >>> from gcs._alerts import Alert
+        >>> book = IncidentBook(reach_cells=1.5)
+        >>> for x in range(3):
+        ...     for y in range(3):
+        ...         added = book.add(Alert(cell=(x, y), seq=0, stamp_ns=1, sim_s=0.0,
+        ...             temperature_c=90.0, rule="threshold", via="direct", received_ns=1))
+        ...         if (x, y) == (0, 0):
+        ...             young = book.fire(added.incident)
+        >>> young, book.fire(added.incident), book.burns(added.incident, (0, 0))
+        (((0, 0),), ((1, 1),), False)
+        """
+        found = self._area(incident).fire
+        return found if found else incident.cells
+
+    def burns(self, incident: Incident, cell: Cell) -> bool:
+        """Is ``cell`` one of :meth:`fire`'s cells of ``incident``?"""
+        area = self._area(incident)
+        if area.fire:
+            return area.burns(cell)
+        at = self.at(cell)
+        return at is not None and at.id == incident.id and cell not in incident.suspect
+
+    def _area(self, incident: Incident) -> BurningArea:
         if self._incidents.get(incident.id) is not incident:  # not (or no longer) the book's
-            return burning_cells(incident.cells, reach_cells=self._reach)
+            # Kept for the one asked last: a caller asks about a cell and its eight neighbours.
+            if self._loose is None or self._loose[0] is not incident:
+                loose = BurningArea(reach_cells=self._reach, size=self._size)
+                loose.add(incident.cells)
+                self._loose = (incident, loose)
+            return self._loose[1]
         area = self._areas.get(incident.id)
         if area is None:
-            area = self._areas[incident.id] = BurningArea(reach_cells=self._reach)
+            area = BurningArea(reach_cells=self._reach, size=self._size)
+            self._areas[incident.id] = area
         cells = incident.cells
         if area.alerting < len(cells):
             area.add(cells[area.alerting :])
-        return area.cells
+        return area
 
     def burning(self) -> set[Cell]:
-        """Every cell of every live incident (not the cells still being checked)."""
+        """:meth:`fire` of every live incident (not the cells still being checked)."""
+        return {c for i in self.live() for c in self.fire(i)}
+
+    def alerting(self) -> set[Cell]:
+        """Every cell of every live incident (its alert area; not the cells still being
+        checked)."""
         return {c for i in self.live() for c in i.cells}
 
     def checking(self) -> list[Incident]:

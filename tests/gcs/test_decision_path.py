@@ -128,7 +128,10 @@ def test_the_aim_cell_looked_up_around_the_approach_cell_is_the_scanned_one() ->
         for goal in everywhere:
             path = Path(cells=(goal,), cost=0.0, length_m=0.0, hops=0, expanded=0,
                         planner="test")  # fmt: skip
-            assert gcs._aim(incident, path) == aim_cell(incident, path), (incident.id, goal)
+            assert gcs._aim(incident, path) == aim_cell(gcs.book.fire(incident), path), (
+                incident.id,
+                goal,
+            )
 
 
 def test_a_new_fire_starts_its_upload_before_the_extra_places_are_planned() -> None:

@@ -15,25 +15,9 @@ import pytest
 from gcs._incidents import ALERT_REACH_CELLS, alert_reach, burning_cells
 from planners import Grid
 from sitl_bridge import BURNING, BURNT, Fire, FireParams, SensorNetwork, Terrain, Wind
+from tests.gcs._sensor_alerts import SENSE_S, alert_area, block
 
 Cell = tuple[int, int]
-SIZE = 60
-SENSE_S = 10.0  # the simulator's nodes sense every repeat period (10 s), fire step or not
-
-
-def alert_area(burning: list[Cell], *, seed: int = 0, senses: int = 12) -> set[Cell]:
-    """Every cell that alerted while ``burning`` burnt for ``senses`` sensing periods."""
-    net = SensorNetwork(width=SIZE, height=SIZE, cell_size_m=10.0, rng=np.random.default_rng(seed))
-    flat = np.array([y * SIZE + x for x, y in burning], dtype=np.intp)
-    area: set[Cell] = set()
-    for k in range(1, senses + 1):
-        net.sense(burning=flat, now_s=k * SENSE_S, dt_s=SENSE_S)
-        area |= {net.cell_of(int(i)) for i in np.flatnonzero(net.alerting)}
-    return area
-
-
-def block(x0: int, y0: int, w: int, h: int) -> list[Cell]:
-    return [(x, y) for x in range(x0, x0 + w) for y in range(y0, y0 + h)]
 
 
 SHAPES = {

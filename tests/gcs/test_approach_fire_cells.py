@@ -1,0 +1,143 @@
+"""A vehicle is sent next to the fire its sensors show, not to the edge of their alert area: the
+burning cells estimated from the alerts (``IncidentBook.fire``) are blocked and approached, the
+rest of the alert area is costly (warm) and, on the way to that fire, passable."""
+
+from __future__ import annotations
+
+import asyncio
+import time
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gcs._alerts import Alert
+from gcs._app import GcsConfig, GroundControl, _Tracked
+from gcs._dispatch import FireMap, dispatch, planning_grid
+from gcs._incidents import BurningArea, IncidentBook
+from planners import Cell, Georef, Grid, Path
+from tests.gcs._gcscore_rover import FakeRover
+from tests.gcs._sensor_alerts import SIZE, alert_area, block
+
+GEO = Georef(origin_lat_deg=-35.36, origin_lon_deg=149.16, cell_size_m=10.0)
+
+
+def _alert(cell: Cell, seq: int) -> Alert:
+    now = time.time_ns()
+    return Alert(cell=cell, seq=seq, stamp_ns=now, sim_s=0.0, temperature_c=95.0,
+                 rule="threshold", via="test", received_ns=now)  # fmt: skip
+
+
+def _chebyshev_to(cells: list[Cell], cell: Cell) -> int:
+    return min(max(abs(cell[0] - x), abs(cell[1] - y)) for x, y in cells)
+
+
+def test_the_vehicle_stops_next_to_the_burning_cells_and_aims_at_one() -> None:
+    fire = block(29, 28, 3, 4)
+    area = alert_area(fire)
+    grid = Grid.from_ascii("\n".join(["." * SIZE] * SIZE), georef=GEO)
+    config = GcsConfig(grid=grid, connections=("fake:1",))  # the default alert reach
+    gcs = GroundControl(config, session=None)
+    gcs.vehicles[1] = _Tracked(control=FakeRover(sysid=1, grid=grid, cell=(2, 30)),
+                               connection="fake:1")  # fmt: skip
+    for seq, cell in enumerate(sorted(area)):
+        gcs._file(_alert(cell, seq), time.perf_counter_ns())
+    (incident,) = gcs.book.live()
+    estimate = gcs.book.fire(incident)
+    # The estimate is the fire, give or take the cells next to it; the alert area reaches two
+    # cells further out.
+    assert {c for c in fire if c not in estimate} == set()
+    assert max(_chebyshev_to(fire, c) for c in estimate) <= 1
+    assert max(_chebyshev_to(fire, c) for c in area) == 2
+
+    async def scenario() -> None:
+        async with asyncio.TaskGroup() as tg:
+            gcs._tg = tg
+            await gcs._assign()
+            await asyncio.sleep(0.05)
+            for t in gcs.vehicles.values():
+                if t.task is not None:
+                    t.task.cancel()
+
+    asyncio.run(scenario())
+    mission = gcs.vehicles[1].mission
+    assert mission is not None
+    goal = mission.cells[-1]
+    # Next to the fire, where the edge of the alert area lay three cells out (two cells of the
+    # pump's reach spent on unburnt ground).
+    assert goal not in fire and _chebyshev_to(fire, goal) == 1
+    # The way in crossed the warm cells of the alert area; the pump aims at a burning cell.
+    assert any(c in area for c in mission.cells)
+    path = Path(cells=mission.cells, cost=0.0, length_m=0.0, hops=0, expanded=0, planner="test")
+    assert gcs.book.burns(incident, gcs._aim(incident, path))
+
+
+def test_the_way_goes_round_another_fire_s_alert_area_but_into_its_own() -> None:
+    # Fire A sits between the vehicle and fire B, with room to pass it on either side. The
+    # vehicle's path to B keeps out of A's alert area (warm, blocked on the uniform grid
+    # unless it is the fire being approached) and ends inside B's.
+    base = Grid.from_ascii("\n".join(["." * SIZE] * SIZE), georef=GEO)
+    fire_a, fire_b = block(20, 28, 2, 2), block(40, 28, 2, 2)
+    book = IncidentBook(size=(SIZE, SIZE))
+    for seq, cell in enumerate(sorted(alert_area(fire_a)) + sorted(alert_area(fire_b))):
+        book.add(_alert(cell, seq))
+    a, b = sorted(book.live(), key=lambda i: i.cells[0])
+    fm = FireMap(base)
+    fm.update(book.burning(), set(), warm=book.alerting())
+    decision = dispatch(fm.grid_later(), {1: (2, 29)}, {b.id: book.fire(b)}, planner="auto",
+                        escape=fm.escape(), uniform=fm.uniform(), passable=fm.passable(),
+                        warm={b.id: b.cells})  # fmt: skip
+    ((_, path),) = decision.assignments
+    assert not set(path.cells) & set(a.cells)
+    assert path.goal in set(b.cells) and _chebyshev_to(fire_b, path.goal) <= 2
+
+
+def test_a_fire_at_the_map_s_edge_is_estimated_up_to_the_edge() -> None:
+    # No node stands off the map to alert: without the map's size the erosion ate the fire's
+    # cells along the edge, and the vehicle was sent to stand on them.
+    fire = block(0, 20, 3, 4)
+    area = alert_area(fire)
+    with_edge, without = BurningArea(size=(SIZE, SIZE)), BurningArea()
+    with_edge.add(sorted(area))
+    without.add(sorted(area))
+    assert set(fire) <= set(with_edge.fire)
+    assert max(_chebyshev_to(fire, c) for c in with_edge.fire) <= 1
+    assert all(x >= 0 for x, _ in with_edge.fire)
+    assert not {c for c in fire if c[0] == 0} & set(without.fire)
+
+
+def test_a_young_fire_is_approached_by_its_alerts_until_a_cell_is_estimated() -> None:
+    book = IncidentBook(size=(SIZE, SIZE))
+    added = book.add(_alert((30, 30), 0))
+    assert book.fire(added.incident) == ((30, 30),)
+    assert book.burns(added.incident, (30, 30)) and not book.burns(added.incident, (31, 30))
+    for seq, cell in enumerate(sorted(alert_area([(30, 30)])), start=1):
+        added = book.add(_alert(cell, seq))
+    assert book.fire(added.incident) == ((30, 30),)
+    assert book.burns(added.incident, (30, 30)) and not book.burns(added.incident, (31, 30))
+
+
+CELLS = st.tuples(st.integers(-1, 9), st.integers(-1, 5))
+BASE = Grid.from_ascii("\n".join(["..#......", ".........", "....#....", ".........", "#........"]))
+
+
+@settings(max_examples=60, deadline=None)
+@given(steps=st.lists(st.tuples(st.sets(CELLS, max_size=8), st.sets(CELLS, max_size=14)),
+                      min_size=1, max_size=5))  # fmt: skip
+def test_the_kept_warm_cells_are_those_of_the_grid_built_from_every_cell(
+    steps: list[tuple[set[Cell], set[Cell]]],
+) -> None:
+    fm = FireMap(BASE, near_fire_cost=7.0)
+    for burning, warm in steps:
+        fm.update(burning, set(), warm=warm)
+        expected = planning_grid(BASE, burning, near_fire_cost=7.0, warm=warm)
+        got = fm.grid()
+        assert got.cost is not None and expected.cost is not None
+        assert np.array_equal(got.blocked, expected.blocked)
+        assert np.array_equal(got.cost, expected.cost)
+        uniform = fm.uniform()
+        assert uniform is not None
+        # Warm cells are blocked on the uniform grid, and count as near the fire.
+        for x, y in warm:
+            if BASE.in_bounds((x, y)):
+                assert not uniform.is_free((x, y)) and fm.near_fire((x, y))
