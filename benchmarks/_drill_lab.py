@@ -43,7 +43,7 @@ from gcs._dispatch import (
     nearest_by_path_cost,
     planning_grid,
 )
-from gcs.cli._drill import _heat_radius_cells
+from gcs.cli._drill import WORLD_NICE, _heat_radius_cells
 from gcs.cli._supervisor import Supervisor
 from logs import SimClock, ZenohOptions, free_tcp_endpoint, key, open_session, suffix_of
 from missions import cell_to_latlon
@@ -84,6 +84,9 @@ class LabDrill:
     # them (the sensors' heat radius, and what the pump covers: ``cells_per_pump``).
     join_cells: int | None = None
     cells_per_vehicle: int | None = None
+    # The simulator and the rovers this many steps of CPU priority below ground control and the
+    # recorder, as ``fireline drill --world-nice`` runs them (0: the same priority).
+    world_nice: int = WORLD_NICE
 
     @property
     def gcs_join_cells(self) -> int:
@@ -361,6 +364,7 @@ async def _run(
              "--pump-reach", f"{drill.pump_reach_m:g}",
              "--extinguish-time", f"{drill.extinguish_time_s:g}",
              "--wind", f"{drill.wind_m_s:g},{drill.wind_from_deg:g}"],
+            nice=drill.world_nice,
         )  # fmt: skip
         connections = []
         rovers = []
@@ -369,7 +373,7 @@ async def _run(
             lat, lon = cell_to_latlon(georef, cell)
             args = ["sitl", "-I", str(i), "--port", str(port),
                     f"--home={lat:.7f},{lon:.7f},0,0", *common, *tclock, *geo]  # fmt: skip
-            rovers.append(sup.start(f"sitl{i}", args))
+            rovers.append(sup.start(f"sitl{i}", args, nice=drill.world_nice))
             connections.append(f"tcp:127.0.0.1:{port}")
         # Ground control backs off 1, 2, 4, 8 s while a rover is not yet listening: waiting
         # for every rover to say it listens saves that wait in every drill.

@@ -6,8 +6,10 @@ sensor nodes simulated in bulk by ``fireline sim``, 8 rovers at bases spread ove
 Measured from outside, as an operator would:
 
 - real time: drill seconds reached against wall seconds (the drill clock runs at
-  ``--speedup``; the report's ``ended_s`` against its ``wall_s``), and how many of the
-  ignitions the drill got to strike;
+  ``--speedup``; the report's ``ended_s`` against its ``wall_s``), how many of the
+  ignitions the drill got to strike, and whether the simulated world kept up with the clock
+  (each world's time against the clock as it arrives, beyond one fire step, and the longest
+  wall gap between two worlds);
 - decision latency, from the drill's report: the first alert's sensor stamp
   (``first_alert_s``) to ground control's dispatch stamp (``dispatched_s``, taken as the
   mission upload starts), in wall milliseconds (drill seconds / speed-up). It includes the
@@ -85,6 +87,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "(benchmarks/_drill_lab.py) and report its alert intake from inside",
     )
     p.add_argument("--lab-only", action="store_true", help="only the --lab run, its dispatches")
+    p.add_argument(
+        "--lab-dir",
+        type=Path,
+        help="keep the --lab run's folder (its parts' logs, ground control's among them) here",
+    )
+    p.add_argument(
+        "--world-nice",
+        type=int,
+        default=None,
+        metavar="N",
+        help="the drill's --world-nice, in both runs (default: the drill's own default)",
+    )
     p.add_argument(
         "--write",
         type=Path,
@@ -179,9 +193,10 @@ def scenario_toml(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
 # up to QUERY_S instead of 3 s (the simulator answers between steps of a million nodes).
 QUERY_S = 30.0
 _PATIENT_DRILL = f"""
-import sys
+import json, sys, threading, time
 from gcs.cli import _drill
 from gcs.cli._main import main
+from logs import key
 
 class Patient(_drill._Drill):
     def _query(self, session, suffix, request, timeout_s=3.0):
@@ -190,20 +205,42 @@ class Patient(_drill._Drill):
     def _wait_ready(self, session, sup):
         # Also wait for the simulator's first world: a million cells take longer to build
         # than ground control and the rovers take to link.
-        import threading, time
-        from logs import key
         seen = threading.Event()
-        sub = session.declare_subscriber(key(self.args.site, "sim/world"), lambda s: seen.set())
-        try:
-            super()._wait_ready(session, sup)
-            deadline = time.monotonic() + 300
-            while not seen.wait(0.5):
-                self._check_alive(sup)
-                if time.monotonic() > deadline:
-                    raise _drill._PartFailedError("the simulator never published its world")
-        finally:
-            sub.undeclare()
-        return self.clock.sim_s()
+        # How far the simulated world falls behind the drill clock once the drill is ready, as
+        # the lab measures it: each world's time against the clock when it arrives (beyond
+        # one fire step), and the longest wall gap between two worlds. Kept for the run: the
+        # session ends the subscriber.
+        self.world_late = {{"step_late_max_s": 0.0, "gap_max_s": 0.0}}
+        step, lock, last = self.scenario.fire_step_s, threading.Lock(), [0.0]
+
+        def on_world(sample):
+            seen.set()
+            if not self.ready_s:
+                return
+            sim_s = float(json.loads(bytes(sample.payload.to_bytes()))["sim_s"])
+            now, late = time.monotonic(), self.clock.sim_s() - sim_s - step
+            with lock:
+                w = self.world_late
+                if last[0]:
+                    w["gap_max_s"] = max(w["gap_max_s"], now - last[0])
+                last[0] = now
+                if sim_s >= self.ready_s - step:
+                    w["step_late_max_s"] = max(w["step_late_max_s"], late)
+
+        self.world_sub = session.declare_subscriber(key(self.args.site, "sim/world"), on_world)
+        super()._wait_ready(session, sup)
+        deadline = time.monotonic() + 300
+        while not seen.wait(0.5):
+            self._check_alive(sup)
+            if time.monotonic() > deadline:
+                raise _drill._PartFailedError("the simulator never published its world")
+        self.ready_s = self.clock.sim_s()
+        return self.ready_s
+
+    def _report(self, observer, outcome, mcap_path, wall_s):
+        report = super()._report(observer, outcome, mcap_path, wall_s)
+        report["world_late"] = {{k: round(v, 3) for k, v in self.world_late.items()}}
+        return report
 
 _drill._Drill = Patient
 sys.exit(main(["drill", *sys.argv[1:]]))
@@ -260,21 +297,23 @@ def lab_run(args: argparse.Namespace) -> dict[str, Any]:
     lab = _sibling("_drill_lab")
     size, _, _, horizon = _sizes(args)
     vehicles, fires = layout(args)
+    nice = {} if args.world_nice is None else {"world_nice": args.world_nice}
     drill = lab.LabDrill(
         width=size, height=size, map_seed=args.seed, vehicles=tuple(vehicles),
         ignitions=tuple(fires), seed=args.seed, speedup=args.speedup, horizon_s=horizon,
         fire_step_s=10.0, burn_time_s=60.0, pump_reach_m=40.0, extinguish_time_s=5.0,
-        pumping_s=30.0, obstacle_density=DENSITY,
+        pumping_s=30.0, obstacle_density=DENSITY, **nice,
     )  # fmt: skip
     with tempfile.TemporaryDirectory(prefix="fireline-forest-lab-") as tmp:
-        r = lab.run_lab(drill, Path(tmp), ready_timeout_s=600.0)
+        r = lab.run_lab(drill, args.lab_dir or Path(tmp), ready_timeout_s=600.0)
     return {
         "outcome": r.outcome, "drill_s": r.drill_s, "wall_s": r.wall_s,
         "alert_counts": r.alert_counts, "inbox_peak": r.alert_backlog_max,
         "alerts_sent": r.alerts_sent, "decision_ms": r.decision_ms, "first_ms": r.first_ms,
         "decide_ms": r.decide_ms, "accepted": r.accepted,
         "plan_s": [a.get("plan_s") for a in r.accepted], "peak_rss_mib": r.peak_rss_mib,
-        "dispatches": r.dispatches,
+        "dispatches": r.dispatches, "world_nice": drill.world_nice,
+        "step_late_max_s": r.step_late_max_s, "world_gap_max_s": r.world_gap_max_s,
     }  # fmt: skip
 
 
@@ -345,6 +384,8 @@ def main(args: argparse.Namespace) -> int:
         command = [sys.executable, "-c", _PATIENT_DRILL, "--scenario", str(scenario),
                    "--out", str(Path(tmp) / "run"), "--report", str(report_path),
                    "--listen", free_tcp_endpoint(), "--quiet"]  # fmt: skip
+        if args.world_nice is not None:
+            command += ["--world-nice", str(args.world_nice)]
         wall_limit_s = meta["horizon_s"] / args.speedup + 300.0
         began = time.monotonic()
         drill = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
@@ -377,6 +418,7 @@ def main(args: argparse.Namespace) -> int:
         print(f"forest_scale: the drill {report['outcome']}", file=sys.stderr)
         return 1
     s = report["summary"]
+    late = report.get("world_late", {"step_late_max_s": float("nan"), "gap_max_s": float("nan")})
     speed = report["speedup"]
     dec, acc, n_acc = [], [], 0
     for inc in report["incidents"]:
@@ -400,9 +442,11 @@ def main(args: argparse.Namespace) -> int:
             "real time",
             "the drill clock runs at the speed-up from the wall clock; the drill's outcome "
             "says whether it reached its duration, `wall_s` how long the whole run took "
-            "(start-up and the orderly stop of every part included)",
+            "(start-up and the orderly stop of every part included); the world's steps late "
+            "behind the clock (beyond one step) and the longest gap between two worlds",
             f"{report['outcome']} at {meta['horizon_s']:g} drill s, {report['wall_s']:.0f} s "
-            f"wall; {s['fires']}/{meta['ignitions']} ignitions struck",
+            f"wall; {s['fires']}/{meta['ignitions']} ignitions struck; world late at most "
+            f"{late['step_late_max_s']:.1f} drill s, gap at most {late['gap_max_s']:.1f} s wall",
             f"{args.speedup:g}x or faster",
         ),
         (
@@ -437,7 +481,10 @@ def main(args: argparse.Namespace) -> int:
             "",
             "Ground control from inside (`--lab`: the same scenario with ground control in the "
             f"benchmark's process, {inside['outcome']} at {inside['drill_s']:.0f} drill s, "
-            f"{inside['wall_s']:.0f} s wall): the simulator sent {inside['alerts_sent']} alerts; "
+            f"{inside['wall_s']:.0f} s wall; the world late at most "
+            f"{inside['step_late_max_s']:.1f} drill s beyond a step, gap at most "
+            f"{inside['world_gap_max_s']:.1f} s wall): the simulator sent "
+            f"{inside['alerts_sent']} alerts; "
             "ground control counted "
             + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
             + f"; at most {inside['inbox_peak']} payloads waited in its inbox at once. Its own "

@@ -44,6 +44,11 @@ ROUTER_TIMEOUT_S = 10.0
 RECORD_GRACE_S = 60.0
 # Within this many cells of where it started, a vehicle counts as home.
 HOME_RADIUS_CELLS = 2.5
+# How many steps of CPU priority (nice) the simulated world -- the simulator and every rover --
+# runs below the drill, ground control and the recorder (--world-nice; 0: the same). In the
+# field the sensors and the rovers are other machines; on one machine they take the CPU from
+# ground control's decisions. Measured at forest scale: docs/scale.md, BENCHMARKS.md.
+WORLD_NICE = 10
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -97,15 +102,31 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="sensor-node keys (JSON, mode 0600): the simulator signs every alert, ground "
         "control refuses any alert not signed by one (see docs/security.md)",
     )
+    p.add_argument(
+        "--world-nice",
+        type=int,
+        default=WORLD_NICE,
+        metavar="N",
+        help="run the simulated world (the simulator and every rover) N steps of CPU priority "
+        "below ground control and the recorder, 0..19; 0: the same priority "
+        f"(default {WORLD_NICE})",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(run=run_drill)
 
 
 def run_drill(args: argparse.Namespace) -> int:
     from gcs.cli._scenario import ScenarioError, load_scenario
+    from gcs.cli._supervisor import NICE_MAX
     from logs import LogError, read_alert_keys, read_key_file
     from planners import PlanningError
 
+    if not 0 <= args.world_nice <= NICE_MAX:
+        return fail(
+            f"--world-nice {args.world_nice} must be 0..{NICE_MAX} (0: the simulated world at "
+            "the drill's own priority): the drill only lowers it, it never raises a priority",
+            EXIT_BAD_INPUT,
+        )
     if args.router and args.listen:
         return fail(
             "--router joins a running router and --listen makes the drill one: give one of them",
@@ -368,7 +389,8 @@ class _Drill:
         )
         # The same file on both sides: the simulator's nodes sign, ground control verifies.
         alert_keys = ["--alert-keys", args.alert_keys] if args.alert_keys else []
-        sup.start(
+        self._start_world(
+            sup,
             "sim",
             [
                 "sim",
@@ -413,7 +435,8 @@ class _Drill:
                     "--impair-seed",
                     str(sc.seed + i),
                 ]
-            sup.start(
+            self._start_world(
+                sup,
                 f"sitl{i}",
                 [
                     "sitl",
@@ -460,6 +483,19 @@ class _Drill:
                 *alert_keys,
             ],
         )
+
+    def _start_world(self, sup: Any, name: str, args: list[str]) -> None:
+        """Start a part of the simulated world (the simulator, a rover) ``--world-nice`` steps
+        of CPU priority below the drill; a kernel that refuses leaves it at the drill's own
+        priority, with a warning: the drill still runs, only slower to decide under load."""
+        try:
+            sup.start(name, args, nice=self.args.world_nice)
+        except OSError as exc:
+            print(
+                f"fireline drill: warning: could not lower {name}'s CPU priority ({exc}); it "
+                "runs at the drill's own",
+                file=sys.stderr,
+            )
 
     def _check_alive(self, sup: Any) -> None:
         dead = sup.dead()

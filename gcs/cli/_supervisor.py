@@ -14,6 +14,10 @@ handles -- once that process is gone. :func:`interrupted_by` makes SIGTERM stop 
 SIGINT does, and SIGINT work even when the drill was started with it ignored (a background
 job of a shell without job control), since a drill that cannot be asked to stop leaves its
 parts running.
+
+A child can be started at a lower CPU priority than the supervisor (``start(..., nice=N)``,
+:func:`lower_priority`): on one machine the drill's simulated world competes with ground
+control for the CPU, where in the field the sensors and the rovers are other machines.
 """
 
 from __future__ import annotations
@@ -34,6 +38,12 @@ from typing import IO
 SUPERVISOR_PID_ENV = "FIRELINE_SUPERVISOR_PID"
 # How often an orphan checks for its supervisor: it stops within this of the supervisor's death.
 WATCH_PERIOD_S = 0.5
+# The least CPU priority Linux has (nice 19): a child is lowered at most to it.
+NICE_MAX = 19
+AUTOGROUP_ENABLED = Path("/proc/sys/kernel/sched_autogroup_enabled")
+# The kernel takes an unprivileged write of an autogroup's nice value at most once every 100 ms
+# machine-wide (EAGAIN otherwise): a drill lowering nine parts waits up to a second for it.
+AUTOGROUP_RETRY_S = 3.0
 
 
 @dataclass(slots=True)
@@ -78,11 +88,18 @@ class Supervisor:
     ) -> None:
         self.stop_all()
 
-    def start(self, name: str, args: Sequence[str], *, grace_s: float | None = None) -> Child:
+    def start(
+        self, name: str, args: Sequence[str], *, grace_s: float | None = None, nice: int = 0
+    ) -> Child:
         """Start ``fireline ARGS`` as a child process, its output in ``<log_dir>/<name>.log``.
 
         ``grace_s`` is how long it may take to stop after SIGINT (default: the supervisor's).
+        ``nice`` > 0 runs it that many steps of CPU priority below this process
+        (:func:`lower_priority`; an OSError from it is raised with the child already
+        supervised, so that it is stopped on exit).
         """
+        if not 0 <= nice <= NICE_MAX:
+            raise ValueError(f"nice {nice} must be 0..{NICE_MAX}: a child is only ever lowered")
         log_path = self.log_dir / f"{name}.log"
         log = log_path.open("wb")
         self._logs.append(log)
@@ -103,6 +120,8 @@ class Supervisor:
             grace_s=self.grace_s if grace_s is None else grace_s,
         )
         self.children.append(child)
+        if nice:
+            lower_priority(process.pid, nice)
         return child
 
     def dead(self) -> list[Child]:
@@ -132,6 +151,62 @@ class Supervisor:
         for log in self._logs:
             log.close()
         self._logs.clear()
+
+
+def lower_priority(pid: int, by: int) -> None:
+    """Lower the CPU priority of ``pid`` -- a child that leads its own session, as
+    :meth:`Supervisor.start` starts each -- ``by`` nice steps below this process's own (at most
+    to nice 19). Never raises a priority, so it needs no privileges.
+
+    Linux has two knobs and both are set. Each thread's nice value (``setpriority`` on the
+    child's process group: every thread of every process in it, where a per-process call
+    would reach the main thread alone; threads and processes started later inherit it). And,
+    where the kernel shares the CPU between sessions first (autogroup,
+    ``/proc/sys/kernel/sched_autogroup_enabled``), the nice value of the child's session,
+    ``/proc/<pid>/autogroup``: there a thread's nice weighs only against its own session, and a
+    child in its own session competes with the others as one session whatever its threads'
+    nice. Measured on this 2-core machine, four 3 s busy loops each in its own session, two of
+    them lowered by 10: by thread nice alone each got 1.49-1.50 s of CPU; by session, the
+    lowered two 0.42-0.45 s and the others 2.31-2.51 s.
+
+    Raises OSError when the kernel refuses (the process is gone; the autogroup write still
+    refused after AUTOGROUP_RETRY_S).
+    """
+    if by <= 0:
+        return
+    target = min(NICE_MAX, os.getpriority(os.PRIO_PROCESS, 0) + by)
+    os.setpriority(os.PRIO_PGRP, os.getpgid(pid), target)
+    try:
+        enabled = AUTOGROUP_ENABLED.read_text().strip() == "1"
+    except OSError:
+        return  # no autogroup in this kernel: the threads' nice is what counts
+    group = Path(f"/proc/{pid}/autogroup")
+    if not enabled or not group.exists():
+        return
+    own = autogroup_nice(os.getpid())
+    wanted = str(min(NICE_MAX, (0 if own is None else own) + by))
+    deadline = time.monotonic() + AUTOGROUP_RETRY_S
+    while True:
+        try:
+            group.write_text(wanted)
+            return
+        except BlockingIOError:  # EAGAIN: another write took the last 100 ms
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.02)
+
+
+def autogroup_nice(pid: int) -> int | None:
+    """The nice value of ``pid``'s session's autogroup (None: no autogroup here).
+
+    >>> autogroup_nice(os.getpid()) is None or -20 <= autogroup_nice(os.getpid()) <= 19
+    True
+    """
+    try:
+        # "/autogroup-3711 nice 0"
+        return int(Path(f"/proc/{pid}/autogroup").read_text().split()[-1])
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 @contextlib.contextmanager
