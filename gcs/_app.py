@@ -400,8 +400,9 @@ class GroundControl:
         # (_intake_loop); set by each round once its assignments are made.
         self._urgent = False
         self._assigned = asyncio.Event()
-        # A new fire was filed since the decision round last looked at the waiting fires: the
-        # round decides it before its other work (extra places, replanning).
+        # A new fire was filed, or the vehicles on offer changed while fires wait (see
+        # _offer_changed), since the decision round last looked at the waiting fires: the round
+        # decides them before its other work (extra places, replanning).
         self._new_fire = False
 
     # -- the process -----------------------------------------------------------------------
@@ -1123,8 +1124,8 @@ class GroundControl:
         def done(_: asyncio.Task[None]) -> None:
             if t.task is task:
                 t.task = None
-                self._dispatch_dirty = True
-                self._wake.set()
+                # Free now, or, its mission started, a vehicle that may be re-pointed.
+                self._offer_changed()
 
         task.add_done_callback(done)
 
@@ -1161,6 +1162,9 @@ class GroundControl:
             self._refuse(incident_id, sysid, passing=_passing(exc))
             if t.incident == incident_id:
                 t.incident, t.mission = None, None
+                # Free from now: a fire it is sent to next counts its decision from here (the
+                # drill lab filed a 58 s wait for a vehicle under the round's `wait` stage).
+                t.idle_perf_ns = time.perf_counter_ns()
                 self.leave(incident_id, sysid, reason=reason)
                 self._wake.set()
             return
@@ -1248,8 +1252,23 @@ class GroundControl:
         t.incident, t.mission, t.arrived, t.repointed = None, None, False, False
         t.needs_home = needs_home
         t.idle_perf_ns = time.perf_counter_ns()
+        self._offer_changed()
+
+    def _offer_changed(self) -> None:
+        """A vehicle came free, or its task ended (an upload and mission start: it may be
+        re-pointed from now): the fires that wait get another look, those called unreachable
+        too (a fire is called that from the idle vehicles alone, and a busy one whose mission
+        had not started could not be offered), before the round's other work.
+
+        At forest scale a fire whose only idle vehicle was walled off from it stayed
+        unreachable until it next grew, 2.3 s after the re-pointable vehicle's mission had
+        started; and a fire waiting for a vehicle that came free waited for every replan of
+        the round under way (2.2-2.4 s at load 12; the forest-scale drill lab, BENCHMARKS.md).
+        """
         self._generation += 1  # a vehicle somewhere new: unreachable fires get another look
         self._dispatch_dirty = True
+        if self._waiting():
+            self._new_fire = True  # decided before the rest of the round (see _check_paths)
         self._wake.set()
 
     def _release_lost(self, now_s: float) -> None:

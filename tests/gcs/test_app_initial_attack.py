@@ -43,6 +43,8 @@ def test_a_fire_lit_after_every_vehicle_left_gets_one_re_pointed() -> None:
             await h.until(lambda: (i := h.incident("F2")) and i["vehicles"] == [1])
             # The nearer one by road went; the first fire keeps the other.
             assert h.gcs.book.get("F1").vehicles == (2,)
+            # The incident list can go out before the new mission's upload (5 ms) is through.
+            await h.until(lambda: len(fire_missions(west)) == 2)
             missions = fire_missions(west)
             assert (
                 len(missions) == 2
