@@ -47,8 +47,10 @@ HOME_RADIUS_CELLS = 2.5
 # How many steps of CPU priority (nice) the simulated world -- the simulator and every rover --
 # runs below the drill, ground control and the recorder (--world-nice; 0: the same). In the
 # field the sensors and the rovers are other machines; on one machine they take the CPU from
-# ground control's decisions. Measured at forest scale: docs/scale.md, BENCHMARKS.md.
-WORLD_NICE = 10
+# ground control's decisions. Off by default: at forest scale on 2 cores a lowered world fell
+# further behind the clock (at 10: 35-51 s of wall time against 5-11 s; at 3: 14 s) and the
+# lowered rovers slowed the uploads (docs/scale.md, BENCHMARKS.md "Forest scale").
+WORLD_NICE = 0
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
