@@ -1260,10 +1260,11 @@ class GroundControl:
         too (a fire is called that from the idle vehicles alone, and a busy one whose mission
         had not started could not be offered), before the round's other work.
 
-        At forest scale a fire whose only idle vehicle was walled off from it stayed
-        unreachable until it next grew, 2.3 s after the re-pointable vehicle's mission had
-        started; and a fire waiting for a vehicle that came free waited for every replan of
-        the round under way (2.2-2.4 s at load 12; the forest-scale drill lab, BENCHMARKS.md).
+        In the forest-scale drill lab a fire waiting for a vehicle that came free waited for
+        every replan of the round under way (2.2-2.4 s at load 12; BENCHMARKS.md "Forest
+        scale"); a fire called unreachable while the only vehicles that could reach it were
+        still starting their missions stayed so until it next grew (a test's case; the
+        drill's 2.1 s re-pointed wait was a fire walled off from every vehicle).
         """
         self._generation += 1  # a vehicle somewhere new: unreachable fires get another look
         self._dispatch_dirty = True
