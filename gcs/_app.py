@@ -708,8 +708,15 @@ class GroundControl:
         seen = (self.book.revision, len(self.obstacles))
         if seen != self._fire_map_seen:
             # Blocked: the fire as its alerts show it (the alert area eroded by the sensors'
-            # reach); costly: the rest of the alert area, cells about to burn.
-            self.fire_map.update(self.book.burning(), self.obstacles, warm=self.book.alerting())
+            # reach); costly: the rest of the alert area, cells about to burn. A spreading fire
+            # only adds cells: those alone, not the whole sets (tens of thousands of cells).
+            growth = self.book.growth() if seen[1] == self._fire_map_seen[1] else None
+            if growth is not None:
+                self.fire_map.grow(*growth)
+            else:
+                self.fire_map.update(self.book.burning(), self.obstacles,
+                                     warm=self.book.alerting())  # fmt: skip
+                self.book.synced()
             self._fire_map_seen = seen
 
     def _escape_grid(self) -> Grid:

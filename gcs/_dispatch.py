@@ -378,6 +378,28 @@ class FireMap:
             self._grid = self._uniform = self._passable = None
         return changed
 
+    def grow(self, burning: Iterable[Cell], warm: Iterable[Cell]) -> bool:
+        """Add burning and warm cells (what :meth:`update` would do given the cells held plus
+        these, without comparing whole sets); True when the map changed.
+
+        >>> fm = FireMap(Grid.from_ascii("....\\n...."))
+        >>> fm.grow({(0, 0)}, {(0, 0), (2, 0)}), fm.grow({(0, 0)}, set())
+        (True, False)
+        >>> fm.grid().cell_cost((2, 0)), fm.burning
+        (10.0, {(0, 0)})
+        """
+        fresh = {c for c in burning if c not in self._burning_set}
+        hot = {c for c in warm if c not in self._warm_set}
+        if not (fresh or hot):
+            return False
+        near = self._near_map
+        self._burn({c for c in fresh if near(c)}, +1)
+        self._burning_set |= fresh
+        self._scatter(self._warm, {(x + 1, y + 1) for x, y in hot if near((x, y))}, True)
+        self._warm_set |= hot
+        self._grid = self._uniform = self._passable = None
+        return True
+
     @property
     def burning(self) -> set[Cell]:
         """The burning cells last given to :meth:`update` (the map's own set: do not change it)."""

@@ -408,6 +408,10 @@ class IncidentBook:
         # cells tuple only grew at its end (an alert, a merge); dropped when it is replaced.
         self._areas: dict[str, BurningArea] = {}
         self._loose: tuple[Incident, BurningArea] | None = None
+        # Since the last synced(): alert cells that only grew a live incident (incident id,
+        # cell), or None when anything else changed the live cells (see growth()).
+        self._growth: list[tuple[str, Cell]] | None = None
+        self._fire_seen: dict[str, int] = {}  # incident -> len of its fire at synced()
         self._incidents: dict[str, Incident] = {}
         self._by_cell: dict[Cell, str] = {}  # live incidents only
         # incident -> (its reported_by tuple, the same as a set), kept while the tuple is that one
@@ -502,6 +506,58 @@ class IncidentBook:
         checked)."""
         return {c for i in self.live() for c in i.cells}
 
+    def synced(self) -> None:
+        """A reader has just taken :meth:`burning` and :meth:`alerting` whole: :meth:`growth`
+        counts from here."""
+        self._growth = []
+        self._fire_seen = {i.id: len(self._area(i).fire) for i in self.live()}
+
+    def growth(self) -> tuple[set[Cell], set[Cell]] | None:
+        """What :meth:`burning` and :meth:`alerting` gained since :meth:`synced` (or the last
+        call), as (burning, alerting) cells, when that is all that changed: a spreading fire,
+        alert by alert, and new fires. None when a reader must take them whole again (a merged
+        incident, a fire checked or out, a young fire's first estimated cell, which takes its
+        alert area's other cells out of the burning ones), and after that until
+        :meth:`synced`.
+
+        A forest-scale fire is tens of thousands of cells: the whole sets cost ground control
+        a few milliseconds each on every sync, the growth one alert's cells.
+
+        >>> from gcs._alerts import Alert
+        >>> book = IncidentBook(reach_cells=0.0)
+        >>> def alert(x, y):
+        ...     return Alert(cell=(x, y), seq=0, stamp_ns=1, sim_s=0.0, temperature_c=90.0,
+        ...                  rule="threshold", via="direct", received_ns=1)
+        >>> _ = book.add(alert(3, 3)); book.synced(); _ = book.add(alert(4, 4))
+        >>> book.growth()
+        ({(4, 4)}, {(4, 4)})
+        >>> _ = book.add(alert(9, 9)); book.growth()  # a new fire
+        ({(9, 9)}, {(9, 9)})
+        >>> _ = book.start_check("F1", now_ns=2); book.growth() is None
+        True
+        """
+        grown, self._growth = self._growth, []
+        if grown is None:
+            self._growth = None
+            return None
+        burning: set[Cell] = set()
+        alerting: set[Cell] = set()
+        for incident_id, cell in grown:
+            alerting.add(cell)
+            incident = self._incidents[incident_id]
+            fire = self._area(incident).fire
+            seen = self._fire_seen.get(incident_id)  # None: a fire new since then
+            if not fire:  # young: its alert area is its fire
+                burning.add(cell)
+                self._fire_seen[incident_id] = 0
+            elif seen == 0:  # its first estimated cells: the rest of its alerts burn no more
+                self._growth = None
+                return None
+            else:
+                burning.update(fire[seen or 0 :])
+                self._fire_seen[incident_id] = len(fire)
+        return burning, alerting
+
     def checking(self) -> list[Incident]:
         """The incidents whose pumped fire is being checked (see :meth:`start_check`)."""
         return [i for i in self.live() if i.checking_since_ns is not None]
@@ -539,7 +595,11 @@ class IncidentBook:
                 first_seen_sim_s=alert.sim_s,
             )
             self._next += 1
+            growth = self._growth
             self._store(incident)
+            if growth is not None:  # a new fire adds its one cell (young: it burns), no more
+                growth.append((incident.id, alert.cell))
+                self._growth = growth
             return Added(incident=incident, created=True)
         keep = self._keeper([self._incidents[i] for i in touching])
         if len(touching) == 1:
@@ -601,6 +661,8 @@ class IncidentBook:
         self._by_cell[cell] = grown.id
         self.revision += 1
         self._reporters[grown.id] = (reporters, seen)
+        if self._growth is not None and not known:
+            self._growth.append((grown.id, cell))
         return Added(incident=grown, created=False)
 
     def _reporter_set(self, incident: Incident) -> set[Cell]:
@@ -712,6 +774,7 @@ class IncidentBook:
             # nothing to index again -- at forest scale 20,000 cells, 2-3 ms a change, and a
             # dispatch makes three.
             return
+        self._growth = None  # the live cells changed otherwise than by growing: see growth()
         mine = (*incident.cells, *incident.suspect)
         if old is not None:  # cells an incident no longer holds (suspects dropped, say)
             kept = set(mine)

@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 from gcs._alerts import Alert
 from gcs._app import GcsConfig, GroundControl, _Tracked
 from gcs._dispatch import FireMap, dispatch, planning_grid
-from gcs._incidents import BurningArea, IncidentBook
+from gcs._incidents import BurningArea, IncidentBook, IncidentState
+from gcs._incidents import IncidentState as S
 from planners import Cell, Georef, Grid, Path
 from tests.gcs._gcscore_rover import FakeRover
 from tests.gcs._sensor_alerts import SIZE, alert_area, block
@@ -141,3 +142,34 @@ def test_the_kept_warm_cells_are_those_of_the_grid_built_from_every_cell(
         for x, y in warm:
             if BASE.in_bounds((x, y)):
                 assert not uniform.is_free((x, y)) and fm.near_fire((x, y))
+
+
+def test_the_map_kept_by_growth_is_the_map_taken_whole() -> None:
+    # Ground control syncs its fire map from the book's growth while fires only spread, and
+    # whole otherwise: the map must hold exactly the book's burning and alerting cells. Seeded
+    # walks, most alerts in one corner so that whole reaches alert and a young fire gets its
+    # first estimated cells (hypothesis's own lists rarely reached that).
+    rng = np.random.default_rng(2026)
+    grid = Grid.from_ascii("\n".join(["." * 20] * 15), georef=GEO)
+    for _ in range(150):
+        gcs = GroundControl(GcsConfig(grid=grid, connections=("fake:1",), alert_reach_cells=1.5),
+                            session=None)  # fmt: skip
+        for seq in range(int(rng.integers(10, 60))):
+            live, r = gcs.book.live(), rng.random()
+            if r < 0.5:
+                gcs._file(_alert((int(rng.integers(0, 3)), int(rng.integers(0, 3))), seq), 0)
+            elif r < 0.8:
+                gcs._file(_alert((int(rng.integers(0, 20)), int(rng.integers(0, 15))), seq), 0)
+            elif r < 0.9 and live and live[0].cells:
+                gcs.book.start_check(live[0].id, now_ns=seq)
+            elif live and live[-1].state is IncidentState.NEW:
+                gcs.book.join(live[-1].id, 1, now_ns=seq)
+                for state in (S.EN_ROUTE, S.EXTINGUISHING, S.OUT):
+                    gcs.book.move(live[-1].id, state)
+            gcs._sync_fire_map()
+            assert gcs.fire_map.burning == gcs.book.burning()
+            expected = planning_grid(grid, gcs.book.burning(), warm=gcs.book.alerting())
+            got = gcs.fire_map.grid()
+            assert np.array_equal(got.blocked, expected.blocked)
+            assert got.cost is not None and expected.cost is not None
+            assert np.array_equal(got.cost, expected.cost)
