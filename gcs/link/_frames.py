@@ -139,6 +139,11 @@ class FrameReader:
             names = frozenset(decode)
             self._decode = frozenset(i for i, cls in _MAP.items() if cls.msgname in names)
 
+    @property
+    def pending(self) -> int:
+        """Bytes of a partial frame kept for the next :meth:`feed` (0 between whole frames)."""
+        return len(self._buf)
+
     def feed(self, data: bytes | memoryview) -> list[Message]:
         """The messages completed by ``data``, in order; a partial frame waits for more."""
         buf = self._buf
@@ -237,6 +242,47 @@ def _decode_plain(
     msg._crc = crc
     msg._header = mavlink2.MAVLink_header(*fields)
     return msg
+
+
+_REQUEST_INT_ID, _REQUEST_ID = 51, 40  # MISSION_REQUEST_INT, the legacy MISSION_REQUEST
+_REQUEST_INT_EXTRA, _REQUEST_EXTRA = _EXTRA[_REQUEST_INT_ID], _EXTRA[_REQUEST_ID]
+# Both payloads: seq (uint16), target system, target component, then the extension
+# mission_type; MAVLink 2 cuts trailing zero bytes, so 1 to 5 bytes arrive (a frame of 1, a
+# request for item 0 to nobody, is left to FrameReader).
+_REQUEST_MIN, _REQUEST_MAX = 12 + 2, 12 + 5
+
+
+def read_mission_request(data: bytes | memoryview) -> tuple[int, int, int, bool] | None:
+    """``(system, seq, mission_type, legacy)`` if ``data`` is exactly one unsigned MAVLink 2
+    MISSION_REQUEST_INT or MISSION_REQUEST frame with a valid CRC, else ``None``.
+
+    The fixed-offset reading of the one frame a mission upload answers (see the spec's v2
+    layout in the module docstring): no buffer, no loop over frames, no message object. Any
+    other bytes, a frame among others included, are :class:`FrameReader`'s to parse.
+
+    >>> import pymavlink.dialects.v20.ardupilotmega as m
+    >>> frame = m.MAVLink_mission_request_message(255, 190, 7, 2).pack(m.MAVLink(None, 1, 1))
+    >>> read_mission_request(bytes(frame))
+    (1, 7, 2, True)
+    >>> read_mission_request(bytes(frame)[:-1]) is None
+    True
+    """
+    end = len(data)
+    if not _REQUEST_MIN <= end <= _REQUEST_MAX or data[0] != _V2 or data[2] != 0:
+        return None
+    length = data[1]
+    if end != 12 + length or data[8] or data[9]:  # one whole frame, a message id below 256
+        return None
+    msgid = data[7]
+    if msgid == _REQUEST_INT_ID:
+        extra, legacy = _REQUEST_INT_EXTRA, False
+    elif msgid == _REQUEST_ID:
+        extra, legacy = _REQUEST_EXTRA, True
+    else:
+        return None
+    if frame_crc(data[1 : end - 2], extra) != data[end - 2] | data[end - 1] << 8:
+        return None
+    return data[5], data[10] | data[11] << 8, data[14] if length == 5 else 0, legacy
 
 
 def _next_magic(buf: bytearray, start: int, end: int) -> int:

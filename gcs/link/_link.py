@@ -46,6 +46,13 @@ Receiver = Callable[[Message | None], None]
 closes. It must not raise."""
 
 
+Tap = Callable[[bytes | memoryview], bool]
+"""Offered the bytes of each socket read (or datagram) that starts on a frame boundary, on the
+loop thread, before they are parsed; returns True if it took them, which then reach neither
+the parser nor the receiver. The bytes may be a view of the link's read buffer: copy what is
+kept. It must not raise."""
+
+
 class Link(Protocol):
     """A bidirectional MAVLink pipe. ``recv`` raises :class:`LinkError` once closed."""
 
@@ -61,6 +68,11 @@ class Link(Protocol):
     def set_receiver(self, receiver: Receiver | None) -> None:
         """Hand every message from now on to ``receiver`` instead of :meth:`recv` (those
         already waiting first); ``None`` goes back to :meth:`recv`."""
+        ...
+
+    def set_tap(self, tap: Tap | None) -> None:
+        """Offer received bytes to ``tap`` first (see :data:`Tap`); ``None``: no tap. A
+        signed link never offers them: each frame's signature is the parser's to check."""
         ...
 
     def close(self) -> None: ...
@@ -97,6 +109,22 @@ class _Inbox:
             self._loop.call_soon(receiver, msg)
         else:
             receiver(msg)
+
+    def put_now(self, msg: Message) -> None:
+        """As :meth:`put`, never deferred (for a caller that is a loop callback already)."""
+        receiver = self._receiver
+        if receiver is None:
+            self._queue.put_nowait(msg)
+        else:
+            receiver(msg)
+
+    def later(self, callback: Callable[[bytes], None], data: bytes) -> bool:
+        """Run ``callback(data)`` from a loop callback of its own, in order with deferred
+        messages; False if there is no receiver's loop to run it on."""
+        if self._receiver is None or self._loop is None:
+            return False
+        self._loop.call_soon(callback, data)
+        return True
 
     def close(self) -> None:
         self._queue.put_nowait(_CLOSED)
@@ -203,6 +231,7 @@ class MavlinkLink:
             enable_signing(self._parser, signing_key, on_reject=self._refused)
         self._reader = FrameReader(self._parser, decode=decode)
         self._inbox = _Inbox(self.connection.text, defer=False)
+        self._tap: Tap | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
         self._transport: asyncio.BaseTransport | None = None  # None while TCP reconnects
         self._stream: _Stream | None = None  # the TCP connection now in use
@@ -304,6 +333,9 @@ class MavlinkLink:
 
     def _received(self, data: bytes | memoryview) -> None:
         self.bytes_received += len(data)
+        tap = self._tap
+        if tap is not None and not self._reader.pending and tap(data):
+            return
         msgs = self._parse(data)
         if len(msgs) < 2 or not self._tcp:
             for msg in msgs:
@@ -404,6 +436,12 @@ class MavlinkLink:
     def set_receiver(self, receiver: Receiver | None) -> None:
         self._inbox.set_receiver(receiver)
 
+    def set_tap(self, tap: Tap | None) -> None:
+        # Offered by the socket callbacks only: a serial link's bytes arrive on its reader
+        # thread, where no tap may run.
+        if not self._signed:
+            self._tap = tap
+
     def close(self) -> None:
         """Stop reading and close the connection. Safe to call more than once."""
         if self._closed:
@@ -465,6 +503,7 @@ class FakeLink:
         self._mav = new_mavlink(system=system, component=component)
         self._reader = FrameReader(new_mavlink(system=system, component=component))
         self._inbox = _Inbox(name, defer=True)
+        self._tap: Tap | None = None
         self._peer: FakeLink | None = None
         self._loss, self._duplicate = loss, duplicate
         self._rng = rng if rng is not None else random.Random(0)
@@ -521,9 +560,24 @@ class FakeLink:
             return buf
         copies = 2 if self._rng.random() < self._duplicate else 1
         for _ in range(copies):
-            for parsed in peer._reader.feed(buf):
-                peer._inbox.put(parsed)
+            peer._arrive(buf)
         return buf
+
+    def _arrive(self, frame: bytes) -> None:
+        # Delivered from a loop callback, as the socket's bytes are (see _Inbox): the tap
+        # first, then the parser.
+        tapped = self._tap is not None and not self._reader.pending
+        if tapped and self._inbox.later(self._offer, frame):
+            return
+        for parsed in self._reader.feed(frame):
+            self._inbox.put(parsed)
+
+    def _offer(self, frame: bytes) -> None:
+        tap = self._tap
+        if tap is not None and tap(frame):
+            return
+        for parsed in self._reader.feed(frame):
+            self._inbox.put_now(parsed)
 
     async def recv(self) -> Message:
         if self._closed:
@@ -532,6 +586,9 @@ class FakeLink:
 
     def set_receiver(self, receiver: Receiver | None) -> None:
         self._inbox.set_receiver(receiver)
+
+    def set_tap(self, tap: Tap | None) -> None:
+        self._tap = tap
 
     def close(self) -> None:
         if not self._closed:

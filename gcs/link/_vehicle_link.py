@@ -38,8 +38,9 @@ from gcs._vehicle import (
 )
 from gcs.link import _codec
 from gcs.link._codec import Message
+from gcs.link._frames import read_mission_request
 from gcs.link._link import Link, MavlinkLink
-from gcs.link._messages import Outgoing, SendItem
+from gcs.link._messages import GotRequest, Outgoing, SendItem
 from gcs.link._mission_protocol import (
     DEFAULT_MAX_RETRIES,
     Clear,
@@ -228,8 +229,10 @@ class MavlinkVehicle:
         self._flush_due = False
         self._loop: asyncio.AbstractEventLoop | None = None
         self._subs: set[asyncio.Queue[Message]] = set()
-        # The running transfers' handlers, called with each message and the time it came.
+        # The running transfers' handlers, called with each message and the time it came; and
+        # a running upload's answer to a request read straight from the link's bytes (_run).
         self._handlers: tuple[Callable[[Message, float], None], ...] = ()
+        self._answer: Callable[[tuple[int, int, int, bool], bytes, float], None] | None = None
         self._event_subs: set[asyncio.Queue[VehicleEvent]] = set()
         self._heard = asyncio.Event()
         self._mission_lock = asyncio.Lock()
@@ -325,10 +328,28 @@ class MavlinkVehicle:
             except Exception as exc:  # fails the task group, as a failing task would
                 ended.set_exception(exc)
 
+        def tap(data: bytes | memoryview) -> bool:
+            # The bytes of one read, before any parsing: a running upload's request takes the
+            # short way (see _run); anything else, or a request someone else waits for too,
+            # goes to the parser and receive().
+            answer = self._answer
+            if answer is None or ended.done() or self._subs or len(self._handlers) != 1:
+                return False
+            request = read_mission_request(data)
+            if request is None or request[0] != self._sysid:
+                return False
+            try:
+                answer(request, bytes(data), loop.time())
+            except Exception as exc:  # as in receive()
+                ended.set_exception(exc)
+            return True
+
         self.link.set_receiver(receive)
+        self.link.set_tap(tap)
         try:
             await ended
         finally:
+            self.link.set_tap(None)
             self.link.set_receiver(None)
 
     def _dispatch(self, msg: Message, now: float) -> None:
@@ -389,15 +410,19 @@ class MavlinkVehicle:
 
     # -- tracking ------------------------------------------------------------------------------
 
-    def _track(self, msg: Message, now: float) -> None:
-        # Every message passes here: the time heard is kept aside (folded in when the state is
-        # read), and a field is touched only when its message says something new.
+    def _heard_at(self, now: float) -> None:
+        # The time heard is kept aside (folded in when the state is read).
         self._last_heard_s = now
-        set_ = self._set
         if not self._tracked:  # once, not per message: only the watchdog changes them back
             self._tracked = True
-            set_("link", "ok")
-            set_("sysid", self._sysid)
+            self._set("link", "ok")
+            self._set("sysid", self._sysid)
+
+    def _track(self, msg: Message, now: float) -> None:
+        # Every message passes here; a field is touched only when its message says something
+        # new.
+        self._heard_at(now)
+        set_ = self._set
         kind = msg.get_type()
         if kind == "HEARTBEAT" and msg.get_srcComponent() == self._compid:
             set_("mode", mode_name(msg.custom_mode))
@@ -561,12 +586,28 @@ class MavlinkVehicle:
             if incoming is not None:
                 send_and_rearm(machine.on_message(incoming, now))
 
+        def on_request(request: tuple[int, int, int, bool], frame: bytes, now: float) -> None:
+            # What _dispatch and on_message do with this frame, in their order, from the
+            # values read_mission_request took at fixed offsets: no message object is built.
+            # The machine is fed the same GotRequest and decides what is sent.
+            system, seq, kind, legacy = request
+            if self._on_frame is not None:
+                self._on_frame("rx", system, frame)
+            if not machine.finished:
+                got = GotRequest(seq=seq, mission_type=kind, legacy=legacy)
+                send_and_rearm(machine.on_message(got, now))
+            self._heard_at(now)
+
         self._handlers += (on_message,)
+        if isinstance(machine, Upload):
+            self._answer = on_request
         try:
             send_and_rearm(machine.start(loop.time()))
             await done
         finally:
             self._handlers = tuple(h for h in self._handlers if h is not on_message)
+            if self._answer is on_request:
+                self._answer = None
             if timer is not None:
                 timer.cancel()
         if machine.error is not None:
