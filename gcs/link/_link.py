@@ -245,6 +245,7 @@ class MavlinkLink:
         self._closed = False
         self.bytes_sent = 0
         self.bytes_received = 0
+        self.frames_tapped = 0  # reads the tap took (each one frame, answered unparsed)
         self.frames_dropped = 0  # sends while the link was down (or the vehicle not reading)
 
     @property
@@ -335,6 +336,7 @@ class MavlinkLink:
         self.bytes_received += len(data)
         tap = self._tap
         if tap is not None and not self._reader.pending and tap(data):
+            self.frames_tapped += 1
             return
         msgs = self._parse(data)
         if len(msgs) < 2 or not self._tcp:
@@ -510,6 +512,7 @@ class FakeLink:
         self._closed = False
         self.sent = 0
         self.dropped = 0
+        self.frames_tapped = 0
 
     @classmethod
     def pair(
@@ -575,6 +578,7 @@ class FakeLink:
     def _offer(self, frame: bytes) -> None:
         tap = self._tap
         if tap is not None and tap(frame):
+            self.frames_tapped += 1
             return
         for parsed in self._reader.feed(frame):
             self._inbox.put_now(parsed)
