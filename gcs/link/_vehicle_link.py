@@ -232,7 +232,9 @@ class MavlinkVehicle:
         # The running transfers' handlers, called with each message and the time it came; and
         # a running upload's answer to a request read straight from the link's bytes (_run).
         self._handlers: tuple[Callable[[Message, float], None], ...] = ()
-        self._answer: Callable[[tuple[int, int, int, bool], bytes, float], None] | None = None
+        self._answer: (
+            Callable[[tuple[int, int, int, bool], bytes | memoryview, float], None] | None
+        ) = None
         self._event_subs: set[asyncio.Queue[VehicleEvent]] = set()
         self._heard = asyncio.Event()
         self._mission_lock = asyncio.Lock()
@@ -339,7 +341,7 @@ class MavlinkVehicle:
             if request is None or request[0] != self._sysid:
                 return False
             try:
-                answer(request, bytes(data), loop.time())
+                answer(request, data, loop.time())
             except Exception as exc:  # as in receive()
                 ended.set_exception(exc)
             return True
@@ -586,13 +588,15 @@ class MavlinkVehicle:
             if incoming is not None:
                 send_and_rearm(machine.on_message(incoming, now))
 
-        def on_request(request: tuple[int, int, int, bool], frame: bytes, now: float) -> None:
+        def on_request(
+            request: tuple[int, int, int, bool], frame: bytes | memoryview, now: float
+        ) -> None:
             # What _dispatch and on_message do with this frame, in their order, from the
             # values read_mission_request took at fixed offsets: no message object is built.
             # The machine is fed the same GotRequest and decides what is sent.
             system, seq, kind, legacy = request
             if self._on_frame is not None:
-                self._on_frame("rx", system, frame)
+                self._on_frame("rx", system, bytes(frame))  # a view of the link's buffer
             if not machine.finished:
                 got = GotRequest(seq=seq, mission_type=kind, legacy=legacy)
                 send_and_rearm(machine.on_message(got, now))
