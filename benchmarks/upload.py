@@ -98,6 +98,9 @@ class Trial:
     # works in its own C++ threads) and the rover's process, in us.
     client_cpu_us: float = float("nan")
     rover_cpu_us: float = float("nan")
+    # Fireline's Upload machine: its timeouts (each one resends items; on a clean link a
+    # timeout is a stall longer than the RTO, such as a process waiting for a core). -1: MAVSDK.
+    timeouts: int = -1
 
 
 @contextlib.contextmanager
@@ -177,6 +180,7 @@ class Timed:
     seconds: float
     client_cpu_s: float
     rover_cpu_s: float
+    timeouts: int = -1
 
 
 @contextlib.asynccontextmanager
@@ -211,10 +215,10 @@ def _matches(stored: list[ItemInt], sent: list[ItemInt]) -> bool:
 async def _fireline(port: int, pid: int, items: list[ItemInt], verify: bool) -> Timed:
     async with connect(f"tcp:127.0.0.1:{port}", timeout_s=20) as vehicle:
         async with timed(pid) as result:
-            await vehicle.upload_only(items)
+            machine = await vehicle.upload_only(items)
             if verify:
                 await vehicle.download_raw()
-        return result[0]
+        return dataclasses.replace(result[0], timeouts=machine.timeouts)
 
 
 async def _mavsdk(port: int, pid: int, items: list[ItemInt]) -> Timed:
@@ -326,6 +330,7 @@ def _run_trial(
         loop_hz=loop_hz,
         client_cpu_us=result.client_cpu_s / n * 1e6,
         rover_cpu_us=result.rover_cpu_s / n * 1e6,
+        timeouts=result.timeouts,
     )
 
 
@@ -512,6 +517,7 @@ def main(argv: list[str] | None = None) -> int:
                     trials.append(t)
                     traced = f" reaction {t.reaction_us:7.1f} us" if args.trace else ""
                     traced += f" cpu/item {t.client_cpu_us:5.0f} rover {t.rover_cpu_us:5.0f} us"
+                    traced += f" timeouts {t.timeouts}" if t.timeouts >= 0 else ""
                     print(
                         f"{client:16} {n:4} items {loss:4.0%} seed {seed}: "
                         f"{'ok' if t.ok else 'FAIL'} {t.seconds:7.3f} s{traced} {t.error[:60]}",
