@@ -252,8 +252,8 @@ _REQUEST_INT_EXTRA, _REQUEST_EXTRA = _EXTRA[_REQUEST_INT_ID], _EXTRA[_REQUEST_ID
 _REQUEST_MIN, _REQUEST_MAX = 12 + 2, 12 + 5
 
 
-def read_mission_request(data: bytes | memoryview) -> tuple[int, int, int, bool] | None:
-    """``(system, seq, mission_type, legacy)`` if ``data`` is exactly one unsigned MAVLink 2
+def read_mission_request(data: bytes | memoryview) -> tuple[int, int, int] | None:
+    """``(system, seq, mission_type)`` if ``data`` is exactly one unsigned MAVLink 2
     MISSION_REQUEST_INT or MISSION_REQUEST frame with a valid CRC, else ``None``.
 
     The fixed-offset reading of the one frame a mission upload answers (see the spec's v2
@@ -263,7 +263,7 @@ def read_mission_request(data: bytes | memoryview) -> tuple[int, int, int, bool]
     >>> import pymavlink.dialects.v20.ardupilotmega as m
     >>> frame = m.MAVLink_mission_request_message(255, 190, 7, 2).pack(m.MAVLink(None, 1, 1))
     >>> read_mission_request(bytes(frame))
-    (1, 7, 2, True)
+    (1, 7, 2)
     >>> read_mission_request(bytes(frame)[:-1]) is None
     True
     """
@@ -275,14 +275,14 @@ def read_mission_request(data: bytes | memoryview) -> tuple[int, int, int, bool]
         return None
     msgid = data[7]
     if msgid == _REQUEST_INT_ID:
-        extra, legacy = _REQUEST_INT_EXTRA, False
+        extra = _REQUEST_INT_EXTRA
     elif msgid == _REQUEST_ID:
-        extra, legacy = _REQUEST_EXTRA, True
+        extra = _REQUEST_EXTRA
     else:
         return None
     if frame_crc(data[1 : end - 2], extra) != data[end - 2] | data[end - 1] << 8:
         return None
-    return data[5], data[10] | data[11] << 8, data[14] if length == 5 else 0, legacy
+    return data[5], data[10] | data[11] << 8, data[14] if length == 5 else 0
 
 
 def _next_magic(buf: bytearray, start: int, end: int) -> int:

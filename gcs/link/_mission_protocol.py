@@ -290,25 +290,34 @@ class Upload(_Transfer):
             now,
         )
 
+    def on_request(self, seq: int, mission_type: int, now: float) -> list[Outgoing]:
+        """What :meth:`on_message` does with a :class:`GotRequest` for item ``seq`` (legacy
+        or not: the answer is the same), without the message value. The vehicle's driver
+        calls it for each request it reads straight from the link's bytes, once per item."""
+        self._check_running("on_request")
+        if mission_type != self.mission_type:
+            return []
+        return self._on_request(seq, now)
+
     def _handle(self, msg: Incoming, now: float) -> list[Outgoing]:
         if isinstance(msg, GotRequest):
-            return self._on_request(msg, now)
+            return self._on_request(msg.seq, now)
         if isinstance(msg, GotAck):
             return self._on_ack(msg, now)
         return []
 
-    def _on_request(self, msg: GotRequest, now: float) -> list[Outgoing]:
-        if not 0 <= msg.seq < len(self.items):
+    def _on_request(self, seq: int, now: float) -> list[Outgoing]:
+        if not 0 <= seq < len(self.items):
             return []  # a request for an item we never announced: nothing sensible to send
         self.requests += 1
-        self._answered(("request", msg.seq), now)
-        if msg.seq > self._highest:
-            self._highest = msg.seq
+        self._answered(("request", seq), now)
+        if seq > self._highest:
+            self._highest = seq
             self._progress()
-        self._await(("request", msg.seq + 1) if msg.seq + 1 < len(self.items) else "ack", now)
+        self._await(("request", seq + 1) if seq + 1 < len(self.items) else "ack", now)
         # A stale, reordered request for an earlier item does not move us back: the vehicle
         # decides what it still needs, so answer it and wait for the next.
-        return self._out(self._send(msg.seq, msg.seq + 1), now)
+        return self._out(self._send(seq, seq + 1), now)
 
     def _send(self, first: int, end: int) -> list[Outgoing]:
         """Items ``first`` to ``end - 1``, in order."""

@@ -40,7 +40,7 @@ from gcs.link import _codec
 from gcs.link._codec import Message
 from gcs.link._frames import read_mission_request
 from gcs.link._link import Link, MavlinkLink
-from gcs.link._messages import GotRequest, Outgoing, SendItem
+from gcs.link._messages import Outgoing, SendItem
 from gcs.link._mission_protocol import (
     DEFAULT_MAX_RETRIES,
     Clear,
@@ -232,9 +232,9 @@ class MavlinkVehicle:
         # The running transfers' handlers, called with each message and the time it came; and
         # a running upload's answer to a request read straight from the link's bytes (_run).
         self._handlers: tuple[Callable[[Message, float], None], ...] = ()
-        self._answer: (
-            Callable[[tuple[int, int, int, bool], bytes | memoryview, float], None] | None
-        ) = None
+        self._answer: Callable[[tuple[int, int, int], bytes | memoryview, float], None] | None = (
+            None
+        )
         self._event_subs: set[asyncio.Queue[VehicleEvent]] = set()
         self._heard = asyncio.Event()
         self._mission_lock = asyncio.Lock()
@@ -589,21 +589,22 @@ class MavlinkVehicle:
                 send_and_rearm(machine.on_message(incoming, now))
 
         def on_request(
-            request: tuple[int, int, int, bool], frame: bytes | memoryview, now: float
+            request: tuple[int, int, int], frame: bytes | memoryview, now: float
         ) -> None:
             # What _dispatch and on_message do with this frame, in their order, from the
             # values read_mission_request took at fixed offsets: no message object is built.
-            # The machine is fed the same GotRequest and decides what is sent.
-            system, seq, kind, legacy = request
+            # The machine takes the request as on_message takes a GotRequest, and decides
+            # what is sent.
+            system, seq, kind = request
             if self._on_frame is not None:
                 self._on_frame("rx", system, bytes(frame))  # a view of the link's buffer
             if not machine.finished:
-                got = GotRequest(seq=seq, mission_type=kind, legacy=legacy)
-                send_and_rearm(machine.on_message(got, now))
+                send_and_rearm(upload.on_request(seq, kind, now))
             self._heard_at(now)
 
         self._handlers += (on_message,)
         if isinstance(machine, Upload):
+            upload = machine  # on_request's, typed as the Upload it is
             self._answer = on_request
         try:
             send_and_rearm(machine.start(loop.time()))

@@ -20,6 +20,8 @@ from pymavlink.dialects.v20 import ardupilotmega as m
 
 from gcs.link import FakeLink, MavlinkVehicle, connect
 from gcs.link._frames import read_mission_request
+from gcs.link._messages import GotAck, GotRequest, MissionResult
+from gcs.link._mission_protocol import Upload
 from logs import enable_signing
 from missions import Cmd, MissionItem, MissionType, to_item_int
 from sitl_bridge import Impairment, RoverConfig, running_rover
@@ -76,14 +78,14 @@ def test_read_mission_request_reads_what_pymavlink_decodes(seed: int) -> None:
         if len(frame) < 14:  # a one-byte payload: left to the parser
             assert got is None
             continue
-        assert got == (expected.get_srcSystem(), expected.seq, expected.mission_type, legacy)
+        assert got == (expected.get_srcSystem(), expected.seq, expected.mission_type)
         assert read_mission_request(memoryview(bytearray(frame))) == got
 
 
 def test_read_mission_request_refuses_anything_but_one_whole_unsigned_request() -> None:
     mav = m.MAVLink(None, 1, 1)
     frame = bytes(m.MAVLink_mission_request_int_message(255, 190, 7, 0).pack(mav))
-    assert read_mission_request(frame) == (1, 7, 0, False)
+    assert read_mission_request(frame) == (1, 7, 0)
     corrupt = bytearray(frame)
     corrupt[10] ^= 0x01  # the seq's low byte: the CRC no longer matches
     ack = bytes(m.MAVLink_mission_ack_message(255, 190, 0, 0).pack(mav))
@@ -102,6 +104,38 @@ def test_read_mission_request_refuses_anything_but_one_whole_unsigned_request() 
         v1,
     ):
         assert read_mission_request(data) is None, data.hex()
+
+
+# -- the machine: a request taken without its message value, as on_message takes it -----------
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_upload_on_request_answers_and_moves_exactly_as_on_message(seed: int) -> None:
+    rng = random.Random(seed)
+    wire = items(20)
+    by_message, by_request = (Upload(wire, MissionType.MISSION) for _ in range(2))
+    now = 0.0
+    assert by_message.start(now) == by_request.start(now)
+    for _ in range(200):
+        now += rng.choice([0.001, 0.01, 0.3])  # some requests come after a timeout
+        if by_message.finished:
+            break
+        if now >= (by_message.deadline or now + 1):
+            assert by_message.on_timeout(now) == by_request.on_timeout(now)
+        # Repeats, stale and out-of-range requests, and another mission type's.
+        seq = rng.choice([rng.randrange(-1, 22), by_message._highest + 1])
+        kind = rng.choice([0, 0, 0, 0, 1])
+        legacy = rng.random() < 0.5
+        got = GotRequest(seq=seq, mission_type=kind, legacy=legacy)
+        assert by_message.on_message(got, now) == by_request.on_request(seq, kind, now)
+        if rng.random() < 0.05:
+            ack = GotAck(result=MissionResult.ACCEPTED, mission_type=0)
+            assert by_message.on_message(ack, now) == by_request.on_message(ack, now)
+        state = ("phase", "finished", "deadline", "requests", "retries", "sent", "confirmed")
+        assert [getattr(by_message, a) for a in state] == [getattr(by_request, a) for a in state]
+        assert by_message.rtt.stats() == by_request.rtt.stats()
+    with pytest.raises(RuntimeError):  # as on_message: nothing is taken before the start
+        Upload(wire, MissionType.MISSION).on_request(0, 0, now)
 
 
 # -- over TCP: the short way and the long way answer alike ------------------------------------
