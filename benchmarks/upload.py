@@ -47,7 +47,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Iterator
+from collections.abc import AsyncIterator, Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -184,7 +184,7 @@ class Timed:
 
 
 @contextlib.asynccontextmanager
-async def timed(rover_pid: int) -> Any:
+async def timed(rover_pid: int) -> AsyncIterator[list[Timed]]:
     """Times the body: wall clock, the client process's CPU (``time.process_time``, every
     thread) and the rover's; the result is put in the yielded list."""
     out: list[Timed] = []
