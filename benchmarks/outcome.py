@@ -246,6 +246,9 @@ LOG_COUNTS = {
     "pumped_again": "still burns at",
     "blocked": "marked as an obstacle",
     "links_lost": "link lost",
+    # The mission builder refused a planned path (ground control then never offers that
+    # vehicle that fire again): the aim cell out of the pump's reach, say.
+    "missions_refused": "no mission for vehicle",
 }
 
 

@@ -1022,16 +1022,20 @@ class GroundControl:
     def _aim(self, incident: Incident, path: Path) -> Cell:
         """:func:`aim_cell`, looked up around the path's end first: a planned approach cell is
         next to the fire, and the nearest of its cells is then one of its eight neighbours
-        (the full scan of a 20,000-cell fire took 3 ms a mission)."""
+        (the full scan of a 20,000-cell fire took 3 ms a mission); failing a burning one, an
+        alerting one."""
         x, y = path.goal
-
-        def burns(cell: Cell) -> bool:
-            return self.book.burns(incident, cell)
-
-        if burns(path.goal):  # it caught fire since it was planned
+        if self.book.burns(incident, path.goal):  # it caught fire since it was planned
             return path.goal
-        near = [(x + dx, y + dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)
-                if (dx or dy) and burns((x + dx, y + dy))]  # fmt: skip
+        around = [(x + dx, y + dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy]
+        near = [c for c in around if self.book.burns(incident, c)]
+        if not near:
+            # Planned next to the fire as it was then: a young fire's alert area, whose first
+            # burning cell has been estimated since, farther on. The pump must reach from
+            # where the vehicle stands (the builder refuses it otherwise, and the vehicle is
+            # never sent): it aims at the fire's alerting cell beside it.
+            near = [c for c in around if (at := self.book.at(c)) is not None
+                    and at.id == incident.id and c not in incident.suspect]  # fmt: skip
         return min(near) if near else aim_cell(self.book.fire(incident), path)
 
     def _start_mission(

@@ -173,3 +173,29 @@ def test_the_map_kept_by_growth_is_the_map_taken_whole() -> None:
             assert np.array_equal(got.blocked, expected.blocked)
             assert got.cost is not None and expected.cost is not None
             assert np.array_equal(got.cost, expected.cost)
+
+
+def test_the_pump_aims_next_to_its_approach_cell_when_the_fire_was_estimated_meanwhile() -> None:
+    # A vehicle planned next to a young fire (its alert area: one cell) while the rest of the
+    # alerts came in; by the time its mission is built the estimate has found the burning
+    # cell two cells further on. The pump must still aim at a cell next to where it stands
+    # (the mission builder refuses a fire out of reach, and the vehicle then never goes):
+    # the alerting neighbour, not the estimated cell out of reach. Seen in the outcome
+    # benchmark (s09, s18): a fire left to burn to the horizon.
+    grid = Grid.from_ascii("\n".join(["." * 20] * 20), georef=GEO)
+    gcs = GroundControl(GcsConfig(grid=grid, connections=("fake:1",), alert_reach_cells=1.5),
+                        session=None)  # fmt: skip
+    gcs._file(_alert((10, 10), 0), 0)
+    (young,) = gcs.book.live()
+    planned = gcs.book.fire(young)
+    assert planned == ((10, 10),)
+    path = Path(cells=((8, 10), (9, 10)), cost=1.0, length_m=10.0, hops=1, expanded=0,
+                planner="test")  # fmt: skip
+    for seq, cell in enumerate(block(11, 9, 3, 3), start=1):
+        gcs._file(_alert(cell, seq), 0)
+    (grown,) = gcs.book.live()
+    assert gcs.book.fire(grown) == ((12, 10),)
+    aim = gcs._aim(grown, path)
+    assert max(abs(aim[0] - 9), abs(aim[1] - 10)) == 1 and aim in grown.cells
+    mission = gcs._build(1, grown, path)
+    assert mission is not None and 1 not in gcs._refused.get(grown.id, set())
