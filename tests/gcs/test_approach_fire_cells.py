@@ -8,8 +8,6 @@ import asyncio
 import time
 
 import numpy as np
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from gcs._alerts import Alert
 from gcs._app import GcsConfig, GroundControl, _Tracked
@@ -116,32 +114,6 @@ def test_a_young_fire_is_approached_by_its_alerts_until_a_cell_is_estimated() ->
         added = book.add(_alert(cell, seq))
     assert book.fire(added.incident) == ((30, 30),)
     assert book.burns(added.incident, (30, 30)) and not book.burns(added.incident, (31, 30))
-
-
-CELLS = st.tuples(st.integers(-1, 9), st.integers(-1, 5))
-BASE = Grid.from_ascii("\n".join(["..#......", ".........", "....#....", ".........", "#........"]))
-
-
-@settings(max_examples=60, deadline=None)
-@given(steps=st.lists(st.tuples(st.sets(CELLS, max_size=8), st.sets(CELLS, max_size=14)),
-                      min_size=1, max_size=5))  # fmt: skip
-def test_the_kept_warm_cells_are_those_of_the_grid_built_from_every_cell(
-    steps: list[tuple[set[Cell], set[Cell]]],
-) -> None:
-    fm = FireMap(BASE, near_fire_cost=7.0)
-    for burning, warm in steps:
-        fm.update(burning, set(), warm=warm)
-        expected = planning_grid(BASE, burning, near_fire_cost=7.0, warm=warm)
-        got = fm.grid()
-        assert got.cost is not None and expected.cost is not None
-        assert np.array_equal(got.blocked, expected.blocked)
-        assert np.array_equal(got.cost, expected.cost)
-        uniform = fm.uniform()
-        assert uniform is not None
-        # Warm cells are blocked on the uniform grid, and count as near the fire.
-        for x, y in warm:
-            if BASE.in_bounds((x, y)):
-                assert not uniform.is_free((x, y)) and fm.near_fire((x, y))
 
 
 def test_the_map_kept_by_growth_is_the_map_taken_whole() -> None:

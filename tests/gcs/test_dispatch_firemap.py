@@ -31,18 +31,25 @@ def same(a: Grid, b: Grid) -> bool:
 
 
 @settings(max_examples=60, deadline=None)
-@given(steps=st.lists(st.tuples(st.sets(CELLS, max_size=12), st.sets(CELLS, max_size=3)),
+@given(steps=st.lists(st.tuples(st.sets(CELLS, max_size=12), st.sets(CELLS, max_size=3),
+                                st.sets(CELLS, max_size=14)),
                       min_size=1, max_size=6))  # fmt: skip
 def test_the_kept_grid_equals_the_grid_built_from_every_cell(
-    steps: list[tuple[set[Cell], set[Cell]]],
+    steps: list[tuple[set[Cell], set[Cell], set[Cell]]],
 ) -> None:
     fm = FireMap(BASE, near_fire_cost=7.0)
     later = None
-    for burning, obstacles in steps:  # fires grow, go out, obstacles come and go
+    for burning, obstacles, warm in steps:  # fires grow, go out, obstacles come and go
         if later is not None:  # built from the map as it was when asked for, not as it is now
             assert same(later[0](), later[1])
-        fm.update(burning, obstacles)
-        expected = planning_grid(BASE, burning, obstacles, near_fire_cost=7.0)
+        fm.update(burning, obstacles, warm=warm)
+        expected = planning_grid(BASE, burning, obstacles, near_fire_cost=7.0, warm=warm)
+        # Warm cells (an alert area) are blocked on the uniform grid and count as near a fire.
+        uniform = fm.uniform()
+        assert uniform is not None
+        for x, y in warm:
+            if BASE.in_bounds((x, y)):
+                assert not uniform.is_free((x, y)) and fm.near_fire((x, y))
         later = (fm.grid_later(), expected)
         assert np.array_equal(fm.passable().blocked, expected.blocked)
         assert same(fm.grid(), expected)
@@ -50,10 +57,10 @@ def test_the_kept_grid_equals_the_grid_built_from_every_cell(
         extra = {(1, 1), (8, 4)}
         assert same(
             fm.grid(also_burning=extra),
-            planning_grid(BASE, burning | extra, obstacles, near_fire_cost=7.0),
+            planning_grid(BASE, burning | extra, obstacles, near_fire_cost=7.0, warm=warm),
         )
     # The extra cells were for that one grid only.
-    assert same(fm.grid(), planning_grid(BASE, burning, obstacles, near_fire_cost=7.0))
+    assert same(fm.grid(), planning_grid(BASE, burning, obstacles, near_fire_cost=7.0, warm=warm))
 
 
 def test_an_unchanged_world_keeps_its_grid_and_a_change_makes_a_new_one() -> None:
