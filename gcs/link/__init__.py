@@ -8,7 +8,7 @@
 from gcs.link._codec import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from gcs.link._connection import Connection, parse_connection
 from gcs.link._frames import RawFrame
-from gcs.link._link import FakeLink, Link, MavlinkLink
+from gcs.link._link import FakeLink, Link, MavlinkLink, Tap
 from gcs.link._mavsdk import MavsdkMissionRaw, mavsdk_url
 from gcs.link._messages import (
     GotAck,
@@ -73,6 +73,7 @@ __all__ = [
     "SendRequestList",
     "SendSetCurrent",
     "SetCurrent",
+    "Tap",
     "Transfer",
     "Upload",
     "ZenohMirror",
