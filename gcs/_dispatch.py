@@ -47,6 +47,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable, Collection, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 from itertools import chain
 from typing import Generic, TypeVar
@@ -358,25 +359,11 @@ class FireMap:
                           False)  # fmt: skip
             self._obstacle_set = obstacles
             self._escape = None
-            changed = True
-        added = burning - self._burning_set
-        removed = self._burning_set - burning
-        if added or removed:
-            self._burn({c for c in added if self._near_map(c)}, +1)
-            self._burn({c for c in removed if self._near_map(c)}, -1)
-            self._burning_set = set(burning)
-            changed = True
-        if warm != self._warm_set:
-            near = self._near_map
-            self._scatter(self._warm, {(x + 1, y + 1) for x, y in warm - self._warm_set
-                                       if near((x, y))}, True)  # fmt: skip
-            self._scatter(self._warm, {(x + 1, y + 1) for x, y in self._warm_set - warm
-                                       if near((x, y))}, False)  # fmt: skip
-            self._warm_set = set(warm)
-            changed = True
-        if changed:
             self._grid = self._uniform = self._passable = None
-        return changed
+            changed = True
+        lit, out = burning - self._burning_set, self._burning_set - burning
+        hot, cold = warm - self._warm_set, self._warm_set - warm
+        return self._change(lit, out, hot, cold) or changed
 
     def grow(self, burning: Iterable[Cell], warm: Iterable[Cell]) -> bool:
         """Add burning and warm cells (what :meth:`update` would do given the cells held plus
@@ -390,12 +377,25 @@ class FireMap:
         """
         fresh = {c for c in burning if c not in self._burning_set}
         hot = {c for c in warm if c not in self._warm_set}
-        if not (fresh or hot):
+        return self._change(fresh, set(), hot, set())
+
+    def _change(
+        self, lit: AbstractSet[Cell], out: AbstractSet[Cell], hot: AbstractSet[Cell],
+        cold: AbstractSet[Cell],
+    ) -> bool:  # fmt: skip
+        """Cells that start (``lit``) and stop (``out``) burning, that become (``hot``) and
+        stop being (``cold``) warm, each a change to what the map holds; in place, so a sync is
+        as cheap as its changes. True when there was any (the grids are then built again)."""
+        if not (lit or out or hot or cold):
             return False
         near = self._near_map
-        self._burn({c for c in fresh if near(c)}, +1)
-        self._burning_set |= fresh
-        self._scatter(self._warm, {(x + 1, y + 1) for x, y in hot if near((x, y))}, True)
+        self._burn({c for c in lit if near(c)}, +1)
+        self._burn({c for c in out if near(c)}, -1)
+        self._burning_set -= out
+        self._burning_set |= lit
+        for cells, value in ((hot, True), (cold, False)):
+            self._scatter(self._warm, {(x + 1, y + 1) for x, y in cells if near((x, y))}, value)
+        self._warm_set -= cold
         self._warm_set |= hot
         self._grid = self._uniform = self._passable = None
         return True
