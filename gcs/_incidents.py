@@ -232,8 +232,8 @@ class BurningArea:
     25
     """
 
-    __slots__ = ("_alerts", "_count", "_filled", "_fire", "_fire_set", "_fire_tuple", "_near",
-                 "_radius", "_reach", "_size")  # fmt: skip
+    __slots__ = ("_alerts", "_count", "_filled", "_fire", "_fire_tuple", "_near", "_radius",
+                 "_reach", "_size")  # fmt: skip
 
     def __init__(
         self, *, reach_cells: float = ALERT_REACH_CELLS, size: tuple[int, int] | None = None
@@ -245,8 +245,7 @@ class BurningArea:
         self._filled: set[Cell] = set()  # cells not alerting, counted as alerting (a hole)
         self._near: dict[Cell, int] = {}  # alerting eight-neighbours of a cell not yet in
         self._count: dict[Cell, int] = {}
-        self._fire: list[Cell] = []  # the burning cells, in the order they were found
-        self._fire_set: set[Cell] = set()
+        self._fire: dict[Cell, None] = {}  # the burning cells, in the order they were found
         self._fire_tuple: tuple[Cell, ...] = ()
 
     @property
@@ -272,7 +271,7 @@ class BurningArea:
 
     def burns(self, cell: Cell) -> bool:
         """Is ``cell`` one of :attr:`fire`?"""
-        return cell in self._fire_set
+        return cell in self._fire
 
     def add(self, cells: Iterable[Cell]) -> None:
         alerts, filled, near = self._alerts, self._filled, self._near
@@ -282,8 +281,7 @@ class BurningArea:
                 continue
             alerts.add(cell)
             if not erode:
-                self._fire.append(cell)
-                self._fire_set.add(cell)
+                self._fire[cell] = None
                 continue
             if cell in filled:  # counted already; it is an alert now
                 filled.discard(cell)
@@ -315,8 +313,7 @@ class BurningArea:
                 count[c] = k
             else:  # every cell of c's reach is in, c itself among them: c burns, for good
                 count.pop(c, None)
-                self._fire.append(c)
-                self._fire_set.add(c)
+                self._fire[c] = None
 
     def _off_map(self, cell: Cell) -> int:
         """How many cells of ``cell``'s reach have no node (off the map), counted as in from the
