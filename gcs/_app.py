@@ -1034,8 +1034,7 @@ class GroundControl:
             # burning cell has been estimated since, farther on. The pump must reach from
             # where the vehicle stands (the builder refuses it otherwise, and the vehicle is
             # never sent): it aims at the fire's alerting cell beside it.
-            near = [c for c in around if (at := self.book.at(c)) is not None
-                    and at.id == incident.id and c not in incident.suspect]  # fmt: skip
+            near = [c for c in around if self.book.alerts(incident, c)]
         return min(near) if near else aim_cell(self.book.fire(incident), path)
 
     def _start_mission(

@@ -472,9 +472,12 @@ class IncidentBook:
     def burns(self, incident: Incident, cell: Cell) -> bool:
         """Is ``cell`` one of :meth:`fire`'s cells of ``incident``?"""
         area = self._area(incident)
-        if area.fire:
-            return area.burns(cell)
-        at = self.at(cell)
+        return area.burns(cell) if area.fire else self.alerts(incident, cell)
+
+    def alerts(self, incident: Incident, cell: Cell) -> bool:
+        """Is ``cell`` in ``incident``'s alert area (its ``cells``), looked up in the book's
+        index rather than the tuple (tens of thousands of cells at forest scale)?"""
+        at = self.at(cell)  # the index holds an incident's suspects too
         return at is not None and at.id == incident.id and cell not in incident.suspect
 
     def _area(self, incident: Incident) -> BurningArea:
