@@ -13,7 +13,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from gcs.link._frames import frame_crc
+from gcs.link._frames import CRC_EXTRA, frame_crc
 from gcs.link._messages import (
     GotAck,
     GotCount,
@@ -122,7 +122,7 @@ class PackedItem:
         return body + frame_crc(body[1:], _ITEM_CRC_EXTRA).to_bytes(2, "little")
 
 
-_ITEM_CRC_EXTRA = bytes((_ITEM_INT.crc_extra,))
+_ITEM_CRC_EXTRA = CRC_EXTRA[_ITEM_INT.id]
 
 
 def encode(out: Outgoing, target_system: int, target_component: int) -> Message:

@@ -42,8 +42,8 @@ _MAP: dict[int, Any] = mavlink2.mavlink_map
 
 _V2_HEADER = struct.Struct("<BBBBBBBHB")  # magic, len, incompat, compat, seq, sys, comp, id
 _V1_HEADER = struct.Struct("<BBBBBB")  # magic, len, seq, sys, comp, id
-# Each known message's CRC_EXTRA, as the byte the CRC ends with.
-_EXTRA: dict[int, bytes] = {i: bytes((cls.crc_extra,)) for i, cls in _MAP.items()}
+# Each known message's CRC_EXTRA, as the byte the CRC ends with (frame_crc's ``extra``).
+CRC_EXTRA: dict[int, bytes] = {i: bytes((cls.crc_extra,)) for i, cls in _MAP.items()}
 # Messages without arrays or chars decode in one unpack (most of what ground control reads:
 # the mission protocol, HEARTBEAT, GLOBAL_POSITION_INT ...): (class, the unpacked values in
 # the constructor's order, unpacker).
@@ -176,7 +176,7 @@ class FrameReader:
                 continue
             if end - i < size:
                 break
-            extra = _EXTRA.get(msgid)
+            extra = CRC_EXTRA.get(msgid)
             if extra is not None:
                 crc_at = i + header + length
                 crc = frame_crc(buf[i + 1 : crc_at], extra)
@@ -245,7 +245,7 @@ def _decode_plain(
 
 
 _REQUEST_INT_ID, _REQUEST_ID = 51, 40  # MISSION_REQUEST_INT, the legacy MISSION_REQUEST
-_REQUEST_INT_EXTRA, _REQUEST_EXTRA = _EXTRA[_REQUEST_INT_ID], _EXTRA[_REQUEST_ID]
+_REQUEST_INT_EXTRA, _REQUEST_EXTRA = CRC_EXTRA[_REQUEST_INT_ID], CRC_EXTRA[_REQUEST_ID]
 # Both payloads: seq (uint16), target system, target component, then the extension
 # mission_type; MAVLink 2 cuts trailing zero bytes, so 1 to 5 bytes arrive (a frame of 1, a
 # request for item 0 to nobody, is left to FrameReader).
