@@ -101,20 +101,13 @@ class _Inbox:
         self._receiver: Receiver | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
 
-    def put(self, msg: Message) -> None:
+    def put(self, msg: Message, *, now: bool = False) -> None:
+        """Deliver ``msg``; ``now``: never deferred (the caller is a loop callback already)."""
         receiver = self._receiver
         if receiver is None:
             self._queue.put_nowait(msg)
-        elif self._defer and self._loop is not None:
+        elif self._defer and not now and self._loop is not None:
             self._loop.call_soon(receiver, msg)
-        else:
-            receiver(msg)
-
-    def put_now(self, msg: Message) -> None:
-        """As :meth:`put`, never deferred (for a caller that is a loop callback already)."""
-        receiver = self._receiver
-        if receiver is None:
-            self._queue.put_nowait(msg)
         else:
             receiver(msg)
 
@@ -581,7 +574,7 @@ class FakeLink:
             self.frames_tapped += 1
             return
         for parsed in self._reader.feed(frame):
-            self._inbox.put_now(parsed)
+            self._inbox.put(parsed, now=True)
 
     async def recv(self) -> Message:
         if self._closed:
