@@ -6,10 +6,8 @@ anything starts. Real processes, read back from /proc."""
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -18,27 +16,8 @@ import pytest
 from gcs.cli._args import EXIT_BAD_INPUT
 from gcs.cli._drill import WORLD_NICE
 from gcs.cli._supervisor import Supervisor, autogroup_nice, lower_priority
-from logs import free_tcp_endpoint
+from tests.gcs._drill_harness import ROOT, Drills, drills_in
 
-ROOT = Path(__file__).resolve().parents[2]
-SCENARIO = """
-name = "nice"
-speedup = 20.0
-duration_s = 100000.0
-[map]
-generate = { width = 30, height = 20, seed = 3, obstacle_density = 0.05 }
-cell_size_m = 10.0
-[base]
-cell = [2, 2]
-[[vehicles]]
-cell = [2, 2]
-[[vehicles]]
-cell = [4, 2]
-[[ignitions]]
-cell = [25, 15]
-at_s = 90000.0
-"""
-PARTS = 5  # the recorder, the simulator, two rovers, ground control (started last)
 # A child with three threads besides its main one, all started before it is lowered.
 THREADED = """
 import sys, threading
@@ -64,22 +43,6 @@ def _thread_nices(pid: int) -> list[int]:
         fields = (task / "stat").read_text().rsplit(")", 1)[1].split()
         out.append(int(fields[16]))
     return out
-
-
-def _children(pid: int) -> dict[int, str]:
-    """The child processes of ``pid``: PID -> the ``fireline`` command it runs."""
-    found = {}
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            argv = (entry / "cmdline").read_bytes().split(b"\0")
-        except OSError:
-            continue
-        if ppid == pid and b"gcs.cli" in argv:
-            found[int(entry.name)] = argv[argv.index(b"gcs.cli") + 1].decode()
-    return found
 
 
 OWN_NICE = os.getpriority(os.PRIO_PROCESS, 0)
@@ -117,56 +80,10 @@ def test_the_supervisor_refuses_to_raise_a_priority(tmp_path: Path) -> None:
         assert sup.children == []
 
 
-class Drills:
-    """Drills started by a test; none, nor any of its parts, outlives the test."""
-
-    def __init__(self, tmp_path: Path) -> None:
-        self.tmp_path = tmp_path
-        self.started: list[tuple[subprocess.Popen[str], dict[int, str]]] = []
-
-    def start(self, *extra: str) -> tuple[subprocess.Popen[str], dict[int, str]]:
-        """A drill, returned once all its parts run (ground control, started last, too)."""
-        scenario = self.tmp_path / "s.toml"
-        scenario.write_text(SCENARIO)
-        out = self.tmp_path / f"run{len(self.started)}"
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "gcs.cli", "drill", "--scenario", str(scenario),
-             "--out", str(out), "--quiet", "--listen", free_tcp_endpoint(), *extra],
-            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-        )  # fmt: skip
-        parts: dict[int, str] = {}
-        self.started.append((proc, parts))
-        deadline = time.monotonic() + 60
-        while len(parts) < PARTS:
-            assert proc.poll() is None, proc.communicate()[0]
-            assert time.monotonic() < deadline, f"the drill started {sorted(parts.values())}"
-            parts.update(_children(proc.pid))
-            time.sleep(0.2)
-        return proc, parts
-
-    def clean_up(self) -> None:
-        for proc, parts in self.started:
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-                try:
-                    proc.communicate(timeout=60)
-                except subprocess.TimeoutExpired:
-                    proc.kill()
-                    proc.communicate()
-            for pid in parts:
-                try:
-                    os.kill(pid, signal.SIGKILL)
-                except ProcessLookupError:
-                    pass
-
-
 @pytest.fixture
 def drills(tmp_path: Path) -> Iterator[Drills]:
-    d = Drills(tmp_path)
-    try:
+    with drills_in(tmp_path, name="nice", vehicles=2) as d:
         yield d
-    finally:
-        d.clean_up()
 
 
 @pytest.mark.parametrize(
@@ -175,7 +92,7 @@ def drills(tmp_path: Path) -> Iterator[Drills]:
 def test_the_world_runs_below_ground_control(
     drills: Drills, extra: tuple[str, ...], lowered: int
 ) -> None:
-    proc, parts = drills.start(*extra)
+    proc, parts, _ = drills.start(*extra)
     assert sorted(parts.values()) == ["gcs", "record", "sim", "sitl", "sitl"]
     seen = {}
     for pid, name in parts.items():
