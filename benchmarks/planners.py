@@ -453,46 +453,65 @@ def bench_replanning(maps: FsPath, trials: int, log: Callable[[str], None]) -> s
     scen = [s for s in read_scenarios(maps / f"{name}.map.scen") if s.optimal_length > 300]
     rng = np.random.default_rng(7)
     rows = []
-    # Where the cut is matters to D* Lite, whose search is rooted at the goal: a cell the
-    # vehicle sees ahead of it (within 30 cells) is its use case; anywhere on the path is not.
-    for where, reach in (("within 30 cells ahead", 30), ("anywhere on the path", None)):
+    # Where the cut is matters to D* Lite's own repair, whose search is rooted at the goal: a
+    # cell the vehicle sees ahead of it (within 30 cells) is its use case; anywhere on the path
+    # is not. A run is k cells in a row of the path (a fire front across it), at a random
+    # place; the others are k cells drawn apart. "Again" cuts a second time after the vehicle
+    # drove 20 cells on the new path, so the second replan reuses a search two changes old.
+    cases = (("within 30 cells ahead", 30, 1, False), ("a run anywhere on the path", None, 1, True),
+             ("anywhere on the path", None, 1, False),
+             ("anywhere, again after 20 cells", None, 2, False))  # fmt: skip
+    for where, reach, rounds, run in cases:
         for k in (1, 5, 20):
-            replan, fresh_d, fresh_auto = [], [], []
+            replan, fresh_d, fresh_auto, expanded = [], [], [], []
             for _trial in range(trials):
                 s = scen[int(rng.integers(len(scen)))]
                 d = DStarLite(grid, s.start, s.goal)
-                cells = d.path().cells[1:-1]
-                pool = cells[:reach] if reach else cells
-                picks = [pool[int(i)] for i in rng.choice(len(pool), size=k, replace=False)]
-                ms, _ = timed(lambda d=d, picks=picks: (d.block(picks), d.path()))
+                changed = grid
+                for r in range(rounds):
+                    if r:
+                        d.move_to(d.path().cells[20])
+                    cells = d.path().cells[1:-1]
+                    pool = cells[:reach] if reach else cells
+                    if run:
+                        first = int(rng.integers(len(pool) - k + 1))
+                        picks = list(pool[first : first + k])
+                    else:
+                        drawn = rng.choice(len(pool), size=k, replace=False)
+                        picks = [pool[int(i)] for i in drawn]
+                    changed = changed.with_blocked(picks)
+                    before = d.expanded
+                    ms, _ = timed(lambda d=d, picks=picks: (d.block(picks), d.path()))
                 replan.append(ms)
-                changed = grid.with_blocked(picks)
+                expanded.append(d.expanded - before)
                 ms, _ = timed(
-                    lambda changed=changed, s=s: DStarLite(changed, s.start, s.goal).path()
+                    lambda changed=changed, d=d: DStarLite(changed, d.start, d.goal).path()
                 )
                 fresh_d.append(ms)
                 # What a fresh plan() on a new grid costs: its search arrays and plain JPS (auto
                 # builds a grid's JPS+ table only when it is queried again).
-                ms, fresh = timed(lambda changed=changed, s=s: plan(changed, s.start, s.goal))
+                ms, fresh = timed(lambda changed=changed, d=d: plan(changed, d.start, d.goal))
                 fresh_auto.append(ms)
                 assert abs(d.cost - fresh.cost) < 1e-6, "D* Lite drifted from a fresh plan"
             rows.append((
-                where, k, trials, median(replan), median(fresh_d),
+                where, k, trials, median(replan), median(expanded), median(fresh_d),
                 median(fresh_d) / median(replan), median(fresh_auto),
                 median(fresh_auto) / median(replan),
             ))  # fmt: skip
             log(f"  replanning {where} k={k}")
     return (
         f"D* Lite on `{name}` (512 x 512): k random cells of the current path blocked, then "
-        f"`block()` + `path()`, against a new search on the changed grid; {trials} trials "
-        f"each (queries with optimal length > 300; every replanned cost is checked against "
-        f"a fresh plan).\n\n"
+        f"`block()` + `path()` (cells made dearer after a fresh search: the search from the "
+        f"vehicle that reuses its cost-to-goal), against a new search on the changed grid; "
+        f"{trials} trials each (queries with optimal length > 300; every replanned cost is "
+        f"checked against a fresh plan).\n\n"
         + table(
             [
                 "cells blocked",
                 "k",
                 "trials",
                 "D* Lite replan ms",
+                "vertices expanded",
                 "fresh D* Lite ms",
                 "speed-up",
                 "fresh plan() ms (auto on the new grid: JPS)",

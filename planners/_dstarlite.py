@@ -11,6 +11,12 @@ The state lives in arrays over the padded grid and the inner loops are compiled
 vertices in place. A cell change re-evaluates ``rhs`` of the cell and its eight neighbours:
 those are the vertices whose outgoing moves (entering the cell, or passing its corner under
 the no-corner-cutting rule) can change cost.
+
+Cells made dearer after a fresh search are not repaired at all: the search's cost-to-goal is
+still a lower bound, so the next path is an A* from the vehicle guided by it that stops where
+the old path to the goal is intact (``_kernels.reuse_search``). That is what makes a cut far
+from the vehicle cheap, where D* Lite's repair re-raises and lowers everything behind the cut
+(as costly as a new search). A cell made cheaper hands the whole change to D* Lite.
 """
 
 from __future__ import annotations
@@ -22,16 +28,17 @@ import numpy as np
 
 from planners import _kernels as kn
 from planners._errors import BlockedCellError, NoPathError, OutOfGridError
-from planners._fast import Workspace, build_path, heuristic_mode
+from planners._fast import IntArray, Workspace, build_path, heuristic_mode, scratch
 from planners._grid import Cell, Grid
 from planners._moves import Metric, Moves
 from planners._path import Path
 
-# update_cells searches afresh instead of repairing when the cells a change makes dearer weigh
-# more than this in all (each weighs how far back toward the goal it lies: see update_cells).
-# Measured on the 512 x 512 replanning benchmark: one cut anywhere on the path, or 20 within
-# 30 cells ahead of the vehicle, repair 10-25x faster than a fresh search; 5 or 20 cuts spread
-# over the whole path repair no faster than a fresh search, or slower (0.7x).
+# When D* Lite repairs (a change that made a cell cheaper), it searches afresh instead when the
+# cells the change makes dearer weigh more than this in all (each weighs how far back toward
+# the goal it lies: see update_cells). Measured on the 512 x 512 replanning benchmark: one cut
+# anywhere on the path, or 20 within 30 cells ahead of the vehicle, repair 10-25x faster than
+# a fresh search; 5 or 20 cuts spread over the whole path repair no faster than a fresh
+# search, or slower (0.7x).
 FRESH_SEARCH_WEIGHT = 1.5
 
 
@@ -86,7 +93,9 @@ class DStarLite:
         self._grid = grid
         # A private workspace: the replanner's cells change, a shared one's never do.
         ws = Workspace(grid)
-        if metric == "hops" or not ws.weighted:
+        # While every free cell costs 1 the reusing search need not read ``enter``.
+        self._uniform = metric == "hops" or not ws.weighted
+        if self._uniform:
             ws.enter = np.ones(ws.blocked.shape[0], dtype=np.float64)
         # Costs may change from here on, so every move is charged from ``enter``.
         ws.weighted = True
@@ -108,6 +117,17 @@ class DStarLite:
         self.s_goal = ws.index(goal)
         self.expanded = 0
         self.fresh_searches = 0
+        self.reused = 0
+        # The start and cost of the last fresh search while its g still bounds the cost-to-goal
+        # from below (no repair since); the vertices around cells made dearer since, not yet
+        # told to D* Lite, and those cells; the reusing search's last answer.
+        self._field: tuple[int, float] | None = None
+        self._fresh_expanded = 0
+        self._loose = False
+        self._pending: set[int] = set()
+        self._pending_dearer: list[int] = []
+        self._answer: tuple[int, float, IntArray] | None = None
+        self._last_path: IntArray = np.empty(0, dtype=np.int64)  # the last one given, flat
         self._initialize()
 
     def _initialize(self) -> None:
@@ -122,7 +142,12 @@ class DStarLite:
         kn._kset(self._heap, self._pos, self._k1, self._k2, self._size, self.s_goal,
                 *self.calculate_key(self.s_goal))  # fmt: skip
         self.fresh_searches += 1
-        self.compute_shortest_path()
+        self._fresh_expanded = self.compute_shortest_path()
+        self._field = (self.s_start, float(self.rhs[self.s_start]))
+        self._loose = False
+        self._pending.clear()
+        self._pending_dearer.clear()
+        self._answer = None
 
     # -- the paper's procedures ------------------------------------------------------------
 
@@ -179,10 +204,17 @@ class DStarLite:
             raise OutOfGridError(role=role, cell=cell, width=g.width, height=g.height)
 
     def update_cells(self, changes: Mapping[Cell, float]) -> None:
-        """Give cells new traversal costs (``inf`` blocks, 1 frees a cell) and repair.
+        """Give cells new traversal costs (``inf`` blocks, 1 frees a cell).
 
-        The search is rooted at the goal, so a cell made dearer near the goal invalidates
-        the costs of everything behind it, and D* Lite's repair of a large invalidated region
+        Cells made dearer since the last fresh search are only recorded: the next
+        :attr:`cost` or :meth:`path` searches from the vehicle with that search's
+        cost-to-goal, which still bounds the new one from below, and stops where the old path
+        to the goal is intact (``reused`` counts these searches). When one expands more than
+        the fresh search did, the bound has grown loose: the next change searches afresh.
+
+        A change that makes a cell cheaper is handed to D* Lite with the recorded ones. Its
+        search is rooted at the goal, so a cell made dearer near the goal invalidates the
+        costs of everything behind it, and D* Lite's repair of a large invalidated region
         costs more than searching it afresh. Each cell made dearer whose cost-to-goal ``g``
         is below the start's weighs ``1 - g(cell) / g(start)`` (near the vehicle: about 0;
         beside the goal: about 1); when the weights sum to more than
@@ -203,28 +235,53 @@ class DStarLite:
             When a cost is below 1 or not a number.
         """
         ws = self._ws
-        touched: set[int] = set()
+        hops = self.metric == "hops"
         for cell, cost in changes.items():
             self._check(cell, "changed cell")
             c = float(cost)
             if math.isnan(c) or c < 1.0:
                 raise ValueError(f"cost {cost} of cell {cell} must be >= 1 or inf")
-        g_start = float(self.g[self.s_start])
-        weight = 0.0
+        touched: set[int] = set()
+        dearer: list[int] = []
+        cheaper = False
         for cell, cost in changes.items():
             i = ws.index(cell)
             c = float(cost)
-            dearer = math.isinf(c) if self.metric == "hops" else c > ws.enter[i]
-            if dearer and not ws.blocked[i] and self.g[i] < g_start:
-                weight += 1.0 - float(self.g[i]) / g_start
+            old = math.inf if ws.blocked[i] else 1.0 if hops else float(ws.enter[i])
+            new = math.inf if math.isinf(c) else 1.0 if hops else c
+            if new > old:
+                dearer.append(i)
+            cheaper = cheaper or new < old
             ws.blocked[i] = math.isinf(c)
-            if self.metric != "hops":
+            if not hops:
                 ws.enter[i] = c
+                self._uniform = self._uniform and (c == 1.0 or math.isinf(c))
             touched.add(i)
             touched.update(i + int(o) for o in self._off)
-        if math.isfinite(g_start) and weight > FRESH_SEARCH_WEIGHT:
-            self._initialize()
+        self._answer = None
+        if self._field is not None and not cheaper:
+            if self._loose:
+                self._initialize()
+                return
+            self._pending |= touched
+            self._pending_dearer += dearer
             return
+        touched |= self._pending
+        dearer += self._pending_dearer
+        self._pending.clear()
+        self._pending_dearer.clear()
+        self._repair(touched, dearer)
+
+    def _repair(self, touched: set[int], dearer: list[int]) -> None:
+        """D* Lite's own update of the vertices around changed cells, or a fresh search."""
+        ws = self._ws
+        g_start = float(self.g[self.s_start])
+        if math.isfinite(g_start):
+            weight = sum(1.0 - float(self.g[i]) / g_start for i in dearer if self.g[i] < g_start)
+            if weight > FRESH_SEARCH_WEIGHT:
+                self._initialize()
+                return
+        self._field = None
         self.km += self._h(self.s_last, self.s_start)
         self.s_last = self.s_start
         for u in sorted(touched):
@@ -239,6 +296,35 @@ class DStarLite:
             )  # fmt: skip
         self.compute_shortest_path()
 
+    def _reuse(self) -> tuple[float, IntArray] | None:
+        """The cost and flat path from the current start while cells made dearer since the
+        last fresh search are pending (None when there are none)."""
+        if not self._pending or self._field is None:
+            return None
+        answer = self._answer
+        if answer is not None and answer[0] == self.s_start:
+            return answer[1], answer[2]
+        ws = self._ws
+        s0, cstar = self._field
+        with scratch(ws) as sc:
+            gen = sc.next_gen()
+            v, n, tail = kn.reuse_search(
+                ws.blocked, ws.enter, not self._uniform, ws.W, self._off, self._ox, self._oy,
+                self._base, len(self._off), self.moves.corner_cutting, self._hmode, self.g, s0,
+                cstar, self.s_start, self.s_goal, self._last_path, sc.g, sc.seen, sc.closed,
+                sc.parent, sc.stamp, gen,
+            )  # fmt: skip
+            self.expanded += int(n)
+            self._loose = self._loose or n > self._fresh_expanded
+            self.reused += 1
+            if v < 0 or tail.shape[0] == 0:
+                cost, flat = math.inf, np.empty(0, dtype=np.int64)
+            else:
+                head = kn.trace(sc.parent, self.s_start, v)
+                cost, flat = float(sc.g[v] + self.g[v]), np.concatenate((head, tail[1:]))
+        self._answer = (self.s_start, cost, flat)
+        return cost, flat
+
     def block(self, cells: Iterable[Cell]) -> None:
         """Make ``cells`` obstacles and repair (a fire, a fallen tree)."""
         self.update_cells(dict.fromkeys(cells, math.inf))
@@ -246,7 +332,8 @@ class DStarLite:
     @property
     def cost(self) -> float:
         """The optimal cost from the current start to the goal (``inf`` when cut off)."""
-        return float(self.rhs[self.s_start])
+        reused = self._reuse()
+        return float(self.rhs[self.s_start]) if reused is None else reused[0]
 
     def path(self) -> Path:
         """The optimal path from the current start to the goal on the current cells.
@@ -264,14 +351,16 @@ class DStarLite:
             raise BlockedCellError(role="start", cell=start)
         if ws.blocked[self.s_goal]:
             raise BlockedCellError(role="goal", cell=goal)
-        if math.isinf(self.rhs[self.s_start]):
+        reused = self._reuse()
+        cost, flat = (float(self.rhs[self.s_start]), None) if reused is None else reused
+        if not math.isinf(cost) and flat is None:
+            flat = kn.dstar_path(
+                ws.blocked, ws.enter, ws.W, self.s_start, self.s_goal, self._off, self._ox,
+                self._oy, self._base, len(self._off), self.moves.corner_cutting, self.g,
+            )  # fmt: skip
+        if flat is None or flat.shape[0] == 0:
             raise NoPathError(start=start, goal=goal, planner="dstarlite", expanded=self.expanded)
-        flat = kn.dstar_path(
-            ws.blocked, ws.enter, ws.W, self.s_start, self.s_goal, self._off, self._ox,
-            self._oy, self._base, len(self._off), self.moves.corner_cutting, self.g,
-        )  # fmt: skip
-        if flat.shape[0] == 0:
-            raise NoPathError(start=start, goal=goal, planner="dstarlite", expanded=self.expanded)
+        self._last_path = flat
         return build_path(
             ws, flat, start=start, goal=goal, moves=self.moves, metric=self.metric,
             planner="dstarlite", expanded=self.expanded,

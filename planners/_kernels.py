@@ -963,15 +963,21 @@ def _kset(heap, pos, k1, k2, size, v, a, b):  # type: ignore[no-untyped-def]
         _ksift_down(heap, pos, k1, k2, pos[v], size[0])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cost(blocked, enter, W, u, k, off, ox, oy, base, cut):  # type: ignore[no-untyped-def]
     """c(u, u + off[k]): inf when the move is not allowed."""
+    return _move_cost(blocked, enter, True, u, k, off, ox, oy, base, cut)
+
+
+@njit(cache=True, inline="always")
+def _move_cost(blocked, enter, weighted, u, k, off, ox, oy, base, cut):  # type: ignore[no-untyped-def]
+    """:func:`_cost`, reading ``enter`` only when ``weighted`` (all 1 otherwise)."""
     v = u + off[k]
     if blocked[u] or blocked[v]:
         return INF
     if k >= 4 and not cut and (blocked[u + ox[k]] or blocked[u + oy[k]]):
         return INF
-    return base[k] * enter[v]
+    return base[k] * enter[v] if weighted else base[k]
 
 
 @njit(cache=True)
@@ -1057,6 +1063,17 @@ def dstar_compute_shortest_path(  # type: ignore[no-untyped-def]
     return expanded
 
 
+@njit(cache=True, inline="always")
+def _append(out, n, v):  # type: ignore[no-untyped-def]
+    """``out`` with ``v`` put at ``n``, in twice the room when it was full."""
+    if n == out.shape[0]:
+        grown = np.empty(2 * n, dtype=np.int64)
+        grown[:n] = out
+        out = grown
+    out[n] = v
+    return out
+
+
 @njit(cache=True)
 def dstar_path(blocked, enter, W, s_start, s_goal, off, ox, oy, base, nmoves, cut, g):  # type: ignore[no-untyped-def]
     """Follow argmin c(s, s') + g(s') from the start; an empty array if the walk gets stuck."""
@@ -1077,14 +1094,144 @@ def dstar_path(blocked, enter, W, s_start, s_goal, off, ox, oy, base, nmoves, cu
                     nxt = s + off[k]
         if nxt < 0 or n > limit:
             return out[:0]
-        if n == out.shape[0]:
-            grown = np.empty(2 * n, dtype=np.int64)
-            grown[:n] = out
-            out = grown
-        out[n] = nxt
+        out = _append(out, n, nxt)
         n += 1
         s = nxt
     return out[:n]
+
+
+# -- reusing a search's cost-to-goal after cells became dearer -------------------------------
+# After a fresh D* Lite search (a backward A* from the goal toward s0 with heuristic
+# hb(v) = H_SCALE * h(s0, v), stopped at the start's cost C*), the field
+#   F(v) = g(v)                                   where v was expanded (its exact cost-to-goal),
+#   F(v) = max(H_SCALE * h(v, goal), C* - hb(v))  elsewhere
+# is a consistent lower bound of the cost-to-goal: an unexpanded vertex had a key of at least
+# C* (its cost-to-goal plus hb is at least C*, A*'s own bound), and across the boundary the
+# queue's keys give the consistency. Cells made dearer keep a lower bound consistent, so an A*
+# from wherever the vehicle is now, guided by F, is exact. A vertex is *intact* when a chain of
+# moves that each still cost the fall in g leads from it to the goal: its F is then exact, so
+# the search stops at the first one it closes (Hernandez, Meseguer, Sun and Koenig, "Tree
+# Adaptive A*", AAMAS 2011, reuse earlier searches' paths to the goal the same way; Koenig and
+# Likhachev, "Adaptive A*", AAMAS 2005, for the consistency of such a heuristic). Intact ones
+# are marked ``2 gen`` in ``mark``: the last path given, past its last broken move, and each
+# closed vertex one such move from a marked one.
+
+
+@njit(cache=True, inline="always")
+def _field(v, g, hmode, W, s0x, s0y, tx, ty, cstar):  # type: ignore[no-untyped-def]
+    if g[v] < INF:
+        return g[v]
+    a = H_SCALE * _h(hmode, v % W, v // W, tx, ty)
+    b = cstar - H_SCALE * _h(hmode, s0x, s0y, v % W, v // W)
+    return a if a > b else b
+
+
+@njit(cache=True)
+def _mark_seed(blocked, enter, weighted, seed, t, off, ox, oy, base, nmoves, cut, g, mark, gen):  # type: ignore[no-untyped-def]
+    """Mark intact the vertices of ``seed`` (the last path given, ending at ``t``) from which
+    each of its moves still costs the fall in ``g``."""
+    n = seed.shape[0]
+    if n == 0 or seed[n - 1] != t:
+        return
+    for i in range(n - 2, -1, -1):
+        a, b = seed[i], seed[i + 1]
+        if g[a] == INF:
+            return
+        c = INF
+        for k in range(nmoves):
+            if a + off[k] == b:
+                c = _move_cost(blocked, enter, weighted, a, k, off, ox, oy, base, cut)
+                break
+        if c == INF or c + g[b] > g[a]:
+            return
+        mark[a] = 2 * gen
+
+
+@njit(cache=True)
+def _intact_tail(blocked, enter, weighted, u, t, off, ox, oy, base, nmoves, cut, g, mark, gen):  # type: ignore[no-untyped-def]
+    """The way from an intact ``u`` to ``t``: from each vertex a move that still costs the
+    fall in ``g`` onto one marked intact (each but ``t`` has one: that is how it was marked)."""
+    out = np.empty(64, dtype=np.int64)
+    out[0] = u
+    n = 1
+    s = u
+    while s != t:
+        nxt = -1
+        for k in range(nmoves):
+            c = _move_cost(blocked, enter, weighted, s, k, off, ox, oy, base, cut)
+            v = s + off[k]
+            if c < INF and mark[v] == 2 * gen and c + g[v] <= g[s]:
+                nxt = v
+                break
+        if nxt < 0 or n > blocked.shape[0]:
+            return out[:0]
+        out = _append(out, n, nxt)
+        n += 1
+        s = nxt
+    return out[:n]
+
+
+@njit(cache=True, nogil=True)
+def reuse_search(  # type: ignore[no-untyped-def]
+    blocked, enter, weighted, W, off, ox, oy, base, nmoves, cut, hmode, gfield, s0, cstar, s, t,
+    seed, g, seen, closed, parent, mark, gen,
+):  # fmt: skip
+    """A* from ``s`` guided by the field above; returns ``(v, expanded, tail)``: ``v`` the
+    first closed vertex known intact (the path is the tree's way to it, then ``tail`` from it
+    to the goal), or ``-1`` when the goal cannot be reached. The field is never below the
+    octile heuristic, so this expands no more than a plain A* would."""
+    hf = np.empty(1024, dtype=np.float64)
+    hg = np.empty(1024, dtype=np.float64)
+    hn = np.empty(1024, dtype=np.int64)
+    s0x, s0y, tx, ty = s0 % W, s0 // W, t % W, t // W
+    mark[t] = 2 * gen
+    _mark_seed(blocked, enter, weighted, seed, t, off, ox, oy, base, nmoves, cut, gfield, mark, gen)
+    seen[s] = gen
+    g[s] = 0.0
+    parent[s] = s
+    hf[0], hg[0], hn[0] = _field(s, gfield, hmode, W, s0x, s0y, tx, ty, cstar), 0.0, s
+    n = 1
+    expanded = 0
+    while n > 0:
+        u, gu = _lpop(hf, hg, hn, n)
+        n -= 1
+        if closed[u] == gen or gu > g[u]:
+            continue
+        closed[u] = gen
+        expanded += 1
+        # Intact: marked, or (looked for in the moves the expansion takes anyway) one move
+        # that still costs the fall in F from a marked vertex. A vertex not known intact is
+        # expanded, which is always sound; its descent is not followed to the goal (descents
+        # run side by side without meeting: following each costs more than the search does).
+        fu = gfield[u]
+        intact = fu < INF and mark[u] == 2 * gen
+        for k in range(nmoves):
+            if intact:
+                break
+            c = _move_cost(blocked, enter, weighted, u, k, off, ox, oy, base, cut)
+            if c == INF:
+                continue
+            v = u + off[k]
+            if fu < INF and mark[v] == 2 * gen and c + gfield[v] <= fu:
+                mark[u] = 2 * gen
+                intact = True
+                break
+            ng = gu + c
+            if closed[v] == gen or (seen[v] == gen and ng >= g[v]):
+                continue
+            f = ng + _field(v, gfield, hmode, W, s0x, s0y, tx, ty, cstar)
+            if f == INF:  # no way to the goal from v before the change, nor after it
+                continue
+            seen[v] = gen
+            g[v] = ng
+            parent[v] = u
+            hf, hg, hn = _lpush(hf, hg, hn, n, f, ng, v)
+            n += 1
+        if intact:
+            tail = _intact_tail(blocked, enter, weighted, u, t, off, ox, oy, base, nmoves, cut,
+                                gfield, mark, gen)  # fmt: skip
+            return u, expanded, tail
+    return -1, expanded, np.empty(0, dtype=np.int64)
 
 
 # -- JPS+ -----------------------------------------------------------------------------------
