@@ -326,7 +326,7 @@ class DStarLite:
         return cost, flat
 
     def block(self, cells: Iterable[Cell]) -> None:
-        """Make ``cells`` obstacles and repair (a fire, a fallen tree)."""
+        """Make ``cells`` obstacles (a fire, a fallen tree): :meth:`update_cells` with ``inf``."""
         self.update_cells(dict.fromkeys(cells, math.inf))
 
     @property
