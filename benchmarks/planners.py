@@ -511,7 +511,7 @@ def bench_replanning(maps: FsPath, trials: int, log: Callable[[str], None]) -> s
                 "k",
                 "trials",
                 "D* Lite replan ms",
-                "vertices expanded",
+                "expanded (jump points here)",
                 "fresh D* Lite ms",
                 "speed-up",
                 "fresh plan() ms (auto on the new grid: JPS)",

@@ -13,10 +13,11 @@ those are the vertices whose outgoing moves (entering the cell, or passing its c
 the no-corner-cutting rule) can change cost.
 
 Cells made dearer after a fresh search are not repaired at all: the search's cost-to-goal is
-still a lower bound, so the next path is an A* from the vehicle guided by it that stops where
-the old path to the goal is intact (``_kernels.reuse_search``). That is what makes a cut far
-from the vehicle cheap, where D* Lite's repair re-raises and lowers everything behind the cut
-(as costly as a new search). A cell made cheaper hands the whole change to D* Lite.
+still a lower bound, so the next path is a search from the vehicle guided by it that stops
+where the old path to the goal is intact (``_kernels.reuse_jps`` on a uniform 8-connected
+grid, ``_kernels.reuse_search``, A*, elsewhere). That is what makes a cut far from the vehicle
+cheap, where D* Lite's repair re-raises and lowers everything behind the cut (as costly as a
+new search). A cell made cheaper hands the whole change to D* Lite.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ import numpy as np
 
 from planners import _kernels as kn
 from planners._errors import BlockedCellError, NoPathError, OutOfGridError
-from planners._fast import IntArray, Workspace, build_path, heuristic_mode, scratch
+from planners._fast import IntArray, Scratch, Workspace, build_path, heuristic_mode, scratch
 from planners._grid import Cell, Grid
 from planners._moves import Metric, Moves
 from planners._path import Path
@@ -95,6 +96,8 @@ class DStarLite:
         ws = Workspace(grid)
         # While every free cell costs 1 the reusing search need not read ``enter``.
         self._uniform = metric == "hops" or not ws.weighted
+        # JPS prunes only where every move costs its length: free cells all 1, 8 moves.
+        self._octile8 = metric == "octile" and self.moves.connectivity == 8
         if self._uniform:
             ws.enter = np.ones(ws.blocked.shape[0], dtype=np.float64)
         # Costs may change from here on, so every move is charged from ``enter``.
@@ -304,26 +307,48 @@ class DStarLite:
         answer = self._answer
         if answer is not None and answer[0] == self.s_start:
             return answer[1], answer[2]
-        ws = self._ws
         s0, cstar = self._field
-        with scratch(ws) as sc:
+        with scratch(self._ws) as sc:
             gen = sc.next_gen()
-            v, n, tail = kn.reuse_search(
-                ws.blocked, ws.enter, not self._uniform, ws.W, self._off, self._ox, self._oy,
-                self._base, len(self._off), self.moves.corner_cutting, self._hmode, self.g, s0,
-                cstar, self.s_start, self.s_goal, self._last_path, sc.g, sc.seen, sc.closed,
-                sc.parent, sc.stamp, gen,
-            )  # fmt: skip
-            self.expanded += int(n)
-            self._loose = self._loose or n > self._fresh_expanded
-            self.reused += 1
-            if v < 0 or tail.shape[0] == 0:
-                cost, flat = math.inf, np.empty(0, dtype=np.int64)
+            if self._uniform and self._octile8:  # JPS prunes where every move costs its length
+                cost, flat, n = self._reuse_jps(sc, gen, s0, cstar)
             else:
-                head = kn.trace(sc.parent, self.s_start, v)
-                cost, flat = float(sc.g[v] + self.g[v]), np.concatenate((head, tail[1:]))
+                cost, flat, n = self._reuse_astar(sc, gen, s0, cstar)
+        self.expanded += n
+        self._loose = self._loose or n > self._fresh_expanded
+        self.reused += 1
         self._answer = (self.s_start, cost, flat)
         return cost, flat
+
+    def _reuse_astar(
+        self, sc: Scratch, gen: int, s0: int, cstar: float
+    ) -> tuple[float, IntArray, int]:
+        ws = self._ws
+        v, n, tail = kn.reuse_search(
+            ws.blocked, ws.enter, not self._uniform, ws.W, self._off, self._ox, self._oy,
+            self._base, len(self._off), self.moves.corner_cutting, self._hmode, self.g, s0,
+            cstar, self.s_start, self.s_goal, self._last_path, sc.g, sc.seen, sc.closed,
+            sc.parent, sc.stamp, gen,
+        )  # fmt: skip
+        if v < 0 or tail.shape[0] == 0:
+            return math.inf, np.empty(0, dtype=np.int64), int(n)
+        head = kn.trace(sc.parent, self.s_start, v)
+        return float(sc.g[v] + self.g[v]), np.concatenate((head, tail[1:])), int(n)
+
+    def _reuse_jps(
+        self, sc: Scratch, gen: int, s0: int, cstar: float
+    ) -> tuple[float, IntArray, int]:
+        ws = self._ws
+        points, n, rest = kn.reuse_jps(
+            ws.blocked, ws.enter, ws.W, self._off, self._ox, self._oy, self._base,
+            len(self._off), self.moves.corner_cutting, self.g, s0, cstar, self.s_start,
+            self.s_goal, self._last_path, sc.g, sc.seen, sc.closed, sc.parent, sc.goalmark, gen,
+        )  # fmt: skip
+        if points.shape[0] == 0:
+            return math.inf, points, int(n)
+        end = int(points[-1])
+        flat = np.concatenate((kn.fill_segments(points, ws.W), rest))
+        return float(sc.g[end] + self.g[end]), flat, int(n)
 
     def block(self, cells: Iterable[Cell]) -> None:
         """Make ``cells`` obstacles (a fire, a fallen tree): :meth:`update_cells` with ``inf``."""

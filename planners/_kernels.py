@@ -1114,7 +1114,8 @@ def dstar_path(blocked, enter, W, s_start, s_goal, off, ox, oy, base, nmoves, cu
 # Adaptive A*", AAMAS 2011, reuse earlier searches' paths to the goal the same way; Koenig and
 # Likhachev, "Adaptive A*", AAMAS 2005, for the consistency of such a heuristic). Intact ones
 # are marked ``2 gen`` in ``mark``: the last path given, past its last broken move, and each
-# closed vertex one such move from a marked one.
+# closed vertex one such move from a marked one. On a uniform 8-connected grid the search is
+# JPS instead (``reuse_jps``), its jumps stopping on the intact part of the last path.
 
 
 @njit(cache=True, inline="always")
@@ -1127,24 +1128,25 @@ def _field(v, g, hmode, W, s0x, s0y, tx, ty, cstar):  # type: ignore[no-untyped-
 
 
 @njit(cache=True)
-def _mark_seed(blocked, enter, weighted, seed, t, off, ox, oy, base, nmoves, cut, g, mark, gen):  # type: ignore[no-untyped-def]
-    """Mark intact the vertices of ``seed`` (the last path given, ending at ``t``) from which
-    each of its moves still costs the fall in ``g``."""
+def _seed_suffix(blocked, enter, weighted, seed, t, off, ox, oy, base, nmoves, cut, g):  # type: ignore[no-untyped-def]
+    """Where the intact part of ``seed`` (the last path given) begins: the first index from
+    which each of its moves still costs the fall in ``g``; ``-1`` when it does not end at
+    ``t``."""
     n = seed.shape[0]
     if n == 0 or seed[n - 1] != t:
-        return
+        return -1
     for i in range(n - 2, -1, -1):
         a, b = seed[i], seed[i + 1]
         if g[a] == INF:
-            return
+            return i + 1
         c = INF
         for k in range(nmoves):
             if a + off[k] == b:
                 c = _move_cost(blocked, enter, weighted, a, k, off, ox, oy, base, cut)
                 break
         if c == INF or c + g[b] > g[a]:
-            return
-        mark[a] = 2 * gen
+            return i + 1
+    return 0
 
 
 @njit(cache=True)
@@ -1185,7 +1187,9 @@ def reuse_search(  # type: ignore[no-untyped-def]
     hn = np.empty(1024, dtype=np.int64)
     s0x, s0y, tx, ty = s0 % W, s0 // W, t % W, t // W
     mark[t] = 2 * gen
-    _mark_seed(blocked, enter, weighted, seed, t, off, ox, oy, base, nmoves, cut, gfield, mark, gen)
+    first = _seed_suffix(blocked, enter, weighted, seed, t, off, ox, oy, base, nmoves, cut, gfield)
+    for i in range(max(first, 0), seed.shape[0]):
+        mark[seed[i]] = 2 * gen
     seen[s] = gen
     g[s] = 0.0
     parent[s] = s
@@ -1232,6 +1236,82 @@ def reuse_search(  # type: ignore[no-untyped-def]
                                 gfield, mark, gen)  # fmt: skip
             return u, expanded, tail
     return -1, expanded, np.empty(0, dtype=np.int64)
+
+
+@njit(cache=True, nogil=True)
+def reuse_jps(  # type: ignore[no-untyped-def]
+    blocked, enter, W, off, ox, oy, base, nmoves, cut, gfield, s0, cstar, s, t, seed,
+    g, seen, closed, parent, goalmark, gen,
+):  # fmt: skip
+    """:func:`reuse_search` as jump point search, for a uniform 8-connected grid and the
+    octile metric: the jumps of :func:`jps_many_kernel`, the field above as heuristic, and
+    the intact part of ``seed`` with ``t`` as the targets a jump stops on. Returns ``(points,
+    expanded, rest)``: the jump points from ``s`` to the first target closed (empty when the
+    goal cannot be reached), then ``rest``, the part of ``seed`` after it (empty when it is
+    ``t``). ``goalmark`` is left as it was found (zeros)."""
+    first = _seed_suffix(blocked, enter, False, seed, t, off, ox, oy, base, nmoves, cut, gfield)
+    first = seed.shape[0] if first < 0 else first
+    for i in range(first, seed.shape[0]):
+        goalmark[seed[i]] = 1
+    goalmark[t] = 1
+    s0x, s0y, tx, ty = s0 % W, s0 // W, t % W, t // W
+    dirs = np.empty(16, dtype=np.int64)
+    hf = np.empty(1024, dtype=np.float64)
+    hg = np.empty(1024, dtype=np.float64)
+    hn = np.empty(1024, dtype=np.int64)
+    seen[s] = gen
+    g[s] = 0.0
+    parent[s] = s
+    hf[0], hg[0], hn[0] = _field(s, gfield, H_OCTILE, W, s0x, s0y, tx, ty, cstar), 0.0, s
+    n = 1
+    expanded = 0
+    found = -1
+    while n > 0:
+        u, gu = _lpop(hf, hg, hn, n)
+        n -= 1
+        if closed[u] == gen or gu > g[u]:
+            continue
+        closed[u] = gen
+        expanded += 1
+        if goalmark[u]:
+            found = u
+            break
+        ux, uy = u % W, u // W
+        p = parent[u]
+        px, py = p % W, p // W
+        dx = 1 if ux > px else (-1 if ux < px else 0)
+        dy = 1 if uy > py else (-1 if uy < py else 0)
+        nd = _successor_dirs(blocked, W, ux, uy, dx, dy, cut, dirs)
+        for k in range(nd):
+            ddx, ddy = dirs[2 * k], dirs[2 * k + 1]
+            steps = _jump(blocked, W, u, ddx, ddy, goalmark, cut, -1)
+            if steps < 0:
+                continue
+            j = u + steps * (ddx + ddy * W)
+            if closed[j] == gen:
+                continue
+            ng = gu + (SQRT2 * steps if ddx != 0 and ddy != 0 else float(steps))
+            if seen[j] == gen and ng >= g[j]:
+                continue
+            f = ng + _field(j, gfield, H_OCTILE, W, s0x, s0y, tx, ty, cstar)
+            if f == INF:
+                continue
+            seen[j] = gen
+            g[j] = ng
+            parent[j] = u
+            hf, hg, hn = _lpush(hf, hg, hn, n, f, ng, j)
+            n += 1
+    for i in range(first, seed.shape[0]):
+        goalmark[seed[i]] = 0
+    goalmark[t] = 0
+    if found < 0:
+        return np.empty(0, dtype=np.int64), expanded, np.empty(0, dtype=np.int64)
+    rest = np.empty(0, dtype=np.int64)
+    for i in range(first, seed.shape[0] - 1):
+        if seed[i] == found:
+            rest = seed[i + 1 :].copy()
+            break
+    return trace(parent, s, found), expanded, rest
 
 
 # -- JPS+ -----------------------------------------------------------------------------------

@@ -8,17 +8,20 @@ import math
 import numpy as np
 import pytest
 
-from planners import DStarLite, Grid, NoPathError, _dstarlite, astar, validate_cells
+from planners import DStarLite, Grid, Moves, NoPathError, _dstarlite, astar, validate_cells
 
 
-def _cut_along_the_way(seed: int, *, weighted: bool) -> int:
-    """A vehicle drives its path; cells on and beside the rest of it become dearer or burn.
-    Returns how many new paths were checked."""
+def _cut_along_the_way(
+    seed: int, *, weighted: bool, burn_only: bool = False, moves: Moves | None = None
+) -> int:
+    """A vehicle drives its path; cells on and beside the rest of it become dearer or burn
+    (only burn: the grid stays uniform, and the reusing search is JPS). Returns how many new
+    paths were checked."""
     rng = np.random.default_rng(seed)
     occupied = rng.random((40, 40)) < 0.15
     occupied[0, 0] = occupied[39, 39] = False
     cost = rng.choice([1.0, 1.0, 2.0, 3.0], size=(40, 40)) if weighted else np.ones((40, 40))
-    d = DStarLite(Grid.from_occupancy(occupied, cost=cost), (0, 0), (39, 39))
+    d = DStarLite(Grid.from_occupancy(occupied, cost=cost), (0, 0), (39, 39), moves=moves)
     checked = 0
     for _step in range(10):
         if math.isinf(d.cost):
@@ -33,14 +36,15 @@ def _cut_along_the_way(seed: int, *, weighted: bool) -> int:
             for cx, cy in ((x, y), (x + 1, y), (x, y - 1)):
                 inside = 0 <= cx < 40 and 0 <= cy < 40
                 if inside and not occupied[cy, cx] and (cx, cy) not in (d.start, d.goal):
-                    changes[(cx, cy)] = math.inf if rng.random() < 0.6 else cost[cy, cx] + 2.0
+                    burn = burn_only or rng.random() < 0.6
+                    changes[(cx, cy)] = math.inf if burn else cost[cy, cx] + 2.0
         for (x, y), c in changes.items():
             occupied[y, x] = math.isinf(c)
             cost[y, x] = 1.0 if math.isinf(c) else c
         d.update_cells(changes)
         grid = Grid.from_occupancy(occupied, cost=cost)
         try:
-            fresh = astar(grid, d.start, d.goal)
+            fresh = astar(grid, d.start, d.goal, moves=d.moves)
         except NoPathError:
             assert math.isinf(d.cost)
             with pytest.raises(NoPathError):
@@ -60,6 +64,17 @@ def test_cells_made_dearer_reuse_the_fresh_search_and_stay_exact(weighted: bool)
     assert sum(_cut_along_the_way(seed, weighted=weighted) for seed in range(8)) > 30
 
 
+@pytest.mark.parametrize("corner_cutting", [False, True])
+def test_burning_cells_on_a_uniform_grid_reuse_by_jump_point_search_and_stay_exact(
+    corner_cutting: bool,
+) -> None:
+    moves = Moves(corner_cutting=corner_cutting)
+    checked = sum(
+        _cut_along_the_way(seed, weighted=False, burn_only=True, moves=moves) for seed in range(8)
+    )
+    assert checked > 30
+
+
 def test_cuts_anywhere_on_the_path_reuse_without_a_repair_or_a_new_search() -> None:
     grid = Grid.from_occupancy(np.zeros((30, 60), dtype=bool))
     d = DStarLite(grid, (0, 15), (59, 15))
@@ -75,8 +90,11 @@ def test_cuts_anywhere_on_the_path_reuse_without_a_repair_or_a_new_search() -> N
 
 def test_a_reuse_expanding_more_than_the_fresh_search_makes_the_next_change_search_afresh() -> None:
     # An open field: the fresh search walks straight to the goal. A wall across it with one
-    # gap at the far end leaves nearly every cell's old cost-to-goal far too low.
-    grid = Grid.from_occupancy(np.zeros((40, 40), dtype=bool))
+    # gap at the far end leaves nearly every cell's old cost-to-goal far too low. (One cell
+    # dearer in a corner: the reusing search is A*, which has to show it; JPS jumps it.)
+    cost = np.ones((40, 40))
+    cost[0, 0] = 2.0
+    grid = Grid.from_occupancy(np.zeros((40, 40), dtype=bool), cost=cost)
     d = DStarLite(grid, (20, 0), (20, 39))
     wall = [(x, 30) for x in range(39)]
     d.block(wall)
