@@ -413,6 +413,33 @@ def _successor_dirs(blocked, W, x, y, dx, dy, cut, out):  # type: ignore[no-unty
     return n
 
 
+@njit(cache=True, inline="always")
+def _jump_points(blocked, W, u, p, cut, goalmark, tx, ty, dirs, js, cs):  # type: ignore[no-untyped-def]
+    """The jump points out of ``u`` entered from ``p``, into ``js`` with their step costs in
+    ``cs`` (the same costs as jps_plus_kernel, bit for bit, so ties break alike); returns how
+    many. A jump also stops on a ``goalmark`` cell, and a diagonal one level with the target
+    (tx, ty) while heading toward it (Rabin's target jump point; tx < 0: none)."""
+    ux, uy = u % W, u // W
+    px, py = p % W, p // W
+    dx = 1 if ux > px else (-1 if ux < px else 0)
+    dy = 1 if uy > py else (-1 if uy < py else 0)
+    nd = _successor_dirs(blocked, W, ux, uy, dx, dy, cut, dirs)
+    m = 0
+    for k in range(nd):
+        ddx, ddy = dirs[2 * k], dirs[2 * k + 1]
+        level = -1
+        if tx >= 0 and ddx != 0 and ddy != 0:
+            gx, gy = tx - ux, ty - uy
+            if gx * ddx > 0 and gy * ddy > 0:
+                level = abs(gx) if abs(gx) < abs(gy) else abs(gy)
+        steps = _jump(blocked, W, u, ddx, ddy, goalmark, cut, level)
+        if steps >= 0:
+            js[m] = u + steps * (ddx + ddy * W)
+            cs[m] = SQRT2 * steps if ddx != 0 and ddy != 0 else float(steps)
+            m += 1
+    return m
+
+
 @njit(cache=True, nogil=True)
 def jps_many_kernel(  # type: ignore[no-untyped-def]
     blocked, W, s, targets, goalmark, cut, g, seen, closed, parent, gen
@@ -427,6 +454,8 @@ def jps_many_kernel(  # type: ignore[no-untyped-def]
     live, txs, tys = _target_xy(targets, W)
     remaining = n_t
     dirs = np.empty(16, dtype=np.int64)
+    js = np.empty(8, dtype=np.int64)
+    cs = np.empty(8, dtype=np.float64)
     hf = np.empty(1024, dtype=np.float64)
     hg = np.empty(1024, dtype=np.float64)
     hn = np.empty(1024, dtype=np.int64)
@@ -452,34 +481,21 @@ def jps_many_kernel(  # type: ignore[no-untyped-def]
             if remaining == 0:
                 break
             n = _rekey(hf, hg, hn, n, closed, gen, H_OCTILE, W, txs, tys, live)
-        ux, uy = u % W, u // W
-        p = parent[u]
-        px, py = p % W, p // W
-        dx = 1 if ux > px else (-1 if ux < px else 0)
-        dy = 1 if uy > py else (-1 if uy < py else 0)
-        nd = _successor_dirs(blocked, W, ux, uy, dx, dy, cut, dirs)
-        for k in range(nd):
-            ddx, ddy = dirs[2 * k], dirs[2 * k + 1]
-            level = -1
-            if n_t == 1 and ddx != 0 and ddy != 0:
-                gx, gy = txs[0] - ux, tys[0] - uy
-                if gx * ddx > 0 and gy * ddy > 0:
-                    level = abs(gx) if abs(gx) < abs(gy) else abs(gy)
-            steps = _jump(blocked, W, u, ddx, ddy, goalmark, cut, level)
-            if steps < 0:
-                continue
-            j = u + steps * (ddx + ddy * W)
+        one = n_t == 1
+        m = _jump_points(blocked, W, u, parent[u], cut, goalmark, txs[0] if one else -1,
+                         tys[0] if one else -1, dirs, js, cs)  # fmt: skip
+        for k in range(m):
+            j = js[k]
             if closed[j] == gen:
                 continue
-            # The same step costs as jps_plus_kernel (bit for bit), so ties break alike.
-            ng = gu + (SQRT2 * steps if ddx != 0 and ddy != 0 else float(steps))
+            ng = gu + cs[k]
             if seen[j] == gen and ng >= g[j]:
                 continue
             seen[j] = gen
             g[j] = ng
             parent[j] = u
-            jx, jy = ux + ddx * steps, uy + ddy * steps
-            if n_t == 1:
+            jx, jy = j % W, j // W
+            if one:
                 hj = _h(H_OCTILE, jx, jy, txs[0], tys[0])
             else:
                 hj = _many_hxy(H_OCTILE, jx, jy, txs, tys, live)
@@ -1256,6 +1272,8 @@ def reuse_jps(  # type: ignore[no-untyped-def]
     goalmark[t] = 1
     s0x, s0y, tx, ty = s0 % W, s0 // W, t % W, t // W
     dirs = np.empty(16, dtype=np.int64)
+    js = np.empty(8, dtype=np.int64)
+    cs = np.empty(8, dtype=np.float64)
     hf = np.empty(1024, dtype=np.float64)
     hg = np.empty(1024, dtype=np.float64)
     hn = np.empty(1024, dtype=np.int64)
@@ -1276,21 +1294,12 @@ def reuse_jps(  # type: ignore[no-untyped-def]
         if goalmark[u]:
             found = u
             break
-        ux, uy = u % W, u // W
-        p = parent[u]
-        px, py = p % W, p // W
-        dx = 1 if ux > px else (-1 if ux < px else 0)
-        dy = 1 if uy > py else (-1 if uy < py else 0)
-        nd = _successor_dirs(blocked, W, ux, uy, dx, dy, cut, dirs)
-        for k in range(nd):
-            ddx, ddy = dirs[2 * k], dirs[2 * k + 1]
-            steps = _jump(blocked, W, u, ddx, ddy, goalmark, cut, -1)
-            if steps < 0:
-                continue
-            j = u + steps * (ddx + ddy * W)
+        m = _jump_points(blocked, W, u, parent[u], cut, goalmark, -1, -1, dirs, js, cs)
+        for k in range(m):
+            j = js[k]
             if closed[j] == gen:
                 continue
-            ng = gu + (SQRT2 * steps if ddx != 0 and ddy != 0 else float(steps))
+            ng = gu + cs[k]
             if seen[j] == gen and ng >= g[j]:
                 continue
             f = ng + _field(j, gfield, H_OCTILE, W, s0x, s0y, tx, ty, cstar)
