@@ -308,6 +308,8 @@ class DStarLite:
         if answer is not None and answer[0] == self.s_start:
             return answer[1], answer[2]
         s0, cstar = self._field
+        if self._ws.blocked[self.s_start] or self._ws.blocked[self.s_goal]:
+            return math.inf, np.empty(0, dtype=np.int64)  # as D* Lite's rhs says then
         with scratch(self._ws) as sc:
             gen = sc.next_gen()
             if self._uniform and self._octile8:  # JPS prunes where every move costs its length

@@ -8,7 +8,16 @@ import math
 import numpy as np
 import pytest
 
-from planners import DStarLite, Grid, Moves, NoPathError, _dstarlite, astar, validate_cells
+from planners import (
+    BlockedCellError,
+    DStarLite,
+    Grid,
+    Moves,
+    NoPathError,
+    _dstarlite,
+    astar,
+    validate_cells,
+)
 
 
 def _cut_along_the_way(
@@ -164,3 +173,13 @@ def test_cuts_beside_the_vehicle_are_repaired_and_cuts_by_the_goal_search_afresh
     assert d.cost == pytest.approx(
         astar(grid.with_blocked([(2, 15), (57, 14), (57, 15), (57, 16)]), (0, 15), (59, 15)).cost
     )
+
+
+def test_a_burning_start_or_goal_costs_inf_and_path_names_it() -> None:
+    grid = Grid.from_occupancy(np.zeros((20, 20), dtype=bool))
+    for cell, role in (((0, 0), "start"), ((19, 19), "goal")):
+        d = DStarLite(grid, (0, 0), (19, 19))
+        d.block([cell])
+        assert math.isinf(d.cost)
+        with pytest.raises(BlockedCellError, match=role):
+            d.path()
