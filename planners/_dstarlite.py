@@ -122,13 +122,12 @@ class DStarLite:
         self.fresh_searches = 0
         self.reused = 0
         # The start and cost of the last fresh search while its g still bounds the cost-to-goal
-        # from below (no repair since); the vertices around cells made dearer since, not yet
-        # told to D* Lite, and those cells; the reusing search's last answer.
+        # from below (no repair since); the cells made dearer since, not yet told to D* Lite;
+        # the reusing search's last answer.
         self._field: tuple[int, float] | None = None
         self._fresh_expanded = 0
         self._loose = False
-        self._pending: set[int] = set()
-        self._pending_dearer: list[int] = []
+        self._pending: list[int] = []
         self._answer: tuple[int, float, IntArray] | None = None
         self._last_path: IntArray = np.empty(0, dtype=np.int64)  # the last one given, flat
         self._initialize()
@@ -149,7 +148,6 @@ class DStarLite:
         self._field = (self.s_start, float(self.rhs[self.s_start]))
         self._loose = False
         self._pending.clear()
-        self._pending_dearer.clear()
         self._answer = None
 
     # -- the paper's procedures ------------------------------------------------------------
@@ -244,7 +242,7 @@ class DStarLite:
             c = float(cost)
             if math.isnan(c) or c < 1.0:
                 raise ValueError(f"cost {cost} of cell {cell} must be >= 1 or inf")
-        touched: set[int] = set()
+        changed: list[int] = []
         dearer: list[int] = []
         cheaper = False
         for cell, cost in changes.items():
@@ -259,24 +257,21 @@ class DStarLite:
             if not hops:
                 ws.enter[i] = c
                 self._uniform = self._uniform and (c == 1.0 or math.isinf(c))
-            touched.add(i)
-            touched.update(i + int(o) for o in self._off)
+            changed.append(i)
         self._answer = None
         if self._field is not None and not cheaper:
             if self._loose:
                 self._initialize()
                 return
-            self._pending |= touched
-            self._pending_dearer += dearer
+            self._pending += dearer
             return
-        touched |= self._pending
-        dearer += self._pending_dearer
+        dearer = list(dict.fromkeys(self._pending + dearer))  # a cell made dearer twice weighs once
         self._pending.clear()
-        self._pending_dearer.clear()
-        self._repair(touched, dearer)
+        self._repair(changed + dearer, dearer)
 
-    def _repair(self, touched: set[int], dearer: list[int]) -> None:
-        """D* Lite's own update of the vertices around changed cells, or a fresh search."""
+    def _repair(self, changed: list[int], dearer: list[int]) -> None:
+        """D* Lite's own update of the vertices around the ``changed`` cells, or a fresh
+        search."""
         ws = self._ws
         g_start = float(self.g[self.s_start])
         if math.isfinite(g_start):
@@ -287,6 +282,7 @@ class DStarLite:
         self._field = None
         self.km += self._h(self.s_last, self.s_start)
         self.s_last = self.s_start
+        touched = {i + int(o) for i in changed for o in self._off} | set(changed)
         for u in sorted(touched):
             if u != self.s_goal:
                 self.rhs[u] = kn.dstar_rhs(
