@@ -363,7 +363,9 @@ class GroundControl:
         self._need_perf: dict[str, int] = {}
         self._open: set[str] = set()  # incidents fought that take another vehicle
         self._dispatched: set[str] = set()  # incidents dispatched at least once
-        self._refused: dict[str, set[int]] = {}  # incident -> vehicles it cannot be built for
+        # incident -> vehicle -> the incident's alert cells when the vehicle refused it (or no
+        # mission could be built): not offered again until the fire has changed (see _refused_now)
+        self._refused: dict[str, dict[int, int]] = {}
         # incident -> vehicle -> loop time it failed that incident's mission (retried later)
         self._failed: dict[str, dict[int, float]] = {}
         self._fail_counts: dict[tuple[str, int], int] = {}
@@ -932,7 +934,7 @@ class GroundControl:
         slots |= {i.id: self.wanted(i) - len(i.vehicles) for i in joinable}
         held = {i.id: self.held_cells(i) for i in joinable}
         # A vehicle that failed an incident is not offered it again: it would fail again.
-        exclude = {(v, i) for i, vs in self._refused.items() for v in vs}
+        exclude = {(v, i.id) for i in fires for v in self._refused_now(i)}
         # Nor does one that has just pumped a fire join it again while others still fight it.
         exclude |= {(v, i.id) for i in joinable for v in self._pumped.get(i.id, ())}
         later = {(v, i) for i, vs in self._failed.items() for v in vs}
@@ -969,7 +971,7 @@ class GroundControl:
                     if a.repointed_from is None
                     else self._may_repoint(a.sysid, a.repointed_from)
                 )
-                or a.sysid in self._refused.get(a.incident, set())
+                or a.sysid in self._refused_now(incident)
                 or a.sysid in self._failed.get(a.incident, {})
             ):
                 self._dispatch_dirty = True  # the world moved while we planned: decide again
@@ -1015,7 +1017,7 @@ class GroundControl:
                                 self.config.extinguish_s)  # fmt: skip
         except (MissionError, ValueError) as exc:
             log.error("no mission for vehicle %d to %s: %s", sysid, incident.id, exc)
-            self._refused.setdefault(incident.id, set()).add(sysid)
+            self._refuse(incident.id, sysid, passing=False)
             self._dispatch_dirty = True
             return None
 
@@ -1097,16 +1099,30 @@ class GroundControl:
         self._spawn(sysid, self._fly(sysid, incident.id, mission, replace=replace))
         return True
 
+    def _refused_now(self, incident: Incident) -> set[int]:
+        """The vehicles that refused ``incident`` as it is now (see :meth:`_refuse`)."""
+        refused = self._refused.get(incident.id)
+        if not refused:
+            return set()
+        cells = len(incident.cells)
+        return {sysid for sysid, when in refused.items() if when == cells}
+
     def _refuse(self, incident_id: str, sysid: int, *, passing: bool) -> None:
-        """Do not offer ``incident_id`` to ``sysid`` again when the vehicle refused it; when
-        the failure was passing (an upload cut short, a lossy moment), not for ``refuse_s``,
-        doubled for each further failure up to :data:`REFUSE_MAX_S`, then retry it.
+        """Do not offer ``incident_id`` to ``sysid`` again while the fire is as it was when the
+        vehicle refused it (or no mission could be built for it); when the failure was passing
+        (an upload cut short, a lossy moment), not for ``refuse_s``, doubled for each further
+        failure up to :data:`REFUSE_MAX_S`, then retry it.
 
         Passing failures never refuse for good: under load three broken uploads in a row took
         every vehicle off one large fire for the rest of a drill (the outcome benchmark, 30x).
+        Nor do refusals: a fire that has grown is another path and another mission (shorter,
+        one the vehicle has room for, one the builder takes), and a fire every vehicle had once
+        refused would otherwise burn unfought for the rest of the drill.
         """
         if not passing:
-            self._refused.setdefault(incident_id, set()).add(sysid)
+            incident = self.book.get(incident_id)
+            cells = -1 if incident is None else len(incident.cells)
+            self._refused.setdefault(incident_id, {})[sysid] = cells
             return
         count = self._fail_counts[(incident_id, sysid)] = (
             self._fail_counts.get((incident_id, sysid), 0) + 1

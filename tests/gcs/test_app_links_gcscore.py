@@ -105,6 +105,26 @@ def test_a_fire_only_a_refusing_vehicle_could_serve_is_unreachable_with_why() ->
     asyncio.run(scenario())
 
 
+def test_a_refused_fire_is_offered_again_once_it_has_grown() -> None:
+    # The vehicle had no room for the mission to the fire as it was; the fire has since grown
+    # (another path, another mission): left refused, it would burn unfought to the end.
+    async def scenario() -> None:
+        rover = FakeRover(sysid=1, grid=GRID, cell=(10, 2), refuse_upload=True, speedup=40.0)
+        async with running_gcs({"fake:1": rover}, GRID, extinguish_s=0.5) as h:
+            h.alert(12, 2)
+            await h.until(lambda: h.incident("F1") and h.incident("F1")["state"] == "unreachable")
+            await asyncio.sleep(0.5)
+            assert len(rover.upload_started_ns) == 1  # the same fire is not offered again
+            rover.refuse_upload = False
+            h.alert(13, 2)  # the fire spreads to the next cell
+            await h.until(lambda: rover.uploads)
+            assert len(rover.upload_started_ns) == 2
+            await h.until(lambda: h.incident("F1")["state"] == "out", 15)
+            assert h.incident("F1")["vehicle"] == 1
+
+    asyncio.run(scenario())
+
+
 def test_a_vehicle_back_on_its_mission_keeps_its_fire_a_rebooted_one_gets_it_anew() -> None:
     async def scenario() -> None:
         rover = FakeRover(sysid=1, grid=GRID, cell=(0, 2), speedup=8.0)
