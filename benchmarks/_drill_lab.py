@@ -391,12 +391,17 @@ async def _run(
             cells_per_vehicle=drill.gcs_cells_per_vehicle,
         )
         ready: asyncio.Future[GroundControl] = asyncio.get_running_loop().create_future()
+
+        def serving(g: GroundControl) -> None:
+            if not ready.done():
+                ready.set_result(g)
+
         gcs_task = asyncio.create_task(
             run_ground_control(
                 config,
                 lambda c: link.connect(c),
                 rule=rule,
-                started=lambda g: ready.done() or ready.set_result(g),
+                started=serving,
             )
         )
         try:

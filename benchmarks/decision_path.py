@@ -43,8 +43,7 @@ from typing import Any
 import numpy as np
 
 _HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+sys.path.insert(0, str(_HERE.parent))  # the checkout's packages (and tests' helpers) first
 
 from gcs._alerts import Alert  # noqa: E402
 from gcs._app import (  # noqa: E402
@@ -154,9 +153,9 @@ async def _one_drill(grid: Grid, bases: list[tuple[int, int]], fires: list[tuple
                     {k: round(v, 1) for k, v in t.stages_ms().items()},
                     f"{t.plan_s:.3f}",
                 )
-        for t in gcs.vehicles.values():
-            if t.task is not None:
-                t.task.cancel()
+        for vehicle in gcs.vehicles.values():
+            if vehicle.task is not None:
+                vehicle.task.cancel()
         if busy is not None:
             busy.cancel()
     return out

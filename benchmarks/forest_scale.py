@@ -44,15 +44,12 @@ from typing import Any
 
 import numpy as np
 
-# Run as a script, benchmarks/ is first on the path, and its planners.py would shadow the
-# planners package: the repository root takes its place.
 _HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+sys.path.insert(0, str(_HERE.parent))  # the checkout's packages (and tests' helpers) first
 
 
 def _sibling(name: str) -> Any:
-    # benchmarks/ is not a package, and its planners.py would shadow the planners package.
+    # benchmarks/ is not a package, nor on the path when `fireline bench` loads this file.
     mod = f"fireline_bench_{name}"
     if mod not in sys.modules:
         spec = importlib.util.spec_from_file_location(mod, Path(__file__).with_name(f"{name}.py"))
@@ -370,10 +367,10 @@ def main(args: argparse.Namespace) -> int:
     from logs import free_tcp_endpoint
 
     if args.lab_only:
-        inside = lab_run(args)
+        alone = lab_run(args)
         if args.json:
-            args.json.write_text(json.dumps(inside, indent=1) + "\n", encoding="utf-8")
-        print(dispatch_text(inside["dispatches"]))
+            args.json.write_text(json.dumps(alone, indent=1) + "\n", encoding="utf-8")
+        print(dispatch_text(alone["dispatches"]))
         return 0
 
     toml, meta = scenario_toml(args)

@@ -38,8 +38,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 _HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+sys.path.insert(0, str(_HERE.parent))  # the checkout's packages (and tests' helpers) first
 
 from pymavlink.dialects.v20 import ardupilotmega as mav  # noqa: E402
 

@@ -52,12 +52,11 @@ from typing import Any
 import numpy as np
 
 _HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+sys.path.insert(0, str(_HERE.parent))  # the checkout's packages (and tests' helpers) first
 
 
 def _sibling(name: str) -> Any:
-    # benchmarks/ is not a package, and its planners.py would shadow the planners package.
+    # benchmarks/ is not a package, nor on the path when `fireline bench` loads this file.
     mod = f"fireline_bench_{name}"
     if mod not in sys.modules:
         spec = importlib.util.spec_from_file_location(mod, Path(__file__).with_name(f"{name}.py"))
@@ -128,7 +127,7 @@ def scenarios(count: int, seed: int, speedup: float, horizon_s: float) -> list[t
         fires = 1 + (k * 7 // 3) % 5
         base = (3, 3) if k % 2 == 0 else (size // 2, 3)
         cells = tuple((base[0] + 2 * i, base[1]) for i in range(vehicles))
-        ign = []
+        ign: list[tuple[tuple[int, int], float]] = []
         while len(ign) < fires:
             c = (int(rng.integers(8, size - 3)), int(rng.integers(8, size - 3)))
             if all(c != f for f, _ in ign):
@@ -473,13 +472,13 @@ def report(
         med = f"{statistics.median(ratios[v]):.2f}x" if ratios[v] else "-"
         summary.append(f"| {v} | {ran} | {finished[v]} | {wins[v]} | {med} |")
     spread = ["| scenario | variant | burnt, run by run | spread |", "|---|---|---|---|"]
-    for (n, v), rs in sorted(every.items()):
-        vals = [r["burnt_cells"] for r in sorted(rs, key=lambda r: r["run"])
-                if r["outcome"] == "all out"]  # fmt: skip
-        if len(vals) >= 2:
+    for (scenario, variant), rs in sorted(every.items()):
+        burnt = [r["burnt_cells"] for r in sorted(rs, key=lambda r: r["run"])
+                 if r["outcome"] == "all out"]  # fmt: skip
+        if len(burnt) >= 2:
             spread.append(
-                f"| {n} | {v} | {', '.join(map(str, vals))} | "
-                f"{max(vals) - min(vals)} cells ({(max(vals) - min(vals)) / min(vals):.0%}) |"
+                f"| {scenario} | {variant} | {', '.join(map(str, burnt))} | "
+                f"{max(burnt) - min(burnt)} cells ({(max(burnt) - min(burnt)) / min(burnt):.0%}) |"
             )
     stalled = [r for r in rows if not _result(r)]
     loads = [x for r in rows for x in r.get("load", [])]

@@ -110,7 +110,7 @@ def _write_raw(path: Path, data: list[bytes], comp: str) -> int:
         cid = w.register_channel("t", "json", sid)
         for i, d in enumerate(data):
             w.add_message(cid, log_time=i, data=d, publish_time=i)
-        w.finish()
+        w.finish()  # type: ignore[no-untyped-call]
     return len(data)
 
 

@@ -52,13 +52,10 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-# Run as a script, benchmarks/ is first on the path, and its planners.py would shadow the
-# planners package: the repository root takes its place.
 _HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+sys.path.insert(0, str(_HERE.parent))  # the checkout's packages (and tests' helpers) first
 
-from gcs.link import MavsdkMissionRaw, connect  # noqa: E402 (after the path fix)
+from gcs.link import MavsdkMissionRaw, connect  # noqa: E402
 from missions import Cmd, Frame, ItemInt, MissionItem, MissionType, to_item_int  # noqa: E402
 
 HOME = (-35.363261, 149.165230)

@@ -37,7 +37,7 @@ from gcs.cli._args import EXIT_BAD_INPUT, EXIT_OK, fail
 BENCHES: tuple[tuple[str, str, str], ...] = (
     (
         "planners",
-        "planners.py",
+        "planning.py",
         "Fireline's planners on the Moving AI maps against pyastar2d, tcod, scipy, networkx "
         "and python-pathfinding; D* Lite replanning; scale; cold start",
     ),
@@ -77,7 +77,7 @@ class Entry:
 
 
 ENTRIES: tuple[Entry, ...] = (
-    Entry(name="planners", kind="module", target="planners.py",
+    Entry(name="planners", kind="module", target="planning.py",
           heading="Planners on the Moving AI maps", full=(),
           quick=("--per-map", "5", "--slow-per-map", "2", "--trials", "3"),
           how="peers side by side in one process on the same queries"),
@@ -114,11 +114,6 @@ ENTRIES: tuple[Entry, ...] = (
     Entry(name="outcome", kind="module", target="outcome.py", heading="Outcome", full=(),
           quick=("--quick",), how="seeded drills, one run per variant, same events"),
 )  # fmt: skip
-
-
-_RUN_SCRIPT = (
-    "import runpy, sys; sys.argv = sys.argv[1:]; runpy.run_path(sys.argv[0], run_name='__main__')"
-)
 
 
 def _bench_dirs(explicit: str | None) -> list[Path]:
@@ -343,9 +338,7 @@ def _run_entry(
         path = _find(entry.target, args.bench_dir)
         if path is None:
             return None
-        # Run by path but not from its folder: benchmarks/planners.py would shadow the
-        # planners package were benchmarks/ first on the child's sys.path.
-        command = [sys.executable, "-c", _RUN_SCRIPT, str(path), *extra]
+        command = [sys.executable, str(path), *extra]
         shown = ["python", f"benchmarks/{entry.target}", *extra]
     else:
         command = [sys.executable, "-m", "gcs.cli", entry.target, *extra]

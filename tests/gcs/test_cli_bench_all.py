@@ -15,6 +15,15 @@ def test_every_entry_names_a_file_that_exists_or_is_optional() -> None:
         assert e.heading and e.how
 
 
+def test_no_benchmark_file_shadows_a_package() -> None:
+    # `python benchmarks/X.py` puts benchmarks/ first on sys.path: a planners.py there would be
+    # imported as the planners package by every benchmark run that way.
+    bench = Path(__file__).resolve().parents[2] / "benchmarks"
+    packages = {"planners", "missions", "gcs", "sitl_bridge", "logs", "tests"}
+    assert bench.is_dir()
+    assert not {p.stem for p in bench.glob("*.py")} & packages
+
+
 def test_unknown_only_is_refused_naming_the_known_ones(capsys) -> None:
     assert main(["bench", "--only", "nope"]) == 1
     err = capsys.readouterr().err
@@ -24,9 +33,8 @@ def test_unknown_only_is_refused_naming_the_known_ones(capsys) -> None:
 def test_a_script_benchmark_rewrites_its_section_with_how_and_command(tmp_path: Path) -> None:
     bench = tmp_path / "bench"
     bench.mkdir()
-    # A benchmark script as the table runs them: its own parser, Markdown on stdout; it must
-    # not be able to import a sibling ``planners.py`` as the planners package.
-    (bench / "planners.py").write_text("raise SystemExit('shadowed')\n")
+    # A benchmark script as the table runs them: its own parser, Markdown on stdout, the
+    # checkout's packages importable.
     (bench / "world.py").write_text(
         "import sys\nimport planners\nassert hasattr(planners, 'plan')\n"
         "print('## Fire spread and the sensor network\\n')\n"

@@ -3,7 +3,7 @@
 Also the harness the other benchmarks reuse: :func:`machine`, :func:`timed`, :func:`median`,
 :func:`hardest_decile` and :func:`write_section` (replace one ``## heading`` section of
 BENCHMARKS.md). Run as ``fireline bench planners [--maps DIR] [--per-map N] [--write]`` or
-``python benchmarks/planners.py ...``. Everything is measured in this run, on the same queries
+``python benchmarks/planning.py ...``. Everything is measured in this run, on the same queries
 for every planner; peers are the ``bench`` extra (pyastar2d, tcod, pathfinding, networkx,
 scipy) and are skipped, with a note, when not installed.
 """
@@ -28,14 +28,16 @@ import tracemalloc
 import warnings
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path as FsPath
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
 REPO = FsPath(__file__).resolve().parents[1]
 DEFAULT_MAPS = REPO / "tests" / "data" / "movingai"
 SECTION = "Planners on the Moving AI maps"
+T = TypeVar("T")
 FAMILIES = {
     "street": ("Berlin", "Boston", "Paris", "Denver", "London", "NewYork", "Shanghai"),
     "dao": ("arena", "den", "brc", "hrt", "lak", "orz", "ost"),
@@ -66,7 +68,7 @@ def machine() -> str:
     )
 
 
-def timed(fn: Callable[[], Any]) -> tuple[float, Any]:
+def timed(fn: Callable[[], T]) -> tuple[float, T]:
     """``(milliseconds, result)`` of one call, by ``time.perf_counter``."""
     t0 = time.perf_counter()
     out = fn()
@@ -271,7 +273,7 @@ def peer_networkx(grid: Any) -> Callable[[Any, Any], Any]:
     r, c, v = _edges(grid)
     g = nx.DiGraph()
     g.add_weighted_edges_from(zip(r.tolist(), c.tolist(), v.tolist(), strict=True))
-    w = grid.width
+    w: int = grid.width
 
     def h(a: int, b: int) -> float:
         dx, dy = abs(a % w - b % w), abs(a // w - b // w)
@@ -327,11 +329,11 @@ def bench_queries(
     for name, (grid, qs) in data.items():
         # The first query of a grid builds its workspace and runs JPS: timed apart. The JPS+
         # table is built on the second (qs[0] again, inside the every-scenario times).
-        ms, first = timed(lambda grid=grid, q=qs[0]: plan(grid, q.start, q.goal))
+        ms, first = timed(partial(plan, grid, qs[0].start, qs[0].goal))
         first_query[name] = ms
         ran.add(first.planner)
         for i, q in enumerate(qs):
-            ms, path = timed(lambda q=q, grid=grid: plan(grid, q.start, q.goal))
+            ms, path = timed(partial(plan, grid, q.start, q.goal))
             fire_all.times.append(ms)
             fire_all.optimal.append(q.optimal)
             fire_all.family.append(q.family)
@@ -342,9 +344,7 @@ def bench_queries(
         sample = spread(qs, per_map)
         index = {id(q): i for i, q in enumerate(qs)}
         for q in sample:
-            ms, path = timed(
-                lambda q=q, grid=grid: plan(grid, q.start, q.goal, planner="thetastar")
-            )
+            ms, path = timed(partial(plan, grid, q.start, q.goal, planner="thetastar"))
             theta_times.append(ms)
             theta_ratio.setdefault(q.family, []).append(path.cost / q.optimal if q.optimal else 1)
         for peer, (module, factory) in PEERS.items():
@@ -360,7 +360,7 @@ def bench_queries(
             run = factory(grid)
             runs = peers[peer]
             for q in spread(sample, n):
-                ms, cells = timed(lambda q=q, run=run: run(q.start, q.goal))
+                ms, cells = timed(partial(run, q.start, q.goal))
                 runs.times.append(ms)
                 runs.optimal.append(q.optimal)
                 runs.family.append(q.family)
@@ -446,7 +446,14 @@ def bench_queries(
 
 
 def bench_replanning(maps: FsPath, trials: int, log: Callable[[str], None]) -> str:
-    from planners import DStarLite, Grid, plan, read_scenarios
+    from planners import DStarLite, Grid, Path, plan, read_scenarios
+
+    def _replan(d: DStarLite, picks: list[tuple[int, int]]) -> Path:
+        d.block(picks)
+        return d.path()
+
+    def _fresh_dstarlite(grid: Grid, start: tuple[int, int], goal: tuple[int, int]) -> Path:
+        return DStarLite(grid, start, goal).path()
 
     name = "random512-10-0"
     grid = Grid.from_file(str(maps / f"{name}.map"))
@@ -481,16 +488,14 @@ def bench_replanning(maps: FsPath, trials: int, log: Callable[[str], None]) -> s
                         picks = [pool[int(i)] for i in drawn]
                     changed = changed.with_blocked(picks)
                     before = d.expanded
-                    ms, _ = timed(lambda d=d, picks=picks: (d.block(picks), d.path()))
+                    ms, _ = timed(partial(_replan, d, picks))
                 replan.append(ms)
                 expanded.append(d.expanded - before)
-                ms, _ = timed(
-                    lambda changed=changed, d=d: DStarLite(changed, d.start, d.goal).path()
-                )
+                ms, _ = timed(partial(_fresh_dstarlite, changed, d.start, d.goal))
                 fresh_d.append(ms)
                 # What a fresh plan() on a new grid costs: its search arrays and plain JPS (auto
                 # builds a grid's JPS+ table only when it is queried again).
-                ms, fresh = timed(lambda changed=changed, d=d: plan(changed, d.start, d.goal))
+                ms, fresh = timed(partial(plan, changed, d.start, d.goal))
                 fresh_auto.append(ms)
                 assert abs(d.cost - fresh.cost) < 1e-6, "D* Lite drifted from a fresh plan"
             rows.append((
@@ -557,7 +562,7 @@ def bench_scale(log: Callable[[str], None]) -> str:
         picks = rng.choice(len(free), size=9, replace=False)
         fire = (int(free[picks[0]][1]), int(free[picks[0]][0]))
         vehicles = [(int(free[i][1]), int(free[i][0])) for i in picks[1:]]
-        t, _r = timed(lambda fire=fire, vehicles=vehicles: one_to_many(g2, fire, vehicles))
+        t, _r = timed(partial(one_to_many, g2, fire, vehicles))
         if trial == 0:
             cold = t
         else:
@@ -698,9 +703,6 @@ def main(args: argparse.Namespace) -> int:
 
 
 if __name__ == "__main__":
-    # Run as a script, this file's directory would come first on the path and shadow the
-    # planners package with this module: put the repository there instead.
-    sys.path[0] = str(REPO)
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_arguments(parser)
     sys.exit(main(parser.parse_args()))
