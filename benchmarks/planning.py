@@ -1,8 +1,8 @@
 """Planners on the Moving AI maps: Fireline's default against the libraries a user could pick.
 
-Also the harness the other benchmarks reuse: :func:`machine`, :func:`timed`, :func:`median`,
-:func:`hardest_decile` and :func:`write_section` (replace one ``## heading`` section of
-BENCHMARKS.md). Run as ``fireline bench planners [--maps DIR] [--per-map N] [--write]`` or
+Also a harness for benchmarks like it: :func:`machine`, :func:`timed`, :func:`median`,
+:func:`hardest_decile` (and ``fireline bench``'s :func:`write_section`, which replaces one
+``## heading`` section of BENCHMARKS.md). Run as ``fireline bench planners [--maps DIR] [--per-map N] [--write]`` or
 ``python benchmarks/planning.py ...``. Everything is measured in this run, on the same queries
 for every planner; peers are the ``bench`` extra (pyastar2d, tcod, pathfinding, networkx,
 scipy) and are skipped, with a note, when not installed.
@@ -33,6 +33,8 @@ from pathlib import Path as FsPath
 from typing import Any, TypeVar
 
 import numpy as np
+
+from gcs.cli._bench import write_section
 
 REPO = FsPath(__file__).resolve().parents[1]
 DEFAULT_MAPS = REPO / "tests" / "data" / "movingai"
@@ -87,22 +89,6 @@ def hardest_decile(times: Sequence[float], difficulty: Sequence[float]) -> float
     order = sorted(range(len(times)), key=lambda i: difficulty[i])
     top = order[len(order) - max(1, len(order) // 10) :]
     return median(times[i] for i in top)
-
-
-def write_section(path: FsPath, heading: str, body: str) -> None:
-    """Replace the body of ``## heading`` in ``path`` (up to the next ``## ``), keeping the rest."""
-    text = path.read_text(encoding="utf-8") if path.exists() else ""
-    lines = text.splitlines()
-    marker = f"## {heading}"
-    try:
-        start = lines.index(marker)
-    except ValueError:
-        lines += ["", marker]
-        start = len(lines) - 1
-    end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")), len(lines))
-    new = [*lines[: start + 1], "", *body.strip("\n").splitlines(), ""]
-    rest = lines[end:]
-    path.write_text("\n".join(new + rest).rstrip("\n") + "\n", encoding="utf-8")
 
 
 def table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
