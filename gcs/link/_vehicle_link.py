@@ -630,9 +630,11 @@ class MavlinkVehicle:
         try:
             await self._run(machine)
         finally:
-            if machine.timeouts:
-                # Copies of items sent again may still be on their way; ArduPilot will answer
-                # each with ERROR. Let the next transfer of this type ignore those for a while.
+            error = machine.error
+            if machine.timeouts or (error is not None and error.result == "OPERATION_CANCELLED"):
+                # Copies of items sent again may still be on their way, or (cancelled) the item
+                # the vehicle gave up waiting for; ArduPilot will answer each with ERROR. Let
+                # the next transfer of this type (the upload started over) ignore those a while.
                 loop = asyncio.get_running_loop()
                 self._settle[mission_type] = loop.time() + max(4 * self.rtt.rto_s, 0.5)
         return machine
