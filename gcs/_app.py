@@ -984,12 +984,16 @@ class GroundControl:
             if incident is None or incident.state not in (S.NEW, S.UNREACHABLE):
                 continue
             self._unreachable_gen[incident_id] = self._generation
+            self._book_dirty = True
             if incident.state is S.NEW:
                 self.book.move(incident_id, S.UNREACHABLE, reason=reason)
+                log.warning("incident %s unreachable: %s", incident_id, reason)
             else:
+                # Looked at again and still so: the reason is updated for the operator's view
+                # (`fireline incidents`), not said again in the log (at forest scale, with a
+                # vehicle walled in by fire, this was 100 of 346 lines).
                 self.book.update(incident_id, reason=reason)
-            self._book_dirty = True
-            log.warning("incident %s unreachable: %s", incident_id, reason)
+                log.debug("incident %s still unreachable: %s", incident_id, reason)
 
     def _may_repoint(self, sysid: int, source: str) -> bool:
         """Is ``sysid`` still busy on ``source``, and does ``source`` keep another vehicle?"""

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import itertools
+import logging
 import math
 
 import pytest
@@ -302,7 +303,10 @@ def test_a_far_vehicle_is_not_planned_when_a_near_one_wins() -> None:
     assert path.cost < 40  # below vehicle 2's lower bound (44 cells): 2 was never planned
 
 
-def test_an_unreachable_fire_is_reported_and_not_retried_until_something_changes() -> None:
+def test_an_unreachable_fire_is_reported_and_not_retried_until_something_changes(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    caplog.set_level(logging.DEBUG, logger="gcs")
     grid = Grid.from_ascii(
         """
         ..........
@@ -337,6 +341,10 @@ def test_an_unreachable_fire_is_reported_and_not_retried_until_something_changes
             assert h.gcs.book.get("F1").state.value == "unreachable"
 
     asyncio.run(scenario())
+    # Said once at warning level, when it became so; the second look only in the debug log.
+    said = [r for r in caplog.records if "F1 unreachable" in r.getMessage()]
+    assert [r.levelno for r in said] == [logging.WARNING]
+    assert any("F1 still unreachable" in r.getMessage() for r in caplog.records)
 
 
 def test_a_pocket_next_to_the_fire_is_skipped_on_a_large_map() -> None:
