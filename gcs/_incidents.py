@@ -608,19 +608,19 @@ class IncidentBook:
         for other in absorbed:
             self._reporters.pop(other.id, None)
             self._areas.pop(other.id, None)
-        cells = list(keep.cells)
-        reporters = list(keep.reported_by)
-        suspect = list(keep.suspect)
+        # Ordered unions (a dict keeps the first place of each cell): membership in a list
+        # made merging two large fires quadratic, and at forest scale one merge held ground
+        # control's loop for 8 s (a vehicle's upload waiting on it was cancelled).
+        cells = dict.fromkeys(keep.cells)
+        reporters = dict.fromkeys(keep.reported_by)
+        suspect = dict.fromkeys(keep.suspect)
         for other in absorbed:
-            cells += [c for c in other.cells if c not in cells]
-            reporters += [c for c in other.reported_by if c not in reporters]
-            suspect += [c for c in other.suspect if c not in suspect]
-        if alert.cell in suspect:
-            suspect.remove(alert.cell)
-        if alert.cell not in cells:
-            cells.append(alert.cell)
-        if alert.cell not in reporters:
-            reporters.append(alert.cell)
+            cells.update(dict.fromkeys(other.cells))
+            reporters.update(dict.fromkeys(other.reported_by))
+            suspect.update(dict.fromkeys(other.suspect))
+        suspect.pop(alert.cell, None)
+        cells.setdefault(alert.cell)
+        reporters.setdefault(alert.cell)
         oldest = min((keep, *absorbed), key=lambda i: i.first_seen_ns)
         merged = dataclasses.replace(
             keep,

@@ -54,6 +54,24 @@ def test_a_cell_between_two_fires_merges_them_into_the_older() -> None:
     assert [i.id for i in book.live()] == ["F2"]
 
 
+def test_a_merge_of_two_large_fires_holds_each_cell_once_in_order() -> None:
+    # Two fronts of 3,000 cells each, a row apart, then the cell that joins them.
+    book = IncidentBook()
+    west = [(x, 0) for x in range(3000)]
+    east = [(x, 2) for x in range(3000)]
+    for i, (x, y) in enumerate(west):
+        book.add(alert(x, y, 100 + i))
+    for i, (x, y) in enumerate(east):
+        book.add(alert(x, y, 10_000 + i))
+    merged = book.add(alert(3000, 1, 20_000))  # next to both ends
+    assert [i.id for i in merged.absorbed] == ["F2"]
+    joined = merged.incident
+    assert joined.cells == (*west, *east, (3000, 1))  # the keeper's, the absorbed, the new
+    assert joined.reported_by == joined.cells
+    assert [i.id for i in book.live()] == ["F1"]
+    assert book.at((5, 2)) == joined
+
+
 def test_a_merge_keeps_the_fire_a_vehicle_is_already_on() -> None:
     book = IncidentBook()
     book.add(alert(5, 5, 100))
