@@ -273,6 +273,10 @@ class BurningArea:
         """Is ``cell`` one of :attr:`fire`?"""
         return cell in self._fire
 
+    def holds(self, cell: Cell) -> bool:
+        """Has ``cell`` been fed (is it in the alert area)?"""
+        return cell in self._alerts
+
     def add(self, cells: Iterable[Cell]) -> None:
         alerts, filled, near = self._alerts, self._filled, self._near
         erode = len(self._reach) > 1
@@ -413,6 +417,8 @@ class IncidentBook:
         self._by_cell: dict[Cell, str] = {}  # live incidents only
         # incident -> (its reported_by tuple, the same as a set), kept while the tuple is that one
         self._reporters: dict[str, tuple[tuple[Cell, ...], set[Cell]]] = {}
+        # incident -> (its suspect tuple, the same as an ordered dict), kept as _reporters is
+        self._suspects: dict[str, tuple[tuple[Cell, ...], dict[Cell, None]]] = {}
         self._next = 1
         self.revision = 0
         """Counts every change to the book: a reader that keeps something derived from it
@@ -476,9 +482,8 @@ class IncidentBook:
 
     def alerts(self, incident: Incident, cell: Cell) -> bool:
         """Is ``cell`` in ``incident``'s alert area (its ``cells``), looked up in the book's
-        index rather than the tuple (tens of thousands of cells at forest scale)?"""
-        at = self.at(cell)  # the index holds an incident's suspects too
-        return at is not None and at.id == incident.id and cell not in incident.suspect
+        area rather than the tuple (tens of thousands of cells at forest scale)?"""
+        return self._area(incident).holds(cell)
 
     def _area(self, incident: Incident) -> BurningArea:
         if self._incidents.get(incident.id) is not incident:  # not (or no longer) the book's
@@ -607,6 +612,7 @@ class IncidentBook:
         absorbed = tuple(self._incidents.pop(i) for i in touching if i != keep.id)
         for other in absorbed:
             self._reporters.pop(other.id, None)
+            self._suspects.pop(other.id, None)
             self._areas.pop(other.id, None)
         # Ordered unions (a dict keeps the first place of each cell): membership in a list
         # made merging two large fires quadratic, and at forest scale one merge held ground
@@ -640,10 +646,18 @@ class IncidentBook:
         before, 0.8 s now)."""
         cell = alert.cell
         cells, reporters, suspect = incident.cells, incident.reported_by, incident.suspect
-        if cell in suspect:  # a pumped fire's cell reported again: it burns
+        pending = self._suspect_dict(incident) if suspect else None
+        if pending is not None and cell in pending:  # a pumped fire's cell reported again: it burns
+            # Every cell of a large pumped fire is a suspect, and each comes back at once while
+            # it still burns: asked of a dict, not the tuple, and found in the tuple from its
+            # front, where the cells come back in about the order they went (the sensors'
+            # order both times), then cut out by a copy in C. Three scans of the tuples per
+            # alert made the check of an 8,000-cell fire cost 1.3-1.7 s of the loop.
+            del pending[cell]
             i = suspect.index(cell)
             suspect = suspect[:i] + suspect[i + 1 :]
-            known = cell in cells
+            self._suspects[incident.id] = (suspect, pending)
+            known = self._area(incident).holds(cell)  # not a scan of the cells either
         else:
             # An indexed cell that is not a suspect is one of the incident's cells.
             known = self._by_cell.get(cell) == incident.id
@@ -664,6 +678,13 @@ class IncidentBook:
         if self._growth is not None and not known:
             self._growth.append((grown.id, cell))
         return Added(incident=grown, created=False)
+
+    def _suspect_dict(self, incident: Incident) -> dict[Cell, None]:
+        cached = self._suspects.get(incident.id)
+        if cached is None or cached[0] is not incident.suspect:
+            cached = (incident.suspect, dict.fromkeys(incident.suspect))
+            self._suspects[incident.id] = cached
+        return cached[1]
 
     def _reporter_set(self, incident: Incident) -> set[Cell]:
         cached = self._reporters.get(incident.id)
@@ -764,6 +785,9 @@ class IncidentBook:
         cached = self._reporters.get(incident.id)
         if cached is not None and cached[0] is not incident.reported_by:
             del self._reporters[incident.id]
+        pending = self._suspects.get(incident.id)
+        if pending is not None and pending[0] is not incident.suspect:
+            del self._suspects[incident.id]
         if (
             old is not None
             and old.cells is incident.cells

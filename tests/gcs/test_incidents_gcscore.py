@@ -72,6 +72,24 @@ def test_a_merge_of_two_large_fires_holds_each_cell_once_in_order() -> None:
     assert book.at((5, 2)) == joined
 
 
+def test_a_pumped_fire_reported_again_moves_each_cell_back_once() -> None:
+    # Checked after pumping: every cell is a suspect; those that still burn come back, in
+    # another order and some twice, and each leaves the suspects for the cells once.
+    book = IncidentBook()
+    row = [(x, 0) for x in range(40)]
+    for i, (x, y) in enumerate(row):
+        book.add(alert(x, y, 100 + i))
+    book.start_check("F1", now_ns=1_000)
+    back = [row[i] for i in (7, 3, 30, 3, 12, 7, 39, 0)]
+    for i, (x, y) in enumerate(back):
+        book.add(alert(x, y, 2_000 + i))
+    fire = book.get("F1")
+    again = list(dict.fromkeys(back))
+    assert fire.cells == fire.reported_by == tuple(again)
+    assert fire.suspect == tuple(c for c in row if c not in again)
+    assert book.at((3, 0)) == book.at((5, 0)) == fire
+
+
 def test_a_merge_keeps_the_fire_a_vehicle_is_already_on() -> None:
     book = IncidentBook()
     book.add(alert(5, 5, 100))
