@@ -70,6 +70,7 @@ from gcs._incidents import (
 from gcs._replan import cell_ahead, path_cut, progress_index, reported_cell, reports_blocked
 from gcs._state import SavedState, load_state, save_state
 from gcs._vehicle import ItemReached, StateChanged, StatusText, VehicleControl, VehicleState
+from gcs._watchdog import LoopWatchdog
 from logs import PayloadError, ZenohOptions, encode, key, open_session, suffix_of
 from missions import (
     Cmd,
@@ -1936,7 +1937,12 @@ async def run_ground_control(
         gcs = GroundControl(config, session, rule=rule, builder=builder, verify=verify)
         if created is not None:
             created(gcs)
-        await gcs.run(factory, on_ready=started)
+        watchdog = LoopWatchdog(asyncio.get_running_loop())
+        watchdog.start()
+        try:
+            await gcs.run(factory, on_ready=started)
+        finally:
+            watchdog.stop()
     finally:
         await asyncio.to_thread(session.close)
 
