@@ -68,7 +68,7 @@ from gcs._incidents import (
     IncidentState,
 )
 from gcs._replan import cell_ahead, path_cut, progress_index, reported_cell, reports_blocked
-from gcs._state import SavedState, load_state, save_state
+from gcs._state import SavedState, StateWriter, load_state, save_state
 from gcs._vehicle import ItemReached, StateChanged, StatusText, VehicleControl, VehicleState
 from gcs._watchdog import LoopWatchdog
 from logs import PayloadError, ZenohOptions, encode, key, open_session, suffix_of
@@ -384,6 +384,7 @@ class GroundControl:
         self._saved_s = -math.inf
         self._saved_key: tuple[Any, ...] = ()
         self._save_timer = False
+        self._writer: StateWriter | None = None  # while running (see run)
         self._wake = asyncio.Event()
         # Alerts wait here, taken all at once by the intake loop (see gcs._alerts.AlertInbox).
         self.inbox = AlertInbox()
@@ -436,6 +437,10 @@ class GroundControl:
 
         async with AsyncExitStack() as stack:
             self._stopped = False
+            if self.config.state_file is not None:
+                self._writer = StateWriter(self.config.state_file)
+                stack.callback(setattr, self, "_writer", None)
+                stack.callback(self._writer.close)  # after the last put, below: all on disk
             stack.callback(self._save)  # the latest state, however recent the last write
             stack.callback(setattr, self, "_stopped", True)  # no late timer puts after this
             sub = self.session.declare_subscriber(key(self.site, "wsan/alerts/**"), on_sample)
@@ -1030,7 +1035,13 @@ class GroundControl:
         """:func:`aim_cell`, looked up around the path's end first: a planned approach cell is
         next to the fire, and the nearest of its cells is then one of its eight neighbours
         (the full scan of a 20,000-cell fire took 3 ms a mission); failing a burning one, an
-        alerting one."""
+        alerting one.
+
+        Asked of the fire as the book holds it now: a replan passes the incident it read
+        before planning, and alerts filed meanwhile have replaced it; the book answers for
+        an incident it no longer holds by rebuilding its whole burning area (2.2 s of the
+        loop for a large fire at forest scale)."""
+        incident = self.book.get(incident.id) or incident
         x, y = path.goal
         if self.book.burns(incident, path.goal):  # it caught fire since it was planned
             return path.goal
@@ -1716,22 +1727,23 @@ class GroundControl:
         with contextlib.suppress(RuntimeError):  # no loop: a final write at stop
             self._saved_s = asyncio.get_running_loop().time()
         self._saved_key = self._save_key()
-        save_state(
-            self.config.state_file,
-            SavedState(
-                site=self.site,
-                planner=self.planner,
-                auto_held=self.auto_held,
-                next_number=self.book.next_number,
-                incidents=tuple(self.book.all()),
-                obstacles=tuple(sorted(self.obstacles)),
-                missions={
-                    sysid: (t.incident, t.mission)
-                    for sysid, t in self.vehicles.items()
-                    if t.incident is not None and t.mission is not None
-                },
-            ),
+        state = SavedState(
+            site=self.site,
+            planner=self.planner,
+            auto_held=self.auto_held,
+            next_number=self.book.next_number,
+            incidents=tuple(self.book.all()),
+            obstacles=tuple(sorted(self.obstacles)),
+            missions={
+                sysid: (t.incident, t.mission)
+                for sysid, t in self.vehicles.items()
+                if t.incident is not None and t.mission is not None
+            },
         )
+        if self._writer is not None:
+            self._writer.put(state)  # written off the loop
+        else:
+            save_state(self.config.state_file, state)
 
     def _restore(self) -> None:
         if self.config.state_file is None:

@@ -20,7 +20,8 @@ from __future__ import annotations
 import json
 import logging
 import os
-from collections.abc import Mapping
+import threading
+from collections.abc import Iterator, Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -70,30 +71,103 @@ def _mission_from(obj: dict[str, Any]) -> PlannedMission:
 
 def save_state(path: str, state: SavedState) -> None:
     """Write ``state`` to ``path`` atomically."""
-    obj = {
+    target = Path(path)
+    tmp = target.with_name(f".{target.name}.tmp")
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write("".join(_encoded(state)))
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, target)
+
+
+def _encoded(state: SavedState) -> Iterator[str]:
+    """The file's JSON in pieces, one per incident: a thread encoding it lets the others run
+    between two (the C encoder holds the GIL for a whole call, and one call over the book of a
+    forest-scale drill, 2 MB, held ground control's loop 0.5-1 s)."""
+    head = {
         "version": VERSION,
         "site": state.site,
         "planner": state.planner,
         "auto_held": state.auto_held,
         "next_number": state.next_number,
-        # Shallow: json writes the cells' tuples as arrays, the same bytes without a list per cell.
-        "incidents": [i.to_json_shallow() for i in state.incidents],
-        "obstacles": [list(c) for c in state.obstacles],
-        "missions": {
-            str(sysid): {"incident": incident, "mission": _mission_json(mission)}
-            for sysid, (incident, mission) in state.missions.items()
-            if mission is not None
-        },
     }
-    target = Path(path)
-    tmp = target.with_name(f".{target.name}.tmp")
-    with open(tmp, "w", encoding="utf-8") as f:
-        # dumps, not dump: json.dump streams through the pure-Python encoder, ten times slower
-        # (70 ms a save for a fire of a few thousand cells, measured).
-        f.write(json.dumps(obj, separators=(",", ":")))
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, target)
+    yield _dumps(head)[:-1] + ',"incidents":['
+    for k, incident in enumerate(state.incidents):
+        # Shallow: the cells' tuples go out as arrays, without a list per cell.
+        yield ("," if k else "") + _dumps(incident.to_json_shallow())
+    missions = {
+        str(sysid): {"incident": incident_id, "mission": _mission_json(mission)}
+        for sysid, (incident_id, mission) in state.missions.items()
+        if mission is not None
+    }
+    obstacles = [list(c) for c in state.obstacles]
+    yield f'],"obstacles":{_dumps(obstacles)},"missions":{_dumps(missions)}}}'
+
+
+def _dumps(obj: Any) -> str:
+    # dumps, not dump: json.dump streams through the pure-Python encoder, ten times slower
+    # (70 ms a save for a fire of a few thousand cells, measured).
+    return json.dumps(obj, separators=(",", ":"))
+
+
+class StateWriter:
+    """Writes the state file from a thread of its own, so that neither the encoding (in
+    pieces, see :func:`_encoded`) nor the disk (``fsync`` held ground control's loop up to
+    1.3 s at forest scale) stops the loop.
+
+    :meth:`put` hands over a snapshot and returns at once (a :class:`SavedState` holds only
+    frozen values); the thread writes the snapshots in the order given, and of those that wait
+    while it writes, only the newest. :meth:`close` writes what waits and ends the thread. A
+    write that fails (a full disk) is logged and the next one tried: ground control runs on.
+    """
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        self.written = 0
+        self._cond = threading.Condition()
+        self._next: SavedState | None = None
+        self._busy = False
+        self._closed = False
+        self._thread = threading.Thread(target=self._run, name="gcs-state-writer", daemon=True)
+        self._thread.start()
+
+    def put(self, state: SavedState) -> None:
+        with self._cond:
+            if self._closed:
+                raise RuntimeError("the state writer is closed")
+            self._next = state
+            self._cond.notify_all()
+
+    def flush(self) -> None:
+        """Return once everything put so far is on disk (or failed, logged)."""
+        with self._cond:
+            while self._next is not None or self._busy:
+                self._cond.wait()
+
+    def close(self) -> None:
+        self.flush()
+        with self._cond:
+            self._closed = True
+            self._cond.notify_all()
+        self._thread.join()
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                while self._next is None and not self._closed:
+                    self._cond.wait()
+                if self._next is None:
+                    return
+                state, self._next, self._busy = self._next, None, True
+            try:
+                save_state(self.path, state)
+            except OSError as exc:
+                log.error("state file %s not written: %s", self.path, exc)
+            finally:
+                with self._cond:
+                    self._busy = False
+                    self.written += 1
+                    self._cond.notify_all()
 
 
 def load_state(path: str, *, site: str) -> SavedState | None:

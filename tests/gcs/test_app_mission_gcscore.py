@@ -85,3 +85,23 @@ def test_a_builder_that_refuses_does_not_stop_ground_control() -> None:
             assert (await h.query("status"))["ok"]
 
     asyncio.run(scenario())
+
+
+def test_the_pump_aims_at_the_fire_as_it_is_now_not_as_the_replan_read_it() -> None:
+    # A replan reads the incident, plans on a worker thread, then builds: alerts filed
+    # meanwhile have grown the fire, and the aim is taken from the fire the book holds.
+    grid = Grid.from_ascii("\n".join(["." * 40] * 5), georef=GEO)
+
+    async def scenario() -> None:
+        rover = FakeRover(sysid=1, grid=grid, cell=(0, 0))
+        async with running_gcs({"fake:1": rover}, grid) as h:
+            await h.query("hold")  # no dispatch of its own meanwhile
+            h.alert(20, 2)
+            await h.until(lambda: h.incident("F1"))
+            read_before = h.gcs.book.get("F1")
+            h.alert(21, 2)  # the fire spreads while the replan plans
+            await h.until(lambda: len(h.gcs.book.get("F1").cells) == 2)
+            path = plan(grid, (30, 2), (22, 2))
+            assert h.gcs._aim(read_before, path) == (21, 2)  # beside the vehicle, burning now
+
+    asyncio.run(scenario())
