@@ -11,6 +11,7 @@ nothing here depends on Fireline's channels.
 
 from __future__ import annotations
 
+import errno
 import fnmatch
 import os
 import struct
@@ -77,7 +78,16 @@ def _tail_errors() -> tuple[type[BaseException], ...]:
         extra: tuple[type[BaseException], ...] = (zstandard.ZstdError,)
     except ImportError:  # pragma: no cover - zstandard is a dependency
         extra = ()
-    return (*_TAIL_ERRORS, McapError, RuntimeError, *extra)
+    # MemoryError too: reading holds one chunk at a time (a few megabytes), so running out of
+    # memory inside the reader means a damaged size, such as a zstd frame whose header claims
+    # petabytes (zstandard allocates what a frame claims; found by the fault fuzz).
+    return (*_TAIL_ERRORS, McapError, RuntimeError, MemoryError, *extra)
+
+
+def _damage(exc: BaseException) -> str:
+    if isinstance(exc, MemoryError):
+        return "MemoryError: a damaged record claims more memory than there is"
+    return f"{type(exc).__name__}: {exc}"
 
 
 @dataclass(slots=True, kw_only=True)
@@ -114,7 +124,13 @@ class _FileReader:
         return self._f.read(min(n, max(0, self._size - self._f.tell())))
 
     def seek(self, offset: int, whence: int = 0) -> int:
-        return self._f.seek(offset, whence)
+        try:
+            return self._f.seek(offset, whence)
+        except OSError as exc:
+            if exc.errno != errno.EINVAL:
+                raise
+            # A damaged index points before the file's start: a damaged record, not the disk.
+            raise ValueError(f"seek to {offset} (whence {whence}) outside the file") from None
 
     def tell(self) -> int:
         return self._f.tell()
@@ -169,7 +185,7 @@ def stream_records(path: str | Path, scan: Scan) -> Iterator[Any]:
             except InvalidMagic:
                 raise RecordingError(path=str(path), reason="not an MCAP file") from None
             except _tail_errors() as exc:
-                scan.truncated, scan.error = True, f"{type(exc).__name__}: {exc}"
+                scan.truncated, scan.error = True, _damage(exc)
                 break
             if isinstance(record, Header):
                 scan.profile, scan.library = record.profile, record.library
@@ -291,7 +307,7 @@ def ordered_messages(
             except damaged as exc:  # KeyError, IndexError: a record naming no channel
                 raise RecordingError(
                     path=str(path),
-                    reason=f"damaged chunk ({type(exc).__name__}: {exc}); "
+                    reason=f"damaged chunk ({_damage(exc)}); "
                     "'fireline log recover' keeps the intact records",
                 ) from None
             yield RecordedMessage(

@@ -100,6 +100,8 @@ def test_truncated_anywhere(compression: str, fraction: float) -> None:
 )
 @example("zstd", [(0.2972625585835331, 1)])  # a chunk's length of petabytes (MemoryError)
 @example("none", [(0.46814556430399007, 128)])  # a length past 2**63 inside a chunk
+@example("zstd", [(0.5710995361458249, 224)])  # a zstd frame claiming petabytes (MemoryError)
+@example("zstd", [(0.90625, 1)])  # an index pointing before the file's start (EINVAL)
 def test_bytes_corrupted(compression: str, flips: list[tuple[float, int]]) -> None:
     data = bytearray(REAL[compression])
     for where, value in flips:
