@@ -2,10 +2,11 @@
 
 Also a harness for benchmarks like it: :func:`machine`, :func:`timed`, :func:`median`,
 :func:`hardest_decile` (and ``fireline bench``'s :func:`write_section`, which replaces one
-``## heading`` section of BENCHMARKS.md). Run as ``fireline bench planners [--maps DIR] [--per-map N] [--write]`` or
-``python benchmarks/planning.py ...``. Everything is measured in this run, on the same queries
-for every planner; peers are the ``bench`` extra (pyastar2d, tcod, pathfinding, networkx,
-scipy) and are skipped, with a note, when not installed.
+``## heading`` section of BENCHMARKS.md). Run as ``fireline bench planners [--maps DIR]
+[--per-map N] [--write]`` or ``python benchmarks/planning.py ...``. Everything is measured
+in this run, on the same queries for every planner; peers are the ``bench`` extra
+(pyastar2d, tcod, pathfinding, networkx, scipy) and are skipped, with a note, when not
+installed.
 """
 
 from __future__ import annotations
