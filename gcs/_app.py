@@ -1020,8 +1020,9 @@ class GroundControl:
         return self._takes_another(incident) and set(self.held_cells(incident)) <= set(apart_from)
 
     def _build(self, sysid: int, incident: Incident, path: Path) -> PlannedMission | None:
-        """The builder's mission, or None (logged, the pair not offered again) when it refuses
-        the path: a builder is another package's code and must not stop ground control."""
+        """The builder's mission, or None (logged, the pair not offered again while the fire is
+        as it was) when it refuses the path: a builder is another package's code and must not
+        stop ground control."""
         try:
             return self.builder(self.grid, path, self._aim(incident, path),
                                 self.config.extinguish_s)  # fmt: skip

@@ -123,7 +123,8 @@ class StateWriter:
 
     def __init__(self, path: str) -> None:
         self.path = path
-        self.written = 0
+        self.written = 0  # snapshots on disk
+        self.failed = 0  # and those whose write failed (logged)
         self._cond = threading.Condition()
         self._next: SavedState | None = None
         self._busy = False
@@ -159,14 +160,19 @@ class StateWriter:
                 if self._next is None:
                     return
                 state, self._next, self._busy = self._next, None, True
+            written = False
             try:
                 save_state(self.path, state)
+                written = True
             except OSError as exc:
                 log.error("state file %s not written: %s", self.path, exc)
+            except Exception:  # the thread's end: it must outlive a bad snapshot
+                log.exception("state file %s not written", self.path)
             finally:
                 with self._cond:
                     self._busy = False
-                    self.written += 1
+                    self.written += written
+                    self.failed += not written
                     self._cond.notify_all()
 
 

@@ -33,7 +33,7 @@ def test_the_newest_snapshot_is_on_disk_once_closed(tmp_path: Path) -> None:
     assert loaded is not None
     assert [i.id for i in loaded.incidents] == [f"F{k}" for k in range(1, 41)]
     assert loaded.obstacles == ((1, 2),)
-    assert 1 <= writer.written <= 40  # those that waited behind a write were skipped
+    assert 1 <= writer.written <= 40 and writer.failed == 0  # those left waiting: skipped
     assert [p.name for p in tmp_path.iterdir()] == ["gcs.json"]  # no temporary file left
     with pytest.raises(RuntimeError):
         writer.put(state_with(1))
@@ -66,4 +66,4 @@ def test_a_write_that_fails_is_logged_and_the_writer_goes_on(
         writer.put(state_with(3))
         writer.close()
     failed = [r for r in caplog.records if "not written" in r.getMessage()]
-    assert len(failed) == 2 and writer.written == 2
+    assert len(failed) == 2 and (writer.written, writer.failed) == (0, 2)
