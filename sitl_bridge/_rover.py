@@ -21,7 +21,13 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Literal
 
-from missions import ItemInt, from_item_int, grid_m_to_latlon, latlon_to_grid_m
+from missions import (
+    GeoreferenceError,
+    ItemInt,
+    from_item_int,
+    grid_m_to_latlon,
+    latlon_to_grid_m,
+)
 from planners import Cell, Georef, Grid
 from sitl_bridge._rover_errors import RoverConfigError
 
@@ -307,9 +313,23 @@ class Rover:
     def set_home(self, lat_deg: float, lon_deg: float, alt_m: float) -> None:
         self.home = (lat_deg, lon_deg, alt_m)
 
-    def set_guided_target(self, lat_deg: float, lon_deg: float) -> None:
-        self.guided_target = latlon_to_grid_m(self.georef, lat_deg, lon_deg)
+    def places(self, lat_deg: float, lon_deg: float) -> bool:
+        """Can this map place the position (on the Earth, near enough for its plane)?"""
+        try:
+            latlon_to_grid_m(self.georef, lat_deg, lon_deg)
+        except GeoreferenceError:
+            return False
+        return True
+
+    def set_guided_target(self, lat_deg: float, lon_deg: float) -> bool:
+        """Drive there in GUIDED; False, and nothing changed, for a position the map cannot
+        place (a ground station's nonsense must not stop the vehicle's loop)."""
+        try:
+            self.guided_target = latlon_to_grid_m(self.georef, lat_deg, lon_deg)
+        except GeoreferenceError:
+            return False
         self.blocked = False
+        return True
 
     def set_speed(self, speed_m_s: float) -> None:
         """DO_CHANGE_SPEED; a negative speed means "no change", as in MAVLink."""

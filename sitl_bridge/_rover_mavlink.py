@@ -135,6 +135,9 @@ CAPABILITIES = (
     | mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
 )
 FORCE_ARM_MAGIC = 21196
+# The highest (and lowest) home DO_SET_HOME takes, metres: 1,000 km, well inside HOME_POSITION's
+# int32 millimetres.
+MAX_HOME_ALT_M = 1.0e6
 SEVERITY_WARNING = mav.MAV_SEVERITY_WARNING
 
 
@@ -1014,8 +1017,8 @@ class RoverSim:
         elif command == mav.MAV_CMD_DO_REPOSITION and is_int:
             # Rover: "go there" switches to GUIDED (ArduPilot takes it as COMMAND_INT only).
             lat, lon = p[4] / 1e7, p[5] / 1e7
-            if not (-90 <= lat <= 90 and -180 <= lon <= 180) or (lat == 0 and lon == 0):
-                result = mav.MAV_RESULT_DENIED
+            if (lat == 0 and lon == 0) or not r.places(lat, lon):
+                result = mav.MAV_RESULT_DENIED  # off the Earth, or too far for this map
             elif r.mode != Mode.GUIDED and not r.set_mode(Mode.GUIDED):
                 result = failed
             else:
@@ -1029,8 +1032,11 @@ class RoverSim:
             r.set_relay(int(p[0]), p[1] >= 0.5)
             result = ok
         elif command == mav.MAV_CMD_DO_SET_SERVO:
-            r.set_servo(int(p[0]), int(p[1]))
-            result = ok
+            # A PWM the wire cannot carry (SERVO_OUTPUT_RAW's 16 bits) is refused, not kept.
+            pwm = int(p[1])
+            result = mav.MAV_RESULT_DENIED if not 0 <= pwm <= 0xFFFF else ok
+            if result == ok:
+                r.set_servo(int(p[0]), pwm)
         elif command == mav.MAV_CMD_DO_CHANGE_SPEED:
             r.set_speed(p[1])
             result = ok
@@ -1081,6 +1087,10 @@ class RoverSim:
             lat = p[4] / 1e7 if is_int else p[4]
             lon = p[5] / 1e7 if is_int else p[5]
             if not (-90 <= lat <= 90 and -180 <= lon <= 180) or (lat == 0 and lon == 0):
+                return int(mav.MAV_RESULT_DENIED)
+            if not (math.isfinite(p7) and abs(p7) <= MAX_HOME_ALT_M):
+                # HOME_POSITION carries millimetres in 32 bits: a home it cannot say would stop
+                # the rover's loop at the next announcement (found by the fault fuzz).
                 return int(mav.MAV_RESULT_DENIED)
             r.set_home(lat, lon, p7)
         return int(mav.MAV_RESULT_ACCEPTED)

@@ -153,6 +153,46 @@ def test_nonsense_commands_and_stray_mission_messages(
     _still_serving(sim, gcs)
 
 
+def test_a_position_off_the_map_is_refused_not_fatal(rover: tuple[RoverSim, Client]) -> None:
+    # Found by the test above (a fresh seed): a DO_REPOSITION to 0.0000367 S, 0 E, the other
+    # side of the Earth from the map, raised in the rover's loop and stopped the vehicle.
+    sim, gcs = rover
+    reposition = mav.MAV_CMD_DO_REPOSITION
+    gcs.send(mav.MAVLink_command_int_message(1, 1, 6, reposition, 0, 0, -1, 0, 0, 0, -367, 0, 0))
+    ack = gcs.recv("COMMAND_ACK", timeout=2.0, where=lambda m: m.command == reposition)
+    assert ack.result == mav.MAV_RESULT_DENIED
+    # Nor does a position target there in GUIDED, which has no answer of its own.
+    set_mode = mav.MAV_CMD_DO_SET_MODE
+    gcs.send(mav.MAVLink_command_long_message(1, 1, set_mode, 0, 1, 15, 0, 0, 0, 0, 0))
+    ack = gcs.recv("COMMAND_ACK", timeout=2.0, where=lambda m: m.command == set_mode)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED  # GUIDED
+    gcs.send(mav.MAVLink_set_position_target_global_int_message(
+        0, 1, 1, 6, 0b110111111000, 10**9, 10**9, 0, 0, 0, 0, 0, 0, 0, 0, 0))  # fmt: skip
+    _still_serving(sim, gcs)
+
+
+def test_values_the_wire_cannot_carry_are_refused_not_fatal(rover: tuple[RoverSim, Client]) -> None:
+    # Found by the fuzz test above (a fresh seed): a DO_SET_HOME 3,000,000 km up was taken, and
+    # the HOME_POSITION announcing it (millimetres in 32 bits) could not be packed: the rover's
+    # loop stopped.
+    sim, gcs = rover
+    set_home = mav.MAV_CMD_DO_SET_HOME
+    for alt_m in (3e9, -3e9, math.nan, math.inf):
+        gcs.send(mav.MAVLink_command_long_message(
+            1, 1, set_home, 0, 0, 0, 0, 0, -35.3632, 149.1652, alt_m))  # fmt: skip
+        ack = gcs.recv("COMMAND_ACK", timeout=2.0, where=lambda m: m.command == set_home)
+        assert ack.result == mav.MAV_RESULT_DENIED, alt_m
+    # Nor a pump PWM beyond SERVO_OUTPUT_RAW's 16 bits, asked for at once.
+    set_servo, interval = mav.MAV_CMD_DO_SET_SERVO, mav.MAV_CMD_SET_MESSAGE_INTERVAL
+    servo_raw = mav.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW
+    gcs.send(mav.MAVLink_command_long_message(1, 1, interval, 0, servo_raw, 2e5, 0, 0, 0, 0, 0))
+    gcs.send(mav.MAVLink_command_long_message(1, 1, set_servo, 0, 9, 70000, 0, 0, 0, 0, 0))
+    ack = gcs.recv("COMMAND_ACK", timeout=2.0, where=lambda m: m.command == set_servo)
+    assert ack.result == mav.MAV_RESULT_DENIED
+    assert gcs.recv("SERVO_OUTPUT_RAW", timeout=2.0).servo9_raw != 70000 % 65536
+    _still_serving(sim, gcs)
+
+
 def _wait_upload_abandoned(gcs: Client) -> None:
     # The rover re-requests, then gives up with OPERATION_CANCELLED; a download before then
     # would be refused as "busy".
