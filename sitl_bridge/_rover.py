@@ -160,6 +160,7 @@ class Rover:
     (True, '')
     >>> _ = r.set_mode(Mode.GUIDED)
     >>> r.set_guided_target(*grid_m_to_latlon(r.georef, 0.0, 20.0))
+    True
     >>> for i in range(1, 400): _ = r.step(now_s=i * 0.05)
     >>> round(r.y_m), r.speed_m_s < 0.5
     (20, True)
