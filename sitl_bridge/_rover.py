@@ -314,21 +314,21 @@ class Rover:
     def set_home(self, lat_deg: float, lon_deg: float, alt_m: float) -> None:
         self.home = (lat_deg, lon_deg, alt_m)
 
-    def places(self, lat_deg: float, lon_deg: float) -> bool:
-        """Can this map place the position (on the Earth, near enough for its plane)?"""
+    def places(self, lat_deg: float, lon_deg: float) -> tuple[float, float] | None:
+        """Where the position lies on this map's plane (metres), or None where the map cannot
+        place it (off the Earth, or too far for its plane)."""
         try:
-            latlon_to_grid_m(self.georef, lat_deg, lon_deg)
+            return latlon_to_grid_m(self.georef, lat_deg, lon_deg)
         except GeoreferenceError:
-            return False
-        return True
+            return None
 
     def set_guided_target(self, lat_deg: float, lon_deg: float) -> bool:
         """Drive there in GUIDED; False, and nothing changed, for a position the map cannot
         place (a ground station's nonsense must not stop the vehicle's loop)."""
-        try:
-            self.guided_target = latlon_to_grid_m(self.georef, lat_deg, lon_deg)
-        except GeoreferenceError:
+        target = self.places(lat_deg, lon_deg)
+        if target is None:
             return False
+        self.guided_target = target
         self.blocked = False
         return True
 

@@ -1017,7 +1017,7 @@ class RoverSim:
         elif command == mav.MAV_CMD_DO_REPOSITION and is_int:
             # Rover: "go there" switches to GUIDED (ArduPilot takes it as COMMAND_INT only).
             lat, lon = p[4] / 1e7, p[5] / 1e7
-            if (lat == 0 and lon == 0) or not r.places(lat, lon):
+            if (lat == 0 and lon == 0) or r.places(lat, lon) is None:
                 result = mav.MAV_RESULT_DENIED  # off the Earth, or too far for this map
             elif r.mode != Mode.GUIDED and not r.set_mode(Mode.GUIDED):
                 result = failed
